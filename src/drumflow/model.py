@@ -1,0 +1,205 @@
+"""The mean-field drum model: parameters, friction law and derived constants.
+
+The model (Benza, Nori & Pla, Eqs. 3-4) has two variables, the mean avalanche
+velocity ``v >= 0`` and the mean surface angle ``theta``:
+
+.. math::
+
+    \\dot v = \\sin\\theta - F(\\theta, v), \\qquad
+    \\dot\\theta = -\\rho v \\tan\\theta + \\omega(t) + \\eta(t),
+
+    F(\\theta, v) = \\beta v^2 + \\frac{\\alpha\\cos\\theta}{1 + \\alpha_1 v^2/\\cos\\theta}.
+
+With ``c = alpha alpha1 / beta > 1`` the friction first falls and then rises
+with ``v``; that is what makes avalanches.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+from scipy.optimize import brentq
+
+__all__ = ["DrumModel", "ParameterError"]
+
+
+class ParameterError(ValueError):
+    """A parameter is outside the range the model or a method allows.
+
+    The message names the parameter, the value and what is allowed, in one line,
+    so that the command line can show it as it is.
+    """
+
+
+def check_finite(name: str, value: float, *, positive: bool = False, nonneg: bool = False) -> float:
+    """Return ``value`` as a float, or raise :class:`ParameterError` naming it."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {value!r} is not a number") from None
+    if not math.isfinite(x):
+        raise ParameterError(f"{name} = {value!r} must be finite")
+    if positive and not x > 0:
+        raise ParameterError(f"{name} = {value!r} must be > 0")
+    if nonneg and x < 0:
+        raise ParameterError(f"{name} = {value!r} must be >= 0")
+    return x
+
+
+@dataclass(frozen=True)
+class DrumModel:
+    """Parameters of the drum model, validated and immutable.
+
+    Parameters
+    ----------
+    alpha : float
+        Dry-friction coefficient; ``theta_m = arctan(alpha)``. Default 1.
+    alpha1 : float
+        Velocity scale of the dry-friction weakening. Default 2.
+    beta : float
+        Collisional (Bagnold) friction coefficient. Default 1/2.
+    rho : float
+        Mass-transport rate ``2 sqrt(d g) / L`` coupling ``v`` to ``theta``.
+        Default 1e-3.
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is not finite and positive, or if ``c <= 1`` (then the
+        friction increases monotonically with ``v`` and there are no avalanches).
+
+    Examples
+    --------
+    >>> m = DrumModel()
+    >>> round(m.theta_m, 4), round(m.theta_r, 4)
+    (0.7854, 0.6435)
+    """
+
+    alpha: float = 1.0
+    alpha1: float = 2.0
+    beta: float = 0.5
+    rho: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, check_finite(f.name, getattr(self, f.name), positive=True))
+        if self.c <= 1.0:
+            raise ParameterError(
+                f"c = alpha*alpha1/beta = {self.c:.6g} must be > 1: for c <= 1 the friction "
+                "F(v) rises monotonically, there is no stick-slip and no intermittent regime"
+            )
+
+    # ------------------------------------------------------------------ friction
+    def friction(self, theta, v):
+        """Friction force ``F(theta, v) = beta v^2 + alpha cos(theta)/(1 + alpha1 v^2/cos(theta))``."""
+        theta = np.asarray(theta, dtype=float)
+        v = np.asarray(v, dtype=float)
+        ct = np.cos(theta)
+        return self.beta * v * v + self.alpha * ct / (1.0 + self.alpha1 * v * v / ct)
+
+    def drift(self, theta, v, omega):
+        """Deterministic right-hand side ``(dv/dt, dtheta/dt)`` during slip (Eqs. 3-4)."""
+        theta = np.asarray(theta, dtype=float)
+        v = np.asarray(v, dtype=float)
+        dv = np.sin(theta) - self.friction(theta, v)
+        dth = -self.rho * v * np.tan(theta) + omega
+        return dv, dth
+
+    # ------------------------------------------------------------ derived constants
+    @property
+    def c(self) -> float:
+        """``c = alpha alpha1 / beta``; avalanches need ``c > 1``."""
+        return self.alpha * self.alpha1 / self.beta
+
+    @property
+    def theta_m(self) -> float:
+        """Maximum angle of stability ``theta_m = arctan(alpha)`` (``F(theta, 0) = sin theta``)."""
+        return math.atan(self.alpha)
+
+    @property
+    def theta_r(self) -> float:
+        """Angle of repose ``theta_r = arctan(alpha (2 sqrt(c) - 1) / c)``.
+
+        It is the angle at which ``sin(theta)`` touches the minimum of ``F(theta, .)``:
+        below it no sliding state exists.
+        """
+        sc = math.sqrt(self.c)
+        return math.atan(self.alpha * (2.0 * sc - 1.0) / self.c)
+
+    def v_r_of(self, theta):
+        """Fold velocity ``v_r(theta)``, the minimiser of ``F(theta, .)``.
+
+        ``v_r(theta)^2 = cos(theta) (sqrt(c) - 1) / alpha1``.
+        """
+        theta = np.asarray(theta, dtype=float)
+        return np.sqrt(np.cos(theta) * (math.sqrt(self.c) - 1.0) / self.alpha1)
+
+    @property
+    def v_r(self) -> float:
+        """``v_r = v_r(theta_r)``, the velocity at the fold of the slow manifold."""
+        return float(self.v_r_of(self.theta_r))
+
+    @property
+    def v_m(self) -> float:
+        """Velocity on the rising branch (``v > v_r``) with ``sin(theta_m) = F(theta_m, v_m)``.
+
+        Found by Brent's method between ``v_r(theta_m)`` (where ``F < sin``) and a
+        velocity where the collisional term alone exceeds ``sin(theta_m)``.
+        """
+        th = self.theta_m
+        lo = float(self.v_r_of(th))
+        hi = max(2.0 * lo, math.sqrt(2.0 * math.sin(th) / self.beta) + 1.0)
+
+        def g(v: float) -> float:
+            return math.sin(th) - float(self.friction(th, v))
+
+        return brentq(g, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
+
+    @property
+    def omega_r(self) -> float:
+        """The paper's lower bound ``rho v_r tan(theta_r)``: below it avalanches surely stop."""
+        return self.rho * self.v_r * math.tan(self.theta_r)
+
+    @property
+    def omega_m(self) -> float:
+        """The paper's upper bound ``rho v_m tan(theta_m)``: above it the flow is surely continuous."""
+        return self.rho * self.v_m * math.tan(self.theta_m)
+
+    def constants(self) -> dict[str, float]:
+        """All derived constants as a plain dictionary (the ``drumflow constants`` contract)."""
+        return {
+            "c": self.c,
+            "theta_m": self.theta_m,
+            "theta_r": self.theta_r,
+            "v_r": self.v_r,
+            "v_m": self.v_m,
+            "omega_r": self.omega_r,
+            "omega_m": self.omega_m,
+        }
+
+    def params(self) -> dict[str, float]:
+        """The four parameters as a dictionary."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def as_array(self) -> np.ndarray:
+        """Parameters packed for the compiled kernels: ``alpha, alpha1, beta, rho, theta_m, k``.
+
+        ``k = (sqrt(c) - 1) / alpha1`` so that ``v_r(theta)^2 = k cos(theta)``.
+        """
+        k = (math.sqrt(self.c) - 1.0) / self.alpha1
+        return np.array([self.alpha, self.alpha1, self.beta, self.rho, self.theta_m, k], dtype=np.float64)
+
+    def fast_jacobian_bound(self, v_max: float = 2.0) -> float:
+        """Largest ``|d(dv/dt)/dv|`` over ``0 <= v <= v_max`` and ``theta`` in ``[theta_r - 0.2, theta_m + 0.1]``.
+
+        This is the fastest rate of the model (the slow rate is ``O(rho)``); the
+        stability limit of an explicit scheme is a constant over it.
+        """
+        th = np.linspace(self.theta_r - 0.2, self.theta_m + 0.1, 61)[:, None]
+        v = np.linspace(0.0, v_max, 401)[None, :]
+        ct = np.cos(th)
+        q = 1.0 + self.alpha1 * v * v / ct
+        dfdv = -2.0 * self.beta * v + 2.0 * self.alpha * self.alpha1 * v / (q * q)
+        return float(np.max(np.abs(dfdv)))
