@@ -1,0 +1,1 @@
+"""Analyses of the drum model: steady branch, hysteresis, slowing down, statistics."""
