@@ -439,6 +439,32 @@ def run_det(P, pt, pw, S, Cc, rows, samples):
 
 # ---------------------------------------------------------------- stochastic kernel
 @_jit
+def heun_step(t, v, th, fv, ft, h, dw, P, pt, pw):
+    """One stochastic Heun step in slip; ``(fv, ft)`` is the drift at ``(t, v, th)``, ``dw`` the noise on theta."""
+    vp = v + fv * h
+    tp = th + ft * h + dw
+    gv, gt = rhs(t + h, vp, tp, False, P, pt, pw)
+    return v + 0.5 * (fv + gv) * h, th + 0.5 * (ft + gt) * h + dw
+
+
+@_jit
+def heun_path(P, pt, pw, t0, v0, th0, h, dws):
+    """Stochastic Heun in slip along given noise increments ``dws`` (no stick, no events).
+
+    The same step as :func:`run_sde`; used to measure the strong order on shared
+    Brownian paths. Returns the final ``(v, theta)``.
+    """
+    t = t0
+    v = v0
+    th = th0
+    for i in range(dws.size):
+        fv, ft = rhs(t, v, th, False, P, pt, pw)
+        v, th = heun_step(t, v, th, fv, ft, h, dws[i], P, pt, pw)
+        t += h
+    return v, th
+
+
+@_jit
 def run_sde(P, pt, pw, S, Cc, rows, samples, rng):
     """Integrate the noisy model with stochastic Heun at fixed step ``dt``.
 
@@ -495,12 +521,7 @@ def run_sde(P, pt, pw, S, Cc, rows, samples, rng):
             th = th1
             fv, ft = rhs(t, 0.0, th, S[STUCK] != 0.0, P, pt, pw)
             continue
-        # slip: stochastic Heun
-        vp = v + fv * hh
-        tp = th + ft * hh + dw
-        gv, gt = rhs(t1, vp, tp, False, P, pt, pw)
-        v1 = v + 0.5 * (fv + gv) * hh
-        th1 = th + 0.5 * (ft + gt) * hh + dw
+        v1, th1 = heun_step(t, v, th, fv, ft, hh, dw, P, pt, pw)
         s_end = 1.0
         stop = v1 < 0.0
         if stop:

@@ -1,0 +1,212 @@
+"""The ``drumflow`` command line. It parses, calls the public API and prints: no science here.
+
+Errors in the input end the command with one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import click
+
+from ._version import __version__
+from .io import check_output_path, to_jsonable, write_table
+from .model import DrumModel, ParameterError
+from .protocol import constant, ramp
+from .simulate import DEFAULT_ATOL, DEFAULT_DT, DEFAULT_MAX_SLIP, DEFAULT_RTOL, simulate
+
+# ------------------------------------------------------------------ shared options
+
+
+def model_options(f):
+    """``--alpha --alpha1 --beta --rho`` (the paper's defaults)."""
+    for name, default, text in reversed(
+        [
+            ("alpha", 1.0, "dry-friction coefficient; theta_m = arctan(alpha)"),
+            ("alpha1", 2.0, "velocity scale of the dry-friction weakening"),
+            ("beta", 0.5, "collisional friction coefficient"),
+            ("rho", 1e-3, "mass-transport rate coupling v to theta"),
+        ]
+    ):
+        f = click.option(f"--{name}", type=float, default=default, show_default=True, help=text)(f)
+    return f
+
+
+def make_model(alpha: float, alpha1: float, beta: float, rho: float) -> DrumModel:
+    return DrumModel(alpha=alpha, alpha1=alpha1, beta=beta, rho=rho)
+
+
+json_option = click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+quiet_option = click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+
+
+def emit_json(obj) -> None:
+    click.echo(json.dumps(to_jsonable(obj), indent=2, allow_nan=False))
+
+
+def fmt(x, spec: str = ".6g") -> str:
+    return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
+# ------------------------------------------------------------------ the group
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, prog_name="drumflow")
+def cli() -> None:
+    """Granular avalanches in a rotating drum: the mean-field stick-slip model of
+    Benza, Nori & Pla, simulated exactly, analysed and set beside the paper.
+
+    Start with `drumflow constants`, `drumflow simulate --omega 3e-4 --avalanches 5`,
+    or run everything: `drumflow reproduce`.
+    """
+
+
+@cli.command()
+@model_options
+@json_option
+def constants(alpha, alpha1, beta, rho, as_json):
+    """Derived constants of the model: c, theta_m, theta_r, v_r, v_m and the paper's bounds on omega.
+
+    omega_r = rho v_r tan(theta_r) and omega_m = rho v_m tan(theta_m).
+    """
+    c = make_model(alpha, alpha1, beta, rho).constants()
+    if as_json:
+        emit_json(c)
+        return
+    for k, v in c.items():
+        click.echo(f"{k:8s} = {v:.10g}")
+
+
+@cli.command("simulate")
+@model_options
+@click.option("--omega", type=float, required=True, help="Drive omega (the start of a ramp if --rate is given).")
+@click.option("--noise", type=float, default=0.0, show_default=True, help="D0: <eta(t) eta(t')> = D0 delta(t-t') on theta.")
+@click.option("--avalanches", "-n", type=int, default=None, help="Stop after N avalanches.")
+@click.option("--t-end", type=float, default=None, help="Stop at this time instead.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
+@click.option("--dt", type=float, default=DEFAULT_DT, show_default=True, help="Step of the stochastic scheme.")
+@click.option(
+    "--method",
+    type=click.Choice(["auto", "dopri5", "heun"]),
+    default="auto",
+    show_default=True,
+    help="auto: adaptive Dormand-Prince without noise, stochastic Heun with noise.",
+)
+@click.option("--rtol", type=float, default=DEFAULT_RTOL, show_default=True, help="Relative tolerance (deterministic).")
+@click.option("--atol", type=float, default=DEFAULT_ATOL, show_default=True, help="Absolute tolerance (deterministic).")
+@click.option("--rate", type=float, default=None, help="Ramp omega at |d omega/dt| = RATE from --omega to --omega-stop.")
+@click.option("--omega-stop", type=float, default=None, help="End point of the ramp.")
+@click.option("--v0", type=float, default=0.0, show_default=True, help="Initial velocity.")
+@click.option("--theta0", type=float, default=None, help="Initial angle [default: theta_r].")
+@click.option("--microslip-threshold", type=float, default=0.1, show_default=True, help="Slips with a lower peak are micro-slips.")
+@click.option("--sample-every", type=float, default=None, help="Keep trajectory samples at this interval.")
+@click.option("--samples-out", type=click.Path(dir_okay=False), default=None, help="Write the samples here (.csv/.parquet).")
+@click.option("--t-max", type=float, default=None, help="Hard time limit [default: scaled with N].")
+@click.option("--max-slip", type=float, default=DEFAULT_MAX_SLIP, show_default=True, help="A slip longer than this is continuous flow.")
+@click.option("--out", "-o", type=click.Path(dir_okay=False), default=None, help="Write the avalanche table (.csv or .parquet).")
+@json_option
+@quiet_option
+def simulate_cmd(
+    alpha, alpha1, beta, rho, omega, noise, avalanches, t_end, seed, dt, method, rtol, atol, rate, omega_stop,
+    v0, theta0, microslip_threshold, sample_every, samples_out, t_max, max_slip, out, as_json, quiet,
+):  # fmt: skip
+    """Simulate the drum and print the avalanche table's summary (or all of it with --json).
+
+    \b
+    Examples:
+      drumflow simulate --omega 3e-4 --avalanches 5
+      drumflow simulate --omega 3e-4 --noise 1e-8 -n 2000 --seed 1 --json
+      drumflow simulate --omega 4.5e-4 --rate 1e-9 --omega-stop 4.9e-4 --sample-every 1 --samples-out ramp.csv
+    """
+    model = make_model(alpha, alpha1, beta, rho)
+    if (rate is None) != (omega_stop is None):
+        raise ParameterError("give --rate and --omega-stop together for a ramp")
+    if avalanches is None and t_end is None and rate is None:
+        raise ParameterError("give --avalanches N or --t-end T")
+    if samples_out is not None and sample_every is None:
+        raise ParameterError("--samples-out needs --sample-every")
+    # fail before computing anything, so that nothing computed is lost to a bad path
+    for path in (out, samples_out):
+        if path is not None:
+            check_output_path(path)
+    proto = constant(omega) if rate is None else ramp(omega, omega_stop, rate)
+    run = simulate(
+        model,
+        protocol=proto,
+        noise=noise,
+        avalanches=avalanches,
+        t_end=t_end,
+        seed=seed,
+        dt=dt,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        v0=v0,
+        theta0=theta0,
+        microslip_threshold=microslip_threshold,
+        sample_every=sample_every,
+        t_max=t_max,
+        max_slip=max_slip,
+        progress=not quiet,
+    )
+    meta = {**run.metadata, "seed_int": seed if run.metadata["seed"] is not None else None}
+    written = []
+    if out is not None:
+        written += write_table(out, run.avalanches, meta)
+    if samples_out is not None:
+        written += write_table(samples_out, run.samples, meta)
+    if as_json:
+        d = run.to_dict()
+        d["metadata"] = meta
+        emit_json(d)
+        return
+    click.echo(f"regime: {run.regime}   avalanches: {run.n_avalanches}   micro-slips: {run.n_microslips}   t_final: {run.t_final:.6g}")
+    click.echo(f"method: {meta['method']}   " + (f"dt: {dt:g}" if meta["method"] == "heun" else f"rtol: {rtol:g}"))
+    s = run.summary()
+    click.echo(f"{'phase':6s} {'mean':>14s} {'std':>12s} {'n':>8s}")
+    for k, v in s.items():
+        click.echo(f"{k:6s} {fmt(v['mean'], '14.8g')} {fmt(v['std'], '12.5g')} {v['n']:8d}")
+    for p in written:
+        click.echo(f"wrote {p}")
+
+
+# ------------------------------------------------------------------ entry point
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: one line and exit code 2 for bad input, no traceback."""
+    try:
+        rv = cli.main(args=argv, prog_name="drumflow", standalone_mode=False)
+    except ParameterError as exc:
+        click.echo(f"drumflow: error: {exc}", err=True)
+        return 2
+    except click.exceptions.NoArgsIsHelpError as exc:
+        click.echo(exc.ctx.get_help() if exc.ctx else str(exc))
+        return 0
+    except click.UsageError as exc:
+        hint = f" (see 'drumflow {exc.ctx.command_path.split(' ', 1)[1]} --help')" if exc.ctx and " " in exc.ctx.command_path else ""
+        click.echo(f"drumflow: error: {exc.format_message()}{hint}", err=True)
+        return 2
+    except click.ClickException as exc:
+        click.echo(f"drumflow: error: {exc.format_message()}", err=True)
+        return 2
+    except click.exceptions.Abort:
+        click.echo("drumflow: interrupted", err=True)
+        return 130
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    except KeyboardInterrupt:
+        click.echo("drumflow: interrupted", err=True)
+        return 130
+    return rv if isinstance(rv, int) else 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
+
+
+def _entry() -> None:
+    sys.exit(main())
