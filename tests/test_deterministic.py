@@ -37,7 +37,9 @@ def reference_avalanche(m: DrumModel, omega, theta0=None, t0=0.0):
     ev_d.direction = -1
     ev_a.direction = -1
     ev_a.terminal = True
-    sol = solve_ivp(f, [t_b, t_b + 1e5], [0.0, m.theta_m], method="DOP853", rtol=1e-12, atol=1e-14, events=[ev_c, ev_d, ev_a])
+    sol = solve_ivp(
+        f, [t_b, t_b + 1e5], [0.0, m.theta_m], method="DOP853", rtol=1e-12, atol=1e-14, events=[ev_c, ev_d, ev_a]
+    )
     t_c = sol.t_events[0][0]
     t_d = min(t for t in sol.t_events[1] if t > t_c)
     t_a = sol.t_events[2][0]
@@ -78,7 +80,9 @@ def test_other_parameters_match_solve_ivp():
 
 def test_tolerance_converges():
     """Tighter tolerances move the phases by less and less (error controlled)."""
-    vals = [df.simulate(omega=4.6e-4, avalanches=1, rtol=r).avalanches.iloc[0]["tau_D"] for r in (1e-6, 1e-8, 1e-10, 1e-12)]
+    vals = [
+        df.simulate(omega=4.6e-4, avalanches=1, rtol=r).avalanches.iloc[0]["tau_D"] for r in (1e-6, 1e-8, 1e-10, 1e-12)
+    ]
     d = np.abs(np.diff(vals))
     assert d[2] < d[0]
     assert d[2] < 1e-6 * vals[-1]

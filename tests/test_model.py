@@ -25,7 +25,9 @@ def test_paper_values():
 
 
 def _vmin(m, theta):
-    res = minimize_scalar(lambda v: float(m.friction(theta, v)), bounds=(1e-6, 3.0), method="bounded", options={"xatol": 1e-12})
+    res = minimize_scalar(
+        lambda v: float(m.friction(theta, v)), bounds=(1e-6, 3.0), method="bounded", options={"xatol": 1e-12}
+    )
     return res.x, res.fun
 
 

@@ -35,15 +35,15 @@ V_C, N_STEPS = 20, 21
 NSTATE = 22
 
 # ---------------------------------------------------------------- controls
-C_RTOL, C_ATOL, C_HMAX, C_TSTOP, C_MAXSLIP, C_THR, C_FLOOR, C_SAMPLE, C_NTARGET, C_DT, C_D0 = range(11)
-NCTRL = 11
+C_RTOL, C_ATOL, C_HMAX, C_TSTOP, C_MAXSLIP, C_THR, C_FLOOR, C_SAMPLE, C_NTARGET, C_DT, C_D0, C_TPAUSE = range(12)
+NCTRL = 12
 
 # ---------------------------------------------------------------- outputs
 ROW_COLUMNS = ("t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B")
 NROW = len(ROW_COLUMNS)
 SAMPLE_COLUMNS = ("t", "v", "theta", "omega")
 
-STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_ROWS_FULL, STATUS_SAMPLES_FULL = range(5)
+STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_ROWS_FULL, STATUS_SAMPLES_FULL, STATUS_PAUSE = range(6)
 
 # phases of a slip episode
 PH_STICK, PH_BC, PH_CD, PH_DA = 0, 1, 2, 3
@@ -208,6 +208,9 @@ def check_limits(S, Cc, rows, samples):
         return STATUS_ROWS_FULL
     if Cc[C_SAMPLE] > 0.0 and S[N_SAMP] >= samples.shape[0]:
         return STATUS_SAMPLES_FULL
+    if S[T] >= Cc[C_TPAUSE]:
+        # back to Python (progress bar) between two steps: the steps themselves do not change
+        return STATUS_PAUSE
     return -1
 
 
@@ -292,8 +295,6 @@ def run_det(P, pt, pw, S, Cc, rows, samples):
     thm = P[4]
     K = np.empty((7, 2))
     Q = np.empty((2, 4))
-    yv = np.empty(6)
-    yt = np.empty(6)
     t = S[T]
     v = S[V]
     th = S[TH]

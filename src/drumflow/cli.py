@@ -83,7 +83,9 @@ def constants(alpha, alpha1, beta, rho, as_json):
 @cli.command("simulate")
 @model_options
 @click.option("--omega", type=float, required=True, help="Drive omega (the start of a ramp if --rate is given).")
-@click.option("--noise", type=float, default=0.0, show_default=True, help="D0: <eta(t) eta(t')> = D0 delta(t-t') on theta.")
+@click.option(
+    "--noise", type=float, default=0.0, show_default=True, help="D0: <eta(t) eta(t')> = D0 delta(t-t') on theta."
+)
 @click.option("--avalanches", "-n", type=int, default=None, help="Stop after N avalanches.")
 @click.option("--t-end", type=float, default=None, help="Stop at this time instead.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
@@ -97,16 +99,30 @@ def constants(alpha, alpha1, beta, rho, as_json):
 )
 @click.option("--rtol", type=float, default=DEFAULT_RTOL, show_default=True, help="Relative tolerance (deterministic).")
 @click.option("--atol", type=float, default=DEFAULT_ATOL, show_default=True, help="Absolute tolerance (deterministic).")
-@click.option("--rate", type=float, default=None, help="Ramp omega at |d omega/dt| = RATE from --omega to --omega-stop.")
+@click.option(
+    "--rate", type=float, default=None, help="Ramp omega at |d omega/dt| = RATE from --omega to --omega-stop."
+)
 @click.option("--omega-stop", type=float, default=None, help="End point of the ramp.")
 @click.option("--v0", type=float, default=0.0, show_default=True, help="Initial velocity.")
 @click.option("--theta0", type=float, default=None, help="Initial angle [default: theta_r].")
-@click.option("--microslip-threshold", type=float, default=0.1, show_default=True, help="Slips with a lower peak are micro-slips.")
+@click.option(
+    "--microslip-threshold", type=float, default=0.1, show_default=True, help="Slips with a lower peak are micro-slips."
+)
 @click.option("--sample-every", type=float, default=None, help="Keep trajectory samples at this interval.")
-@click.option("--samples-out", type=click.Path(dir_okay=False), default=None, help="Write the samples here (.csv/.parquet).")
+@click.option(
+    "--samples-out", type=click.Path(dir_okay=False), default=None, help="Write the samples here (.csv/.parquet)."
+)
 @click.option("--t-max", type=float, default=None, help="Hard time limit [default: scaled with N].")
-@click.option("--max-slip", type=float, default=DEFAULT_MAX_SLIP, show_default=True, help="A slip longer than this is continuous flow.")
-@click.option("--out", "-o", type=click.Path(dir_okay=False), default=None, help="Write the avalanche table (.csv or .parquet).")
+@click.option(
+    "--max-slip",
+    type=float,
+    default=DEFAULT_MAX_SLIP,
+    show_default=True,
+    help="A slip longer than this is continuous flow.",
+)
+@click.option(
+    "--out", "-o", type=click.Path(dir_okay=False), default=None, help="Write the avalanche table (.csv or .parquet)."
+)
 @json_option
 @quiet_option
 def simulate_cmd(
@@ -163,7 +179,9 @@ def simulate_cmd(
         d["metadata"] = meta
         emit_json(d)
         return
-    click.echo(f"regime: {run.regime}   avalanches: {run.n_avalanches}   micro-slips: {run.n_microslips}   t_final: {run.t_final:.6g}")
+    click.echo(
+        f"regime: {run.regime}   avalanches: {run.n_avalanches}   micro-slips: {run.n_microslips}   t_final: {run.t_final:.6g}"
+    )
     click.echo(f"method: {meta['method']}   " + (f"dt: {dt:g}" if meta["method"] == "heun" else f"rtol: {rtol:g}"))
     s = run.summary()
     click.echo(f"{'phase':6s} {'mean':>14s} {'std':>12s} {'n':>8s}")
@@ -187,7 +205,11 @@ def main(argv: list[str] | None = None) -> int:
         click.echo(exc.ctx.get_help() if exc.ctx else str(exc))
         return 0
     except click.UsageError as exc:
-        hint = f" (see 'drumflow {exc.ctx.command_path.split(' ', 1)[1]} --help')" if exc.ctx and " " in exc.ctx.command_path else ""
+        hint = (
+            f" (see 'drumflow {exc.ctx.command_path.split(' ', 1)[1]} --help')"
+            if exc.ctx and " " in exc.ctx.command_path
+            else ""
+        )
         click.echo(f"drumflow: error: {exc.format_message()}{hint}", err=True)
         return 2
     except click.ClickException as exc:

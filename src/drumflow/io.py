@@ -17,7 +17,15 @@ import pandas as pd
 
 from .model import ParameterError
 
-__all__ = ["FORMATS", "table_format", "check_output_path", "write_table", "read_table", "write_json_atomic", "to_jsonable"]
+__all__ = [
+    "FORMATS",
+    "table_format",
+    "check_output_path",
+    "write_table",
+    "read_table",
+    "write_json_atomic",
+    "to_jsonable",
+]
 
 FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
@@ -26,7 +34,9 @@ def table_format(path: str | os.PathLike) -> str:
     """``"csv"`` or ``"parquet"`` from the file's suffix, else :class:`ParameterError`."""
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
-        raise ParameterError(f"output file {str(path)!r}: unknown format {suffix or '(no suffix)'!r}; use .csv or .parquet")
+        raise ParameterError(
+            f"output file {str(path)!r}: unknown format {suffix or '(no suffix)'!r}; use .csv or .parquet"
+        )
     return FORMATS[suffix]
 
 

@@ -94,7 +94,9 @@ class Run:
         }
         if include_rows:
             recs = self.avalanches.to_dict(orient="records")
-            out["avalanches"] = [{k: (None if isinstance(x, float) and not math.isfinite(x) else x) for k, x in r.items()} for r in recs]
+            out["avalanches"] = [
+                {k: (None if isinstance(x, float) and not math.isfinite(x) else x) for k, x in r.items()} for r in recs
+            ]
         return out
 
 
@@ -284,12 +286,13 @@ def simulate(
     t_chunk = (tstop - t0) / 100.0
     try:
         while True:
+            Cc[K.C_TSTOP] = tstop
             if avalanches is not None:
                 Cc[K.C_NTARGET] = min(n_target, S[K.N_TOTAL] + n_chunk)
-                Cc[K.C_TSTOP] = tstop
+                Cc[K.C_TPAUSE] = np.inf
             else:
                 Cc[K.C_NTARGET] = np.inf
-                Cc[K.C_TSTOP] = min(tstop, S[K.T] + t_chunk)
+                Cc[K.C_TPAUSE] = S[K.T] + t_chunk
             if use_sde:
                 status = K.run_sde(P, pt, pw, S, Cc, rows_buf, samp_buf, rng)
             else:
@@ -353,7 +356,10 @@ def _seed_repr(ss: np.random.SeedSequence | None):
     if ss is None:
         return None
     ent = ss.entropy
-    return {"entropy": int(ent) if not isinstance(ent, (list, tuple)) else [int(e) for e in ent], "spawn_key": list(ss.spawn_key)}
+    return {
+        "entropy": int(ent) if not isinstance(ent, (list, tuple)) else [int(e) for e in ent],
+        "spawn_key": list(ss.spawn_key),
+    }
 
 
 def _progress(enabled: bool, avalanches: int | None, t0: float, tstop: float):
@@ -368,7 +374,13 @@ def _progress(enabled: bool, avalanches: int | None, t0: float, tstop: float):
         return None
     total = avalanches if avalanches is not None else tstop - t0
     unit = "aval" if avalanches is not None else "t"
-    bar = tqdm(total=total, unit=unit, leave=False, dynamic_ncols=True, bar_format=None if avalanches else "{l_bar}{bar}| {n:.4g}/{total:.4g} [{elapsed}<{remaining}]")
+    bar = tqdm(
+        total=total,
+        unit=unit,
+        leave=False,
+        dynamic_ncols=True,
+        bar_format=None if avalanches else "{l_bar}{bar}| {n:.4g}/{total:.4g} [{elapsed}<{remaining}]",
+    )
 
     def update_to(x: float) -> None:
         bar.update(x - bar.n)
