@@ -1,0 +1,923 @@
+"""Avalanche statistics with noise: the paper's Fig. 3 and Fig. 4(b), and the tail of ``tau_D``.
+
+With noise ``<eta(t) eta(t')> = D0 delta(t - t')`` on ``theta`` the periodic
+avalanche sequence of the noise-free model becomes a random one, and each phase
+duration ``tau_A..tau_D`` (DESIGN.md section 2) has a distribution.
+
+Two claims of the paper are checked here.
+
+*Loading time* (Fig. 2(b) caption): ``<tau_A> = (theta_m - theta_r) / omega``.
+During loading ``theta`` is a Brownian motion with drift ``omega`` started at the
+previous stop angle ``theta_A``; its mean first-passage time to ``theta_m`` is
+exactly ``(theta_m - theta_A) / omega`` whatever ``D0``. The avalanche stops at
+``theta_A``, not at ``theta_r``, so the second form is the one to expect:
+
+.. math::
+
+    \\langle\\tau_A\\rangle = \\frac{\\theta_m - \\langle\\theta_A\\rangle}{\\omega}
+    \\ne \\frac{\\theta_m - \\theta_r}{\\omega}.
+
+*The tail of tau_D* (Fig. 4(b)): the paper claims ``N(tau_D) ~ tau_D^-p`` with the
+exponent ``p ~ 0.34`` of the noise-free slowing down ``tau_D ~ (omega_+ - omega)^-p``.
+Its own argument (a Gaussian effective ``omega`` mapped through ``tau_D(omega)``)
+gives a density ``N(tau_D) ~ tau_D^-(1 + 1/p)`` instead (DESIGN.md section 3). The
+tail is fitted here with the ``powerlaw`` package (Clauset, Shalizi & Newman 2009)
+and tested against lognormal and exponential alternatives by likelihood ratios.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+
+from ..avalanches import PHASES
+from ..model import DrumModel, ParameterError, check_finite
+
+__all__ = [
+    "DEFAULT_OMEGA",
+    "DEFAULT_NOISE",
+    "FULL_AVALANCHES",
+    "QUICK_AVALANCHES",
+    "PhaseStats",
+    "TailFit",
+    "StatsResult",
+    "phase_statistics",
+    "tail_fit",
+    "tail_scan",
+    "deterministic_phases",
+    "analyse_statistics",
+]
+
+#: Fig. 3 of the paper: ``omega = 3e-4``, ``D0 = 1e-8``.
+DEFAULT_OMEGA = 3e-4
+DEFAULT_NOISE = 1e-8
+#: Avalanches per run for the full and the quick reproduction.
+FULL_AVALANCHES = 10_000
+QUICK_AVALANCHES = 500
+#: The paper's exponent of the noise-free slowing down ``tau_D ~ (omega_+ - omega)^-p``.
+PAPER_P = 0.34
+#: Upper end of the exponent range given to ``powerlaw``: its default ``[0, 3]`` would
+#: clip steeper tails to 3 (the tail of ``tau_D`` at ``omega = 4.6e-4`` is steeper).
+ALPHA_MAX = 1000.0
+#: Likelihood-ratio tests with ``p`` below this count as a significant preference.
+LR_SIGNIFICANCE = 0.1
+#: Tail fractions (of the data above ``xmin``) of :func:`tail_scan`'s default thresholds.
+SCAN_QUANTILES = (0.25, 0.5, 0.75, 0.9, 0.95, 0.98)
+
+
+def _none_if_nan(x):
+    """JSON-safe float: ``None`` for NaN/inf, plain ``float``/``int`` otherwise."""
+    if x is None:
+        return None
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, str) or obj is None:
+        return obj
+    if isinstance(obj, (float, int, np.floating, np.integer, np.bool_, bool)):
+        return _none_if_nan(obj)
+    return obj
+
+
+# --------------------------------------------------------------------------- phases
+@dataclass(frozen=True)
+class PhaseStats:
+    """Summary statistics of one phase duration.
+
+    Attributes
+    ----------
+    name : str
+        ``"tau_A"`` .. ``"tau_D"``.
+    n : int
+        Number of finite values used.
+    mean, std, median, p99 : float
+        Sample mean, standard deviation (``ddof=1``), median and 99th percentile
+        (``numpy.percentile``, linear interpolation).
+    sem : float
+        Standard error of the mean, ``std / sqrt(n)``. Successive avalanches of the
+        model are nearly uncorrelated (the lag-1 autocorrelation is in ``r1``), so
+        this is the error bar of the mean.
+    r1 : float
+        Lag-1 autocorrelation of the sequence (NaN below 3 values).
+    min, max : float
+        Range of the values.
+    """
+
+    name: str
+    n: int
+    mean: float
+    std: float
+    sem: float
+    median: float
+    p99: float
+    r1: float
+    min: float
+    max: float
+
+    def to_dict(self) -> dict:
+        """``{"mean", "std", "median", "p99", "n", "sem", "r1", "min", "max"}``, NaN as ``None``."""
+        return {
+            "mean": _none_if_nan(self.mean),
+            "std": _none_if_nan(self.std),
+            "median": _none_if_nan(self.median),
+            "p99": _none_if_nan(self.p99),
+            "n": int(self.n),
+            "sem": _none_if_nan(self.sem),
+            "r1": _none_if_nan(self.r1),
+            "min": _none_if_nan(self.min),
+            "max": _none_if_nan(self.max),
+        }
+
+
+def _phase_stats(name: str, x: np.ndarray) -> PhaseStats:
+    x = x[np.isfinite(x)]
+    n = int(x.size)
+    if n == 0:
+        nan = float("nan")
+        return PhaseStats(name, 0, nan, nan, nan, nan, nan, nan, nan, nan)
+    std = float(np.std(x, ddof=1)) if n > 1 else float("nan")
+    r1 = float("nan")
+    if n > 2:
+        d = x - x.mean()
+        den = float(np.dot(d, d))
+        # a constant sequence (noise-free run) has no defined autocorrelation
+        r1 = float(np.dot(d[:-1], d[1:]) / den) if den > 0 else float("nan")
+    return PhaseStats(
+        name=name,
+        n=n,
+        mean=float(np.mean(x)),
+        std=std,
+        sem=std / math.sqrt(n) if n > 1 else float("nan"),
+        median=float(np.median(x)),
+        p99=float(np.percentile(x, 99)),
+        r1=r1,
+        min=float(np.min(x)),
+        max=float(np.max(x)),
+    )
+
+
+def _check_table(table, columns: Sequence[str] = PHASES) -> pd.DataFrame:
+    if not isinstance(table, pd.DataFrame):
+        raise ParameterError(f"table must be a pandas DataFrame (the avalanche table), not {type(table).__name__}")
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise ParameterError(
+            f"table lacks the column(s) {', '.join(missing)}; an avalanche table has {', '.join(PHASES)}"
+        )
+    if len(table) == 0:
+        raise ParameterError("table is empty: there are no avalanches to analyse")
+    return table
+
+
+def _table_omega(table: pd.DataFrame) -> float | None:
+    """The constant drive of a table (its ``omega_B`` column), ``None`` if absent or not constant."""
+    if "omega_B" not in table.columns:
+        return None
+    w = table["omega_B"].to_numpy(dtype=float)
+    w = w[np.isfinite(w)]
+    if w.size == 0:
+        return None
+    lo, hi = float(w.min()), float(w.max())
+    if hi - lo > 1e-9 * max(abs(hi), 1e-300):
+        return None
+    return float(w[0])  # constant column: the first value is exact (a mean would round)
+
+
+def _tau_a_check(table: pd.DataFrame, omega: float, model: DrumModel, tau_a: PhaseStats) -> dict:
+    """``<tau_A>`` against ``(theta_m - theta_r)/omega`` and ``(theta_m - <theta_A>)/omega``.
+
+    ``tau_A`` of row ``i`` is the loading that starts at the stop of row ``i - 1``,
+    so the stop-angle prediction averages ``theta_A`` over the rows followed by a
+    measured ``tau_A``. Its error combines the two standard errors as if independent
+    (the correlation of ``tau_A[i]`` with ``theta_A[i-1]`` only makes it smaller);
+    the paired difference ``tau_A[i] - (theta_m - theta_A[i-1])/omega`` gives the
+    sharper test and is reported too.
+    """
+    paper = (model.theta_m - model.theta_r) / omega
+    out: dict = {
+        "omega": omega,
+        "measured_mean": tau_a.mean,
+        "measured_sem": tau_a.sem,
+        "n": tau_a.n,
+        "paper": paper,
+        "paper_formula": "(theta_m - theta_r) / omega",
+        "paper_z": (tau_a.mean - paper) / tau_a.sem if tau_a.sem > 0 else float("nan"),
+        "paper_rel_dev": (tau_a.mean - paper) / paper,
+    }
+    nan = float("nan")
+    out.update(stop_angle=nan, stop_angle_err=nan, stop_angle_z=nan, paired_diff=nan, paired_diff_sem=nan, paired_z=nan)
+    out["stop_angle_formula"] = "(theta_m - <theta_A>) / omega"
+    if "theta_A" not in table.columns or len(table) < 2:
+        return out
+    ta = table["tau_A"].to_numpy(dtype=float)[1:]
+    th_prev = table["theta_A"].to_numpy(dtype=float)[:-1]
+    ok = np.isfinite(ta) & np.isfinite(th_prev)
+    if ok.sum() < 2:
+        return out
+    ta, th_prev = ta[ok], th_prev[ok]
+    n = ta.size
+    pred_i = (model.theta_m - th_prev) / omega
+    stop = float(np.mean(pred_i))
+    stop_err = float(np.std(pred_i, ddof=1) / math.sqrt(n))
+    mean_a = float(np.mean(ta))
+    sem_a = float(np.std(ta, ddof=1) / math.sqrt(n))
+    err = math.hypot(sem_a, stop_err)
+    diff = ta - pred_i
+    d_sem = float(np.std(diff, ddof=1) / math.sqrt(n))
+    out.update(
+        stop_angle=stop,
+        stop_angle_err=stop_err,
+        stop_angle_z=(mean_a - stop) / err if err > 0 else nan,
+        paired_diff=float(np.mean(diff)),
+        paired_diff_sem=d_sem,
+        paired_z=float(np.mean(diff)) / d_sem if d_sem > 0 else nan,
+        theta_A_mean=float(np.mean(th_prev)),
+    )
+    return out
+
+
+def phase_statistics(table: pd.DataFrame, *, omega: float | None = None, model: DrumModel | None = None) -> dict:
+    """Summary statistics of the four phase durations and the ``<tau_A>`` check.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        An avalanche table (columns ``tau_A .. tau_D``; ``theta_A`` and ``omega_B``
+        are used when present). NaN values (the first row's ``tau_A``) are ignored.
+    omega : float, optional
+        The constant drive. Default: the table's ``omega_B`` when it is constant;
+        without either, the ``<tau_A>`` check is left out.
+    model : DrumModel, optional
+        For ``theta_m`` and ``theta_r`` (default parameters if omitted).
+
+    Returns
+    -------
+    dict
+        ``{"tau_A": PhaseStats, ..., "tau_D": PhaseStats, "tau_A_check": dict | None}``.
+        ``tau_A_check`` holds the measured ``<tau_A>`` and its standard error beside
+        the paper's ``(theta_m - theta_r)/omega`` and the stop-angle prediction
+        ``(theta_m - <theta_A>)/omega`` (keys ``paper``, ``paper_z``, ``stop_angle``,
+        ``stop_angle_err``, ``stop_angle_z``, ``paired_diff``, ``paired_diff_sem``,
+        ``paired_z``): ``z`` is (measured - predicted) / combined error.
+
+    Raises
+    ------
+    ParameterError
+        If ``table`` is not a non-empty DataFrame with the phase columns.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"tau_A": [float("nan"), 2.0, 4.0], "tau_B": [1.0, 2.0, 3.0],
+    ...                   "tau_C": [1.0, 1.0, 1.0], "tau_D": [3.0, 2.0, 1.0]})
+    >>> phase_statistics(t)["tau_A"].mean
+    3.0
+    """
+    table = _check_table(table)
+    model = DrumModel() if model is None else model
+    if not isinstance(model, DrumModel):
+        raise ParameterError("model must be a DrumModel")
+    out: dict = {name: _phase_stats(name, table[name].to_numpy(dtype=float)) for name in PHASES}
+    if omega is None:
+        omega = _table_omega(table)
+    else:
+        omega = check_finite("omega", omega, positive=True)
+    out["tau_A_check"] = None
+    if omega is not None and omega > 0 and out["tau_A"].n > 1:
+        out["tau_A_check"] = _tau_a_check(table, omega, model, out["tau_A"])
+    return out
+
+
+# --------------------------------------------------------------------------- tail
+@dataclass(frozen=True)
+class TailFit:
+    """A power-law fit of the tail of a sample, with likelihood-ratio tests.
+
+    The density above ``xmin`` is modelled as ``p(x) = (alpha - 1)/xmin (x/xmin)^-alpha``
+    (continuous, maximum likelihood, Clauset et al. 2009), with ``xmin`` chosen by
+    the smallest Kolmogorov-Smirnov distance ``D`` among candidate thresholds.
+
+    Attributes
+    ----------
+    alpha, sigma : float
+        Exponent of the density and its standard error ``(alpha - 1)/sqrt(n_tail)``.
+    xmin : float
+        Start of the fitted tail.
+    n, n_tail : int
+        Values used (finite, positive) and values at or above ``xmin``.
+    D : float
+        KS distance between the tail and the fitted power law.
+    D_crit : float
+        ``1.358 / sqrt(n_tail)``, the 5% critical KS distance for a fully specified
+        law. With fitted parameters the true critical value is smaller, so
+        ``D > D_crit`` rejects the power law conservatively (``ks_rejects``).
+    R_lognormal, p_lognormal, R_exponential, p_exponential : float
+        Normalized log-likelihood ratios (power law vs the alternative, fitted on the
+        same tail) and their p-values. ``R > 0`` favours the power law; the sign
+        means something only where ``p`` is small.
+    lognormal_mu, lognormal_sigma, exponential_lambda : float
+        The alternatives' fitted parameters on the tail (for plotting).
+    paper_p : float
+        The paper's exponent ``p``: it claims ``N(tau_D) ~ tau_D^-p``.
+    one_plus_one_over_p : float
+        ``1 + 1/p``, the exponent the paper's own argument gives.
+    verdict : str
+        What the tests support, in words.
+    lognormal_degenerate : bool
+        The fitted lognormal is straight in log-log over the tail (``sigma`` large):
+        it has run to its power-law limit and the test against it says nothing.
+    fixed_xmin : bool
+        Whether ``xmin`` was given rather than searched.
+    xmin_candidates, xmin_distances : tuple of float
+        The searched thresholds and their KS distances (empty if ``xmin`` was fixed).
+    """
+
+    alpha: float
+    sigma: float
+    xmin: float
+    n: int
+    n_tail: int
+    D: float
+    D_crit: float
+    R_lognormal: float
+    p_lognormal: float
+    R_exponential: float
+    p_exponential: float
+    lognormal_mu: float
+    lognormal_sigma: float
+    exponential_lambda: float
+    paper_p: float
+    one_plus_one_over_p: float
+    verdict: str
+    lognormal_degenerate: bool = False
+    fixed_xmin: bool = False
+    xmin_candidates: tuple[float, ...] = field(default=(), repr=False)
+    xmin_distances: tuple[float, ...] = field(default=(), repr=False)
+
+    @property
+    def ks_rejects(self) -> bool:
+        """``D > D_crit``: the KS distance alone rejects the power law at 5%."""
+        return bool(self.D > self.D_crit)
+
+    def pdf(self, x, n_total: int | None = None) -> np.ndarray:
+        """Fitted density at ``x >= xmin``, scaled by ``n_tail / n_total`` (the tail's share).
+
+        ``p(x) = (n_tail/n_total) (alpha - 1)/xmin (x/xmin)^-alpha``; NaN below ``xmin``.
+        """
+        x = np.asarray(x, dtype=float)
+        share = self.n_tail / (n_total if n_total else self.n)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            y = share * (self.alpha - 1.0) / self.xmin * (x / self.xmin) ** (-self.alpha)
+        return np.where(x >= self.xmin, y, np.nan)
+
+    def to_dict(self) -> dict:
+        """JSON-safe dictionary: ``alpha, xmin, R_lognormal, p_lognormal, R_exponential, p_exponential``
+        and the extras ``sigma, n, n_tail, D, D_crit, ks_rejects, lognormal_mu, lognormal_sigma,
+        exponential_lambda, paper_p, one_plus_one_over_p, z_paper_p, z_one_plus_one_over_p,
+        lognormal_degenerate, verdict, fixed_xmin`` (``z = (alpha - exponent)/sigma``)."""
+        keys = (
+            "alpha",
+            "xmin",
+            "R_lognormal",
+            "p_lognormal",
+            "R_exponential",
+            "p_exponential",
+            "sigma",
+            "n",
+            "n_tail",
+            "D",
+            "D_crit",
+            "lognormal_mu",
+            "lognormal_sigma",
+            "exponential_lambda",
+            "paper_p",
+            "one_plus_one_over_p",
+        )
+        out = {k: _none_if_nan(getattr(self, k)) for k in keys}
+        out["ks_rejects"] = self.ks_rejects
+        out["z_paper_p"] = _none_if_nan((self.alpha - self.paper_p) / self.sigma if self.sigma > 0 else float("nan"))
+        out["z_one_plus_one_over_p"] = _none_if_nan(
+            (self.alpha - self.one_plus_one_over_p) / self.sigma if self.sigma > 0 else float("nan")
+        )
+        out["lognormal_degenerate"] = self.lognormal_degenerate
+        out["verdict"] = self.verdict
+        out["fixed_xmin"] = self.fixed_xmin
+        return out
+
+
+_TAIL_KEYS = ("alpha", "xmin", "R_lognormal", "p_lognormal", "R_exponential", "p_exponential")
+
+
+@contextlib.contextmanager
+def _quiet():
+    """Silence ``powerlaw``: it prints progress and warns about fits near parameter bounds.
+
+    Floating-point errors are ignored inside too: ``powerlaw`` evaluates logs and
+    ratios that overflow for hopeless candidate parameters and handles the
+    resulting NaN/inf itself (they would raise under ``np.seterr(all="raise")``).
+    """
+    with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        yield
+
+
+def _clean(data, name: str) -> np.ndarray:
+    try:
+        x = np.asarray(data, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be an array of numbers") from None
+    x = x[np.isfinite(x) & (x > 0)]
+    return np.sort(x)
+
+
+def _verdict(R_ln: float, p_ln: float, R_ex: float, p_ex: float, threshold: float, ln_degenerate: bool = False) -> str:
+    """Words for the two likelihood-ratio tests (Clauset et al. 2009, section 5).
+
+    A lognormal with ``sigma -> inf`` is a power law over any finite range, so the
+    best lognormal can never be much worse than the best power law; when the
+    optimiser has run towards that limit (``ln_degenerate``) a significant ``R > 0``
+    against it is an artefact of the unfinished optimisation and is not counted.
+    """
+
+    def one(R: float, p: float, alt: str) -> tuple[int, str]:
+        if not (math.isfinite(R) and math.isfinite(p)):
+            return 0, f"no test against the {alt}"
+        if alt == "lognormal" and ln_degenerate and R > 0:
+            return 0, f"lognormal fit ran to its power-law limit, not distinguished (R = {R:+.2f})"
+        if p >= threshold:
+            return 0, f"power law and {alt} not distinguished (R = {R:+.2f}, p = {p:.2g})"
+        if R > 0:
+            return 1, f"power law favoured over {alt} (R = {R:+.2f}, p = {p:.2g})"
+        return -1, f"{alt} favoured over power law (R = {R:+.2f}, p = {p:.2g})"
+
+    s_ln, t_ln = one(R_ln, p_ln, "lognormal")
+    s_ex, t_ex = one(R_ex, p_ex, "exponential")
+    if s_ln < 0 or s_ex < 0:
+        head = "not a power law"
+    elif s_ln > 0 and s_ex > 0:
+        head = "power law favoured"
+    else:
+        head = "inconclusive"
+    return f"{head}: {t_ln}; {t_ex}"
+
+
+def _lognormal_degenerate(sigma: float, xmin: float, xmax: float, tol: float = 0.25) -> bool:
+    """Whether a fitted lognormal is a power law over ``[xmin, xmax]``.
+
+    The lognormal's log-slope ``d ln p / d ln x = -1 - (ln x - mu)/sigma^2`` changes by
+    ``ln(xmax/xmin)/sigma^2`` across the range; below ``tol`` it is straight in log-log.
+    """
+    if not (math.isfinite(sigma) and sigma > 0 and xmax > xmin):
+        return False
+    return math.log(xmax / xmin) / sigma**2 < tol
+
+
+def _fit_fixed(x: np.ndarray, xmin: float, p: float, threshold: float, *, compare: bool = True) -> TailFit:
+    import powerlaw
+
+    with _quiet():
+        fit = powerlaw.Fit(x, xmin=xmin, verbose=0, parameter_ranges={"alpha": [1.0, ALPHA_MAX]})
+        pl = fit.power_law
+        # ``standard_err`` is (alpha - 1)/sqrt(n_tail); ``sigma`` is its deprecated name
+        alpha, sigma, D = float(pl.alpha), float(getattr(pl, "standard_err", pl.sigma)), float(pl.D)
+        nan = float("nan")
+        R_ln = p_ln = R_ex = p_ex = mu = s_ln = lam = nan
+        if compare:
+            R_ln, p_ln = (float(v) for v in fit.distribution_compare("power_law", "lognormal", normalized_ratio=True))
+            R_ex, p_ex = (float(v) for v in fit.distribution_compare("power_law", "exponential", normalized_ratio=True))
+            mu, s_ln = float(fit.lognormal.mu), float(fit.lognormal.sigma)
+            lam = float(fit.exponential.Lambda)
+    n_tail = int(fit.n_tail)
+    ln_deg = _lognormal_degenerate(s_ln, float(fit.xmin), float(x[-1])) if compare else False
+    return TailFit(
+        alpha=alpha,
+        sigma=sigma,
+        xmin=float(fit.xmin),
+        n=int(x.size),
+        n_tail=n_tail,
+        D=D,
+        D_crit=1.358 / math.sqrt(n_tail) if n_tail > 0 else nan,
+        R_lognormal=R_ln,
+        p_lognormal=p_ln,
+        R_exponential=R_ex,
+        p_exponential=p_ex,
+        lognormal_mu=mu,
+        lognormal_sigma=s_ln,
+        exponential_lambda=lam,
+        paper_p=p,
+        one_plus_one_over_p=1.0 + 1.0 / p,
+        verdict=_verdict(R_ln, p_ln, R_ex, p_ex, threshold, ln_deg) if compare else "not tested",
+        lognormal_degenerate=ln_deg,
+        fixed_xmin=True,
+    )
+
+
+def tail_fit(
+    tau_D,
+    *,
+    p: float = PAPER_P,
+    xmin: float | None = None,
+    xmin_range: tuple[float, float] | None = None,
+    n_candidates: int = 100,
+    min_tail: int = 50,
+    significance: float = LR_SIGNIFICANCE,
+) -> TailFit:
+    """Fit a power law to the tail of ``tau_D`` and test it against lognormal and exponential tails.
+
+    ``xmin`` is chosen as in Clauset et al. (2009) and ``powerlaw.Fit``: the threshold
+    whose fitted power law ``p(x) ~ x^-alpha`` (``x >= xmin``) has the smallest KS
+    distance to the data. ``powerlaw`` tries every distinct value, which costs
+    ``O(n^2)``; here only ``n_candidates`` thresholds, evenly spaced in rank within
+    ``xmin_range``, are tried (each fitted by ``powerlaw.Fit(data, xmin=c)``), so
+    ``1e5`` values take seconds. Fits with ``alpha`` at the bound of its range are
+    skipped, as ``powerlaw`` does.
+
+    Parameters
+    ----------
+    tau_D : array_like
+        The sample (NaN, inf and values ``<= 0`` are dropped).
+    p : float
+        The paper's exponent; reported beside ``alpha`` with ``1 + 1/p``.
+    xmin : float, optional
+        Fix the threshold instead of searching.
+    xmin_range : (float, float), optional
+        Bounds of the search, in data units. Default: from the smallest value to the
+        one that leaves ``min_tail`` values above it.
+    n_candidates : int
+        Number of thresholds tried.
+    min_tail : int
+        Fewest values a tail may have.
+    significance : float
+        Likelihood-ratio p-values below it count as a preference in ``verdict``.
+
+    Returns
+    -------
+    TailFit
+
+    Raises
+    ------
+    ParameterError
+        Fewer than ``min_tail`` usable values, or bad arguments.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(1)
+    >>> x = 2.0 * (1.0 + rng.pareto(1.5, 5000))  # density ~ x^-2.5 above 2
+    >>> f = tail_fit(x)
+    >>> abs(f.alpha - 2.5) < 0.15
+    True
+    """
+    p = check_finite("p", p, positive=True)
+    significance = check_finite("significance", significance, positive=True)
+    if isinstance(min_tail, bool) or not isinstance(min_tail, (int, np.integer)) or min_tail < 10:
+        raise ParameterError(f"min_tail = {min_tail!r} must be an integer >= 10")
+    if isinstance(n_candidates, bool) or not isinstance(n_candidates, (int, np.integer)) or n_candidates < 2:
+        raise ParameterError(f"n_candidates = {n_candidates!r} must be an integer >= 2")
+    x = _clean(tau_D, "tau_D")
+    if x.size < min_tail:
+        raise ParameterError(
+            f"tau_D has {x.size} finite positive values; a tail fit needs at least min_tail = {min_tail}"
+        )
+    if xmin is not None:
+        xmin = check_finite("xmin", xmin, positive=True)
+        if int(np.sum(x >= xmin)) < min_tail:
+            raise ParameterError(f"xmin = {xmin:g} leaves fewer than min_tail = {min_tail} values in the tail")
+        return _fit_fixed(x, xmin, p, significance)
+
+    # candidate thresholds: distinct data values, evenly spaced in rank, each leaving >= min_tail values above
+    hi_default = x[x.size - min_tail]
+    if xmin_range is None:
+        lo, hi = x[0], hi_default
+    else:
+        try:
+            lo, hi = (check_finite("xmin_range", v) for v in xmin_range)
+        except TypeError:
+            raise ParameterError(f"xmin_range = {xmin_range!r} must be a pair (lo, hi)") from None
+        if not lo < hi:
+            raise ParameterError(f"xmin_range = {xmin_range!r} must have lo < hi")
+        hi = min(hi, hi_default)
+    pool = np.unique(x[(x >= lo) & (x <= hi)])
+    if pool.size == 0:
+        raise ParameterError(
+            f"xmin_range = {xmin_range!r} contains no value that leaves min_tail = {min_tail} in the tail"
+        )
+    idx = np.unique(np.round(np.linspace(0, pool.size - 1, min(n_candidates, pool.size))).astype(int))
+    candidates = pool[idx]
+
+    best: TailFit | None = None
+    distances = []
+    for c in candidates:
+        # powerlaw crops to x >= xmin itself; handing it only the tail saves its O(n) Python loops
+        f = _fit_fixed(x[np.searchsorted(x, c, side="left") :], float(c), p, significance, compare=False)
+        # powerlaw marks a fit invalid when alpha sits on its range bound; skip those as find_xmin does
+        valid = 1.0 < f.alpha < ALPHA_MAX - 1e-6 and math.isfinite(f.D)
+        distances.append(f.D if valid else float("nan"))
+        if valid and (best is None or f.D < best.D):
+            best = f
+    if best is None:
+        raise ParameterError("no candidate xmin gives a valid power-law fit (alpha in (1, 1000))")
+    full = _fit_fixed(x, best.xmin, p, significance)
+    return replace(
+        full,
+        fixed_xmin=False,
+        xmin_candidates=tuple(float(c) for c in candidates),
+        xmin_distances=tuple(distances),
+    )
+
+
+def tail_scan(
+    tau_D,
+    *,
+    p: float = PAPER_P,
+    xmins: Sequence[float] | None = None,
+    min_tail: int = 50,
+    significance: float = LR_SIGNIFICANCE,
+) -> list[TailFit]:
+    """Power-law fits and likelihood-ratio tests at several fixed thresholds.
+
+    A power-law tail gives the same ``alpha`` and a non-negative ``R`` at every
+    threshold above its start; an exponent that drifts with ``xmin`` or ratios that
+    turn negative further out say the tail is something else.
+
+    Parameters
+    ----------
+    tau_D : array_like
+        The sample.
+    xmins : sequence of float, optional
+        Thresholds. Default: the quantiles ``0.25, 0.5, 0.75, 0.9, 0.95, 0.98`` of the
+        sample, keeping those that leave at least ``min_tail`` values.
+    p, min_tail, significance
+        As in :func:`tail_fit`.
+
+    Returns
+    -------
+    list of TailFit
+        One per threshold, in increasing ``xmin``.
+    """
+    p = check_finite("p", p, positive=True)
+    x = _clean(tau_D, "tau_D")
+    if x.size < min_tail:
+        raise ParameterError(
+            f"tau_D has {x.size} finite positive values; a tail scan needs at least min_tail = {min_tail}"
+        )
+    if xmins is None:
+        xmins = [float(np.quantile(x, q)) for q in SCAN_QUANTILES]
+    out = []
+    for xm in sorted(check_finite("xmin", v, positive=True) for v in xmins):
+        if int(np.sum(x >= xm)) >= min_tail:
+            out.append(_fit_fixed(x, xm, p, significance))
+    return out
+
+
+# --------------------------------------------------------------------------- runs
+def deterministic_phases(model: DrumModel | None = None, omega: float = DEFAULT_OMEGA) -> dict | None:
+    """Phase durations of the noise-free limit cycle at fixed ``omega`` (``None`` in continuous flow).
+
+    Runs three noise-free avalanches (adaptive Dormand-Prince) and returns the last
+    one's ``tau_A .. tau_D`` and ``theta_A``: from the second avalanche on the cycle
+    repeats exactly.
+    """
+    from ..simulate import simulate
+
+    run = simulate(DrumModel() if model is None else model, omega=omega, avalanches=3)
+    if run.regime != "intermittent" or len(run.avalanches) < 3:
+        return None
+    row = run.avalanches.iloc[-1]
+    return {k: float(row[k]) for k in (*PHASES, "theta_A")}
+
+
+@dataclass(frozen=True, eq=False)
+class StatsResult:
+    """Avalanche statistics of one noisy run (or a given table).
+
+    Attributes
+    ----------
+    omega : float
+        The constant drive.
+    noise : float or None
+        ``D0`` (``None`` if a table was given without it).
+    n_avalanches : int
+        Rows of the table.
+    phases : dict of str to PhaseStats
+        ``tau_A .. tau_D``.
+    tau_A_check : dict or None
+        See :func:`phase_statistics`.
+    tail : TailFit or None
+        Power-law fit of the tail of ``tau_D`` (``None`` with too few values).
+    tail_scan : tuple of TailFit
+        Fits at fixed thresholds (see :func:`tail_scan`).
+    deterministic : dict or None
+        The noise-free ``tau_*`` and ``theta_A`` at the same ``omega``.
+    regime : str or None
+        The run's regime (``None`` for a given table).
+    n_microslips : int or None
+        Micro-slips of the run.
+    seed : object
+        The seed used (``None`` for a given table).
+    model : DrumModel
+        The parameters.
+    table : pandas.DataFrame
+        The avalanche table (not in :meth:`to_dict`).
+    """
+
+    omega: float
+    noise: float | None
+    n_avalanches: int
+    phases: dict
+    tau_A_check: dict | None
+    tail: TailFit | None
+    tail_scan: tuple
+    deterministic: dict | None
+    regime: str | None
+    n_microslips: int | None
+    seed: object
+    model: DrumModel
+    table: pd.DataFrame = field(repr=False)
+
+    def frac_above_deterministic(self) -> dict | None:
+        """Fraction of each ``tau_*`` above its noise-free value.
+
+        If noise only shifted an effective ``omega`` symmetrically about its mean and
+        ``tau(omega)`` were monotonic, this would be 1/2.
+        """
+        if self.deterministic is None:
+            return None
+        out = {}
+        for name in PHASES:
+            x = self.table[name].to_numpy(dtype=float)
+            x = x[np.isfinite(x)]
+            out[name] = float(np.mean(x > self.deterministic[name])) if x.size else None
+        return out
+
+    def to_dict(self) -> dict:
+        """JSON-safe dictionary (NaN as ``None``).
+
+        Keys: ``omega, noise, n_avalanches, tau_A, tau_B, tau_C, tau_D`` (each
+        ``{"mean", "std", "median", "p99", "n", "sem", "r1", "min", "max"}``), ``tail``
+        (``{"alpha", "xmin", "R_lognormal", "p_lognormal", "R_exponential",
+        "p_exponential", ...}``, values ``None`` without a fit), ``tail_scan`` (a list
+        of such), ``tau_A_check``, ``deterministic``, ``frac_above_deterministic``, ``regime``, ``n_microslips``,
+        ``seed``, ``model``.
+        """
+        out: dict = {"omega": self.omega, "noise": self.noise, "n_avalanches": self.n_avalanches}
+        for name in PHASES:
+            out[name] = self.phases[name].to_dict()
+        out["tail"] = self.tail.to_dict() if self.tail is not None else dict.fromkeys(_TAIL_KEYS)
+        out["tail_scan"] = [f.to_dict() for f in self.tail_scan]
+        out["tau_A_check"] = self.tau_A_check
+        out["deterministic"] = self.deterministic
+        out["frac_above_deterministic"] = self.frac_above_deterministic()
+        out["regime"] = self.regime
+        out["n_microslips"] = self.n_microslips
+        out["seed"] = self.seed
+        out["model"] = self.model.params()
+        return _jsonable(out)
+
+
+def analyse_statistics(
+    model: DrumModel | None = None,
+    omega: float | None = None,
+    noise: float | None = None,
+    avalanches: int | None = None,
+    seed: int | np.random.SeedSequence | None = 0,
+    table: pd.DataFrame | None = None,
+    p: float = PAPER_P,
+    quick: bool = False,
+    *,
+    metadata: dict | None = None,
+    dt: float | None = None,
+    scan: bool = True,
+    deterministic: bool = True,
+) -> StatsResult:
+    """Phase statistics and the tail of ``tau_D`` of a noisy run at constant ``omega``.
+
+    Fig. 3 of the paper is ``omega = 3e-4, D0 = 1e-8``; Fig. 4(b) is
+    ``omega = 4.6e-4, D0 = 1e-8``.
+
+    Parameters
+    ----------
+    model : DrumModel, optional
+        Parameters (the paper's defaults if omitted).
+    omega : float, optional
+        Constant drive. Default ``3e-4`` when simulating; with a ``table``, taken from
+        its ``omega_B`` column (an ``omega`` that disagrees with it is an error).
+    noise : float, optional
+        ``D0 >= 0``. Default ``1e-8`` when simulating; with a ``table``, from
+        ``metadata["noise"]`` if given, else reported as unknown.
+    avalanches : int, optional
+        Avalanches to simulate: default 10000, or 500 with ``quick``.
+    seed : int or SeedSequence, optional
+        Seed of the noise.
+    table : pandas.DataFrame, optional
+        Analyse this avalanche table instead of simulating (e.g. from
+        ``drumflow.io.read_table``).
+    p : float
+        The paper's exponent ``p`` (0.34) for the comparison of the tail.
+    quick : bool
+        500 avalanches instead of 10000.
+    metadata : dict, optional
+        Metadata of a given table (for ``noise`` and ``seed``).
+    dt : float, optional
+        Step of the stochastic integrator (``simulate``'s default if omitted).
+    scan : bool
+        Also fit the tail at fixed thresholds (:func:`tail_scan`).
+    deterministic : bool
+        Also compute the noise-free phase durations at the same ``omega``.
+
+    Returns
+    -------
+    StatsResult
+
+    Raises
+    ------
+    ParameterError
+        Bad parameters or an unusable table.
+
+    Examples
+    --------
+    >>> r = analyse_statistics(omega=3e-4, noise=1e-8, avalanches=100, seed=1, scan=False)
+    >>> r.n_avalanches, round(r.phases["tau_B"].mean)
+    (100, 32)
+    """
+    from ..simulate import simulate
+
+    model = DrumModel() if model is None else model
+    if not isinstance(model, DrumModel):
+        raise ParameterError("model must be a DrumModel")
+    p = check_finite("p", p, positive=True)
+    if noise is not None:
+        noise = check_finite("noise", noise, nonneg=True)
+    if omega is not None:
+        omega = check_finite("omega", omega, positive=True)
+
+    regime = n_micro = None
+    if table is None:
+        omega = DEFAULT_OMEGA if omega is None else omega
+        noise = DEFAULT_NOISE if noise is None else noise
+        if avalanches is None:
+            avalanches = QUICK_AVALANCHES if quick else FULL_AVALANCHES
+        run = simulate(model, omega=omega, noise=noise, avalanches=avalanches, seed=seed, dt=dt)
+        table, regime, n_micro = run.avalanches, run.regime, run.n_microslips
+        seed_out = run.metadata.get("seed")
+        if len(table) == 0:
+            raise ParameterError(
+                f"omega = {omega:g}, noise = {noise:g}: the flow is continuous, no avalanche to analyse"
+            )
+    else:
+        table = _check_table(table)
+        w_tab = _table_omega(table)
+        if omega is None:
+            if w_tab is None:
+                raise ParameterError("the table has no constant omega_B column: give omega")
+            omega = w_tab
+        elif w_tab is not None and abs(w_tab - omega) > 1e-9 * omega:
+            raise ParameterError(f"omega = {omega:g} disagrees with the table's omega_B = {w_tab:g}")
+        meta = metadata or {}
+        if noise is None and meta.get("noise") is not None:
+            noise = check_finite("noise", meta["noise"], nonneg=True)
+        seed_out = meta.get("seed")
+        regime = meta.get("regime")
+
+    stats = phase_statistics(table, omega=omega, model=model)
+    tau_d = table["tau_D"].to_numpy(dtype=float)
+    try:
+        tail = tail_fit(tau_d, p=p)
+    except ParameterError:
+        # too few avalanches (or a degenerate sample) for a tail: the rest still stands
+        tail = None
+    scans: tuple = ()
+    if scan and tail is not None:
+        scans = tuple(tail_scan(tau_d, p=p))
+    det = deterministic_phases(model, omega) if deterministic else None
+    return StatsResult(
+        omega=float(omega),
+        noise=noise,
+        n_avalanches=int(len(table)),
+        phases={k: stats[k] for k in PHASES},
+        tau_A_check=stats["tau_A_check"],
+        tail=tail,
+        tail_scan=scans,
+        deterministic=det,
+        regime=regime,
+        n_microslips=n_micro,
+        seed=seed_out,
+        model=model,
+        table=table,
+    )
