@@ -1,0 +1,1335 @@
+"""The continuous-flow branch: steady states, their stability, the Hopf point, the flow curve.
+
+In continuous flow (Eq. 5 of the paper) ``dv/dt = dtheta/dt = 0``:
+
+.. math::
+
+    v^* = \\frac{\\omega}{\\rho \\tan\\theta^*}, \\qquad \\sin\\theta^* = F(\\theta^*, v^*).
+
+Its linear stability is read from the Jacobian of the deterministic field
+``(f, g) = (sin(theta) - F(theta, v), omega - rho v tan(theta))`` in the state
+order ``(v, theta)``:
+
+.. math::
+
+    J = \\begin{pmatrix} -F_v & \\cos\\theta - F_\\theta \\\\ -\\rho\\tan\\theta & -\\rho v \\sec^2\\theta \\end{pmatrix},
+
+    F_v = 2\\beta v - \\frac{2\\alpha\\alpha_1 v \\cos^2\\theta}{(\\cos\\theta + \\alpha_1 v^2)^2}, \\qquad
+    F_\\theta = -\\frac{\\alpha \\sin\\theta\\cos\\theta\\,(\\cos\\theta + 2\\alpha_1 v^2)}{(\\cos\\theta + \\alpha_1 v^2)^2}.
+
+On the rising branch of the friction (``F_v > 0``) the trace is negative and the
+flow is stable. The trace ``-F_v - rho v sec^2(theta)`` vanishes where
+``F_v = -rho v sec^2(theta) < 0``: just on the *falling* side of the fold
+``(theta_r, v_r)``, at a distance ``O(rho)`` from it. That is the Hopf point, a
+canard-type Hopf bifurcation of a fast-slow system; its first Lyapunov
+coefficient (Kuznetsov's invariant formula) decides whether it is sub- or
+supercritical.
+
+Near the fold the branch is the flow curve ``v - v_r ~ (theta - theta_r)^x`` with
+``x = 1/2`` (Eq. 7 of the paper): :func:`flow_exponent` measures ``x``.
+
+:func:`bifurcation_diagram` puts the branch beside the avalanche cycle of the
+stick-slip model at fixed ``omega`` (from :func:`drumflow.simulate`), and
+:func:`analyse_steady` does everything for ``drumflow steady``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from itertools import product
+from typing import Any
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..model import DrumModel, ParameterError, check_finite
+from ..simulate import simulate
+
+__all__ = [
+    "Jet",
+    "SteadyBranch",
+    "HopfPoint",
+    "FlowExponent",
+    "CycleExtent",
+    "UnstableCycle",
+    "BifurcationDiagram",
+    "SteadyResult",
+    "vector_field",
+    "jacobian",
+    "derivative_tensors",
+    "first_lyapunov_coefficient",
+    "steady_branch",
+    "hopf_point",
+    "fit_power_law",
+    "flow_exponent",
+    "cycle_extent",
+    "unstable_cycle",
+    "find_cycle_end",
+    "bifurcation_diagram",
+    "analyse_steady",
+]
+
+_HALF_PI = 0.5 * math.pi
+_XTOL = 1e-15
+_RTOL = 4.0 * np.finfo(float).eps
+
+
+# =====================================================================================
+# Truncated Taylor series: exact higher derivatives of the vector field
+# =====================================================================================
+class Jet:
+    """A truncated Taylor series ``sum_k c_k t^k`` (``k <= K``) in one variable ``t``.
+
+    Evaluating an analytic function on ``x0 + t u`` with jets gives its Taylor
+    coefficients along the direction ``u`` to rounding error (univariate
+    Taylor-mode automatic differentiation): ``d^k/dt^k f(x0 + t u) = k! c_k``.
+    Supports ``+ - * /`` with numbers and jets, :meth:`sin`, :meth:`cos`.
+
+    Parameters
+    ----------
+    coef : array_like
+        The coefficients ``c_0 .. c_K`` (real or complex).
+    """
+
+    __slots__ = ("c",)
+    __array_priority__ = 1000  # numpy scalars defer to the jet's reflected operators
+
+    def __init__(self, coef: Any) -> None:
+        self.c = np.array(coef, dtype=np.result_type(np.asarray(coef).dtype, np.float64))
+
+    @classmethod
+    def variable(cls, x0: complex, u: complex, order: int) -> Jet:
+        """The jet of ``x0 + t u`` truncated at ``t^order``."""
+        c = np.zeros(order + 1, dtype=np.result_type(type(x0), type(u), np.float64))
+        c[0] = x0
+        if order >= 1:
+            c[1] = u
+        return cls(c)
+
+    def _coerce(self, other: Any) -> Jet:
+        if isinstance(other, Jet):
+            return other
+        c = np.zeros_like(self.c, dtype=np.result_type(self.c.dtype, np.asarray(other).dtype))
+        c[0] = other
+        return Jet(c)
+
+    def __add__(self, other: Any) -> Jet:
+        o = self._coerce(other)
+        return Jet(self.c + o.c)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> Jet:
+        return Jet(-self.c)
+
+    def __sub__(self, other: Any) -> Jet:
+        o = self._coerce(other)
+        return Jet(self.c - o.c)
+
+    def __rsub__(self, other: Any) -> Jet:
+        return self._coerce(other) - self
+
+    def __mul__(self, other: Any) -> Jet:
+        if not isinstance(other, Jet):
+            return Jet(self.c * other)
+        a, b = self.c, other.c
+        n = a.size
+        out = np.zeros(n, dtype=np.result_type(a.dtype, b.dtype))
+        for k in range(n):  # Cauchy product, truncated
+            out[k] = np.dot(a[: k + 1], b[k::-1])
+        return Jet(out)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, other: Any) -> Jet:
+        if not isinstance(other, Jet):
+            return Jet(self.c / other)
+        a, b = self.c, other.c
+        q = np.zeros(a.size, dtype=np.result_type(a.dtype, b.dtype))
+        for k in range(a.size):  # a = b q solved order by order
+            q[k] = (a[k] - np.dot(b[1 : k + 1], q[k - 1 :: -1][:k])) / b[0]
+        return Jet(q)
+
+    def __rtruediv__(self, other: Any) -> Jet:
+        return self._coerce(other) / self
+
+    def sincos(self) -> tuple[Jet, Jet]:
+        """``(sin, cos)`` of the series, from ``s' = c u'``, ``c' = -s u'``."""
+        u = self.c
+        n = u.size
+        s = np.zeros(n, dtype=u.dtype)
+        c = np.zeros(n, dtype=u.dtype)
+        s[0], c[0] = np.sin(u[0]), np.cos(u[0])
+        for k in range(1, n):
+            j = np.arange(1, k + 1)
+            s[k] = np.sum(j * u[j] * c[k - j]) / k
+            c[k] = -np.sum(j * u[j] * s[k - j]) / k
+        return Jet(s), Jet(c)
+
+    def sin(self) -> Jet:
+        """``sin`` of the series."""
+        return self.sincos()[0]
+
+    def cos(self) -> Jet:
+        """``cos`` of the series."""
+        return self.sincos()[1]
+
+
+def _sincos(x):
+    if isinstance(x, Jet):
+        return x.sincos()
+    return np.sin(x), np.cos(x)
+
+
+def vector_field(model: DrumModel, omega: float) -> Callable[[Sequence], list]:
+    """The deterministic field ``x = (v, theta) -> (dv/dt, dtheta/dt)`` at fixed ``omega``.
+
+    ``dv/dt = sin(theta) - beta v^2 - alpha cos^2(theta) / (cos(theta) + alpha1 v^2)``,
+    ``dtheta/dt = omega - rho v sin(theta) / cos(theta)``. Written with ``+ - * /``
+    and :func:`numpy.sin`/``cos`` only, so that it accepts floats, arrays and
+    :class:`Jet` alike.
+    """
+    a, a1, b, rho = model.alpha, model.alpha1, model.beta, model.rho
+
+    def f(x: Sequence) -> list:
+        v, th = x
+        s, c = _sincos(th)
+        u = v * v
+        return [s - b * u - a * (c * c) / (c + a1 * u), omega - rho * v * s / c]
+
+    return f
+
+
+def derivative_tensors(
+    fun: Callable[[Sequence], Sequence], x0: Sequence[float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """First, second and third derivative tensors of ``fun`` at ``x0`` (exact to rounding).
+
+    ``J[i, j] = d f_i / d x_j``, ``H[i, j, k] = d^2 f_i / d x_j d x_k``,
+    ``T[i, j, k, l] = d^3 f_i / d x_j d x_k d x_l``. Each is built from directional
+    derivatives ``D^m(u) = d^m/dt^m f(x0 + t u)`` (a :class:`Jet` evaluation) by the
+    polarisation identity of a symmetric ``m``-linear form,
+
+    .. math::
+
+        M(e_{j_1}, \\dots, e_{j_m}) = \\frac{1}{m!} \\sum_{S \\subseteq \\{1..m\\}}
+        (-1)^{m - |S|} D^m\\Big(\\sum_{s \\in S} e_{j_s}\\Big).
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(x) -> sequence of n values`` for a sequence ``x`` of ``n`` jets.
+    x0 : sequence of float
+        The point.
+    """
+    x0 = np.asarray(x0, dtype=float)
+    n = x0.size
+    cache: dict[tuple[int, ...], np.ndarray] = {}
+
+    def taylor(count: tuple[int, ...]) -> np.ndarray:
+        # coefficients c_0..c_3 of f(x0 + t u) with u = sum of unit vectors (counts per axis)
+        if count not in cache:
+            xs = [Jet.variable(x0[i], float(count[i]), 3) for i in range(n)]
+            ys = fun(xs)
+            cache[count] = np.array([y.c if isinstance(y, Jet) else [y, 0, 0, 0] for y in ys])
+        return cache[count]
+
+    def mixed(idx: tuple[int, ...]) -> np.ndarray:
+        m = len(idx)
+        acc = np.zeros(n)
+        for mask in product((0, 1), repeat=m):
+            if not any(mask):
+                continue  # D^m(0) = 0
+            count = [0] * n
+            for keep, j in zip(mask, idx, strict=True):
+                count[j] += keep
+            acc = acc + (-1.0) ** (m - sum(mask)) * math.factorial(m) * taylor(tuple(count))[:, m].real
+        return acc / math.factorial(m)
+
+    J = np.zeros((n, n))
+    H = np.zeros((n, n, n))
+    T = np.zeros((n, n, n, n))
+    for j in range(n):
+        J[:, j] = mixed((j,))
+        for k in range(j, n):
+            h = mixed((j, k))
+            H[:, j, k] = H[:, k, j] = h
+            for m in range(k, n):
+                t = mixed((j, k, m))
+                for a, b, c in {(j, k, m), (j, m, k), (k, j, m), (k, m, j), (m, j, k), (m, k, j)}:
+                    T[:, a, b, c] = t
+    return J, H, T
+
+
+def first_lyapunov_coefficient(A: np.ndarray, H: np.ndarray, T: np.ndarray) -> tuple[float, float]:
+    """First Lyapunov coefficient ``l1`` of a Hopf point, and the frequency ``omega0``.
+
+    Kuznetsov's invariant formula (*Elements of Applied Bifurcation Theory*,
+    3rd ed., eq. 3.20 brought to ``R^n``, Sec. 5.4): with ``A q = i omega0 q``,
+    ``A^T p = -i omega0 p``, ``<p, q> = conj(p) . q = 1``,
+    ``B(x, y)_i = H_ijk x_j y_k`` and ``C(x, y, z)_i = T_ijkl x_j y_k z_l``,
+
+    .. math::
+
+        l_1 = \\frac{1}{2\\omega_0} \\mathrm{Re}\\Big[\\langle p, C(q, q, \\bar q)\\rangle
+        - 2\\langle p, B(q, A^{-1} B(q, \\bar q))\\rangle
+        + \\langle p, B(\\bar q, (2 i\\omega_0 - A)^{-1} B(q, q))\\rangle\\Big].
+
+    Normalisation: ``l1 = Re(c1) / omega0`` where ``dz/dt = i omega0 z + c1 z|z|^2 + ...``
+    is the Poincaré normal form; so ``x' = -w y + a x r^2, y' = w x + a y r^2``
+    has ``l1 = a / w``. ``l1 > 0``: subcritical, ``l1 < 0``: supercritical. The
+    return map of the amplitude is ``r -> r + 2 pi l1 r^3 + O(r^4)``.
+
+    Parameters
+    ----------
+    A : (n, n) array
+        Jacobian at the Hopf point (a pair of eigenvalues on the imaginary axis;
+        the real part of the pair, if not exactly 0, is ignored).
+    H, T : arrays
+        Second and third derivative tensors (see :func:`derivative_tensors`).
+
+    Returns
+    -------
+    l1 : float
+    omega0 : float
+        ``Im`` of the critical eigenvalue.
+    """
+    A = np.asarray(A, dtype=float)
+    lam, vecs = np.linalg.eig(A)
+    pos = np.flatnonzero(lam.imag > 0)
+    if pos.size == 0:
+        raise ParameterError("first_lyapunov_coefficient: A has no complex pair of eigenvalues (not a Hopf point)")
+    i = pos[np.argmin(np.abs(lam[pos].real))]
+    w0 = float(lam[i].imag)
+    q = vecs[:, i]
+    lamT, vecsT = np.linalg.eig(A.T)
+    p = vecsT[:, np.argmin(np.abs(lamT - np.conj(lam[i])))]
+    p = p / np.conj(np.vdot(p, q))
+    # the linear part used below is the critical one, with the pair exactly on the axis
+    n = A.shape[0]
+
+    def B(x, y):
+        return np.einsum("ijk,j,k->i", H, x, y)
+
+    def C(x, y, z):
+        return np.einsum("ijkl,j,k,l->i", T, x, y, z)
+
+    qb = np.conj(q)
+    term1 = np.vdot(p, C(q, q, qb))
+    term2 = np.vdot(p, B(q, np.linalg.solve(A, B(q, qb))))
+    term3 = np.vdot(p, B(qb, np.linalg.solve(2j * w0 * np.eye(n) - A, B(q, q))))
+    return float((term1 - 2.0 * term2 + term3).real / (2.0 * w0)), w0
+
+
+# =====================================================================================
+# Steady branch
+# =====================================================================================
+def jacobian(model: DrumModel, theta, v) -> np.ndarray:
+    """Analytic Jacobian of ``(dv/dt, dtheta/dt)`` with respect to ``(v, theta)``.
+
+    Returns an array of shape ``(..., 2, 2)``; see the module docstring for the entries.
+    """
+    theta = np.asarray(theta, dtype=float)
+    v = np.asarray(v, dtype=float)
+    a, a1, b, rho = model.alpha, model.alpha1, model.beta, model.rho
+    c, s = np.cos(theta), np.sin(theta)
+    den = c + a1 * v * v
+    F_v = 2.0 * b * v - 2.0 * a * a1 * v * c * c / (den * den)
+    F_th = -a * s * c * (c + 2.0 * a1 * v * v) / (den * den)
+    J = np.empty((*np.broadcast(theta, v).shape, 2, 2))
+    J[..., 0, 0] = -F_v
+    J[..., 0, 1] = c - F_th
+    J[..., 1, 0] = -rho * s / c
+    J[..., 1, 1] = -rho * v / (c * c)
+    return J
+
+
+@dataclass(frozen=True, eq=False)
+class SteadyBranch:
+    """Steady states of Eq. 5 for a set of drives; one entry per root.
+
+    Attributes
+    ----------
+    omega, theta, v : arrays
+        The drive and the steady state ``(theta*, v* = omega / (rho tan theta*))``.
+    rising : bool array
+        ``v* > v_r(theta*)``: on the rising branch of ``F(theta*, .)``.
+    jacobian : (n, 2, 2) array
+        Jacobian in the order ``(v, theta)`` (analytic).
+    eigenvalues : (n, 2) complex array
+        Its eigenvalues (sorted by real part).
+    trace, det : arrays
+    stable : bool array
+        ``trace < 0`` and ``det > 0``.
+    n_roots : int array
+        Number of roots found for each input ``omega`` (in input order).
+    omega_in : array
+        The drives asked for.
+    """
+
+    omega: np.ndarray
+    theta: np.ndarray
+    v: np.ndarray
+    rising: np.ndarray
+    jacobian: np.ndarray
+    eigenvalues: np.ndarray
+    trace: np.ndarray
+    det: np.ndarray
+    stable: np.ndarray
+    n_roots: np.ndarray
+    omega_in: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.omega.size)
+
+    def to_dict(self) -> dict:
+        """Plain lists, JSON-ready."""
+        return {
+            "omega": self.omega.tolist(),
+            "theta": self.theta.tolist(),
+            "v": self.v.tolist(),
+            "rising": self.rising.tolist(),
+            "trace": self.trace.tolist(),
+            "det": self.det.tolist(),
+            "eigenvalues_real": self.eigenvalues.real.tolist(),
+            "eigenvalues_imag": self.eigenvalues.imag.tolist(),
+            "stable": self.stable.tolist(),
+        }
+
+
+def _check_model(model: DrumModel | None) -> DrumModel:
+    if model is None:
+        return DrumModel()
+    if not isinstance(model, DrumModel):
+        raise ParameterError(f"model = {model!r} must be a DrumModel")
+    return model
+
+
+def _check_omegas(omegas: Any, name: str = "omegas") -> np.ndarray:
+    try:
+        w = np.atleast_1d(np.asarray(omegas, dtype=float))
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {omegas!r} must be numbers") from None
+    if w.ndim != 1 or w.size == 0:
+        raise ParameterError(f"{name} must be a non-empty 1-D sequence of drives")
+    if not np.all(np.isfinite(w)) or np.any(w <= 0):
+        bad = w[~(np.isfinite(w) & (w > 0))][0]
+        raise ParameterError(f"{name} contains {bad!r}: every omega must be finite and > 0")
+    return w
+
+
+def _theta_grid(model: DrumModel, n: int) -> np.ndarray:
+    """A grid on ``(0, pi/2)``: uniform, plus geometric clusters at ``theta_r`` and ``theta_m``.
+
+    Roots of Eq. 5 near the fold lie within ``~1e-8`` of ``theta_r`` for drives close
+    to ``omega_r``; the clusters keep two roots that close apart.
+    """
+    base = np.linspace(1e-6, _HALF_PI - 1e-9, n)
+    d = np.geomspace(1e-12, 0.1, n // 8)
+    extra = np.concatenate([model.theta_r + d, model.theta_r - d, model.theta_m + d, model.theta_m - d])
+    g = np.unique(np.concatenate([base, extra, [model.theta_r, model.theta_m]]))
+    return g[(g > 0) & (g < _HALF_PI)]
+
+
+def _eq5(model: DrumModel, omega: float) -> Callable[[float], float]:
+    """``h(theta) = sin(theta) - F(theta, omega / (rho tan theta))``: its roots are the steady states."""
+
+    def h(th: float) -> float:
+        v = omega / (model.rho * math.tan(th))
+        return math.sin(th) - float(model.friction(th, v))
+
+    return h
+
+
+def steady_branch(model: DrumModel | None, omegas: Any, *, grid: int = 4096) -> SteadyBranch:
+    """All steady continuous-flow states of Eq. 5, with their linear stability.
+
+    For each ``omega`` the roots of ``h(theta) = sin(theta) - F(theta, omega/(rho tan theta))``
+    in ``(0, pi/2)`` are bracketed by sign changes on a fine grid (see
+    :func:`_theta_grid`) and polished by Brent's method to ``1e-15``;
+    ``v* = omega/(rho tan theta*)``. At the paper's parameters there is exactly one
+    root for every ``omega > 0``: on the falling branch of ``F`` (``v* < v_r(theta*)``)
+    for ``omega < omega_r``, on the rising branch above.
+
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (defaults if None).
+    omegas : array_like
+        Drives, each finite and ``> 0``.
+    grid : int
+        Number of uniform grid points (``>= 64``).
+
+    Returns
+    -------
+    SteadyBranch
+        One entry per root, ordered by ``omega`` (input order) then ``theta``.
+
+    Examples
+    --------
+    >>> br = steady_branch(DrumModel(), [3e-4, 6e-4])
+    >>> br.rising.tolist(), br.stable.tolist()
+    ([False, True], [False, True])
+    """
+    model = _check_model(model)
+    w = _check_omegas(omegas)
+    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 64:
+        raise ParameterError(f"grid = {grid!r} must be an integer >= 64")
+    th = _theta_grid(model, int(grid))
+    s, c = np.sin(th), np.cos(th)
+    rows: list[tuple[float, float, float]] = []
+    counts = np.zeros(w.size, dtype=int)
+    for i, om in enumerate(w):
+        vv = om / (model.rho * np.tan(th))
+        hv = s - model.friction(th, vv)
+        h = _eq5(model, float(om))
+        roots = [float(t) for t in th[hv == 0.0]]
+        sg = np.sign(hv)
+        for k in np.flatnonzero(sg[:-1] * sg[1:] < 0):
+            roots.append(brentq(h, th[k], th[k + 1], xtol=_XTOL, rtol=_RTOL, maxiter=200))
+        for r in sorted(roots):
+            rows.append((float(om), r, float(om) / (model.rho * math.tan(r))))
+        counts[i] = len(roots)
+    del c
+    arr = np.array(rows, dtype=float).reshape(-1, 3)
+    om_, th_, v_ = arr[:, 0], arr[:, 1], arr[:, 2]
+    J = jacobian(model, th_, v_)
+    tr = J[..., 0, 0] + J[..., 1, 1]
+    det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
+    eig = np.linalg.eigvals(J) if len(arr) else np.empty((0, 2), complex)
+    eig = np.take_along_axis(eig, np.argsort(eig.real, axis=-1), axis=-1).astype(complex)
+    return SteadyBranch(
+        omega=om_,
+        theta=th_,
+        v=v_,
+        rising=v_ > model.v_r_of(th_),
+        jacobian=J,
+        eigenvalues=eig,
+        trace=tr,
+        det=det,
+        stable=(tr < 0) & (det > 0),
+        n_roots=counts,
+        omega_in=w,
+    )
+
+
+# =====================================================================================
+# Hopf point
+# =====================================================================================
+def _theta_on_curve(model: DrumModel, v: float) -> float:
+    """``theta`` in ``[theta_r, theta_m]`` with ``sin(theta) = F(theta, v)``, for ``0 < v < v_m``.
+
+    ``sin - F`` is ``<= 0`` at ``theta_r`` (the minimum of ``F(theta_r, .)`` is
+    ``sin(theta_r)``) and ``> 0`` at ``theta_m`` for ``0 < v < v_m`` (``F(theta_m, .)`` is
+    below ``sin(theta_m)`` there), so the bracket is valid.
+    """
+
+    def g(th: float) -> float:
+        return math.sin(th) - float(model.friction(th, v))
+
+    return brentq(g, model.theta_r, model.theta_m, xtol=_XTOL, rtol=_RTOL, maxiter=200)
+
+
+def _trace_on_curve(model: DrumModel, v: float) -> float:
+    th = _theta_on_curve(model, v)
+    J = jacobian(model, th, v)
+    return float(J[0, 0] + J[1, 1])
+
+
+@dataclass(frozen=True)
+class HopfPoint:
+    """The Hopf bifurcation of the steady continuous flow.
+
+    Attributes
+    ----------
+    omega_hopf, theta_hopf, v_hopf : float
+        Where the trace of the Jacobian vanishes on the branch.
+    frequency : float
+        ``Im`` of the critical eigenvalues, ``sqrt(det J)``.
+    period : float
+        ``2 pi / frequency``.
+    det : float
+        ``det J`` there (``> 0``: a Hopf point, not a neutral saddle).
+    trace_slope : float
+        ``d trace / d omega`` along the branch (transversality: ``!= 0``; ``< 0`` means
+        stable above ``omega_hopf``).
+    lyapunov_coefficient : float
+        First Lyapunov coefficient ``l1 = Re(c1)/omega0`` (:func:`first_lyapunov_coefficient`).
+    hopf_kind : {"subcritical", "supercritical"}
+        ``l1 > 0``: subcritical, an unstable cycle surrounds the stable flow above ``omega_hopf``.
+    on_rising_branch : bool
+        ``v_hopf > v_r(theta_hopf)``. It is False: the trace vanishes where ``F_v < 0``.
+    omega_r_minus_hopf : float
+        The paper's bound ``omega_r = rho v_r tan(theta_r)`` minus ``omega_hopf``.
+    """
+
+    omega_hopf: float
+    theta_hopf: float
+    v_hopf: float
+    frequency: float
+    period: float
+    det: float
+    trace_slope: float
+    lyapunov_coefficient: float
+    hopf_kind: str
+    on_rising_branch: bool
+    omega_r_minus_hopf: float
+
+    def to_dict(self) -> dict:
+        """Plain dictionary."""
+        return dict(self.__dict__)
+
+
+def hopf_point(model: DrumModel | None = None) -> HopfPoint:
+    """Locate the Hopf point of the steady branch and compute its first Lyapunov coefficient.
+
+    The steady states form one curve through the fold ``(theta_r, v_r)``; it is
+    parametrised by ``v``: ``theta_S(v)`` solves ``sin(theta) = F(theta, v)``
+    in ``[theta_r, theta_m]`` and ``omega(v) = rho v tan(theta_S(v))``. The trace of
+    the Jacobian is ``-rho v_r sec^2(theta_r) < 0`` at the fold and grows as ``v``
+    goes down the falling branch; the nearest sign change below ``v_r`` is bracketed
+    by doubling steps and polished by Brent's method in ``v`` (to ``1e-15``), which
+    gives ``omega_hopf`` to rounding error. The derivative tensors at that point come
+    from :func:`derivative_tensors` and ``l1`` from :func:`first_lyapunov_coefficient`.
+
+    Raises
+    ------
+    ParameterError
+        If no sign change is found, or if ``det J <= 0`` there (not a Hopf point).
+
+    Examples
+    --------
+    >>> h = hopf_point(DrumModel())
+    >>> h.hopf_kind, h.omega_hopf < DrumModel().omega_r
+    ('subcritical', True)
+    """
+    model = _check_model(model)
+    vr = model.v_r
+    hi = vr
+    step = 1e-7 * vr
+    lo = None
+    while step < vr:
+        if _trace_on_curve(model, vr - step) > 0:
+            lo = vr - step
+            break
+        hi = vr - step
+        step *= 2.0
+    if lo is None:
+        raise ParameterError(f"no Hopf point: the trace of the steady branch stays < 0 below v_r = {vr:.6g}")
+    vh = brentq(lambda v: _trace_on_curve(model, v), lo, hi, xtol=_XTOL, rtol=_RTOL, maxiter=200)
+    th = _theta_on_curve(model, vh)
+    om = model.rho * vh * math.tan(th)
+    J = jacobian(model, th, vh)
+    det = float(J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0])
+    if not det > 0:
+        raise ParameterError(f"the trace vanishes at omega = {om:.6g} with det J = {det:.3g} <= 0: not a Hopf point")
+    Jj, H, T = derivative_tensors(vector_field(model, om), (vh, th))
+    l1, w0 = first_lyapunov_coefficient(J, H, T)
+    # transversality: the trace's slope along the branch, by a central difference in v
+    dv = 1e-6 * vh
+    t_p, t_m = _trace_on_curve(model, vh + dv), _trace_on_curve(model, vh - dv)
+    o_p = model.rho * (vh + dv) * math.tan(_theta_on_curve(model, vh + dv))
+    o_m = model.rho * (vh - dv) * math.tan(_theta_on_curve(model, vh - dv))
+    return HopfPoint(
+        omega_hopf=float(om),
+        theta_hopf=float(th),
+        v_hopf=float(vh),
+        frequency=float(w0),
+        period=float(2.0 * math.pi / w0),
+        det=det,
+        trace_slope=float((t_p - t_m) / (o_p - o_m)),
+        lyapunov_coefficient=float(l1),
+        hopf_kind="subcritical" if l1 > 0 else "supercritical",
+        on_rising_branch=bool(vh > float(model.v_r_of(th))),
+        omega_r_minus_hopf=float(model.omega_r - om),
+    )
+
+
+# =====================================================================================
+# Flow curve and its exponent
+# =====================================================================================
+def fit_power_law(x: Any, y: Any) -> tuple[float, float, float]:
+    """Least-squares fit of ``log y = log A + p log x``.
+
+    Returns
+    -------
+    p : float
+        The exponent.
+    stderr : float
+        Its standard error, ``sqrt(s^2 / sum (log x - mean)^2)`` with the residual
+        variance ``s^2 = RSS / (n - 2)``.
+    A : float
+        The prefactor.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.shape != y.shape or x.ndim != 1 or x.size < 3:
+        raise ParameterError("fit_power_law needs two 1-D arrays of the same length >= 3")
+    if not (np.all(x > 0) and np.all(y > 0) and np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ParameterError("fit_power_law needs finite, positive x and y")
+    lx, ly = np.log(x), np.log(y)
+    mx = lx.mean()
+    sxx = float(np.sum((lx - mx) ** 2))
+    if not sxx > 0:
+        raise ParameterError("fit_power_law needs at least two distinct x")
+    p = float(np.sum((lx - mx) * (ly - ly.mean())) / sxx)
+    a = float(ly.mean() - p * mx)
+    res = ly - (a + p * lx)
+    s2 = float(np.sum(res**2)) / (x.size - 2)
+    return p, math.sqrt(s2 / sxx), math.exp(a)
+
+
+@dataclass(frozen=True, eq=False)
+class FlowExponent:
+    """The flow curve ``v*(theta)`` near the angle of repose and its power law.
+
+    Attributes
+    ----------
+    exponent, stderr : float
+        ``x`` of ``v - v_r = A (theta - theta_r)^x`` (least squares in log-log) and its
+        standard error.
+    prefactor : float
+        ``A`` of the fit.
+    prefactor_theory : float
+        The leading-order prediction ``sqrt(2 G_theta / F_vv)`` at the fold, with
+        ``G = sin(theta) - F``: from ``G_theta delta - F_vv u^2 / 2 = 0``.
+    delta, theta, v : arrays
+        ``theta - theta_r``, ``theta`` and the rising-branch ``v`` (``v > v_r(theta)``).
+    v_r : float
+        ``v_r(theta_r)``, the fold velocity that is subtracted.
+    """
+
+    exponent: float
+    stderr: float
+    prefactor: float
+    prefactor_theory: float
+    delta: np.ndarray
+    theta: np.ndarray
+    v: np.ndarray
+    v_r: float
+    theta_r: float
+
+    def to_dict(self) -> dict:
+        """Plain dictionary."""
+        return {
+            "exponent": self.exponent,
+            "stderr": self.stderr,
+            "prefactor": self.prefactor,
+            "prefactor_theory": self.prefactor_theory,
+            "delta": self.delta.tolist(),
+            "theta": self.theta.tolist(),
+            "v": self.v.tolist(),
+            "v_r": self.v_r,
+            "theta_r": self.theta_r,
+        }
+
+
+def _v_rising(model: DrumModel, theta: float) -> float:
+    """``v > v_r(theta)`` with ``sin(theta) = F(theta, v)`` (``theta > theta_r``).
+
+    ``sin - F`` is ``> 0`` at ``v_r(theta)`` (the minimum of ``F`` lies below
+    ``sin(theta)`` for ``theta > theta_r``) and ``< 0`` once ``beta v^2 > sin(theta)``.
+    """
+    lo = float(model.v_r_of(theta))
+    hi = math.sqrt(math.sin(theta) / model.beta) + lo + 1.0
+
+    def g(v: float) -> float:
+        return math.sin(theta) - float(model.friction(theta, v))
+
+    return brentq(g, lo, hi, xtol=_XTOL, rtol=_RTOL, maxiter=200)
+
+
+def flow_exponent(
+    model: DrumModel | None = None, *, delta_min: float = 1e-6, delta_max: float = 1e-3, n: int = 25
+) -> FlowExponent:
+    """Fit ``v - v_r = A (theta - theta_r)^x`` on the rising branch (Eq. 7: ``x = 1/2``).
+
+    ``theta - theta_r`` takes ``n`` log-spaced values in ``[delta_min, delta_max]``; for
+    each, ``v`` is the root of ``sin(theta) = F(theta, v)`` with ``v > v_r(theta)``; the
+    fit subtracts the fold velocity ``v_r = v_r(theta_r)``. Expanding ``G = sin - F``
+    at the fold (``G_v = 0``) gives ``v - v_r = A delta^(1/2) + O(delta)``, so the
+    fitted exponent exceeds 1/2 by ``O(sqrt(delta_max))``.
+
+    Parameters
+    ----------
+    model : DrumModel, optional
+    delta_min, delta_max : float
+        The window of ``theta - theta_r``, ``0 < delta_min < delta_max <= theta_m - theta_r``.
+    n : int
+        Number of points (``>= 3``).
+    """
+    model = _check_model(model)
+    dmin = check_finite("delta_min", delta_min, positive=True)
+    dmax = check_finite("delta_max", delta_max, positive=True)
+    if not dmin < dmax <= model.theta_m - model.theta_r:
+        raise ParameterError(
+            f"need 0 < delta_min < delta_max <= theta_m - theta_r = {model.theta_m - model.theta_r:.4g}, "
+            f"got {dmin:g}, {dmax:g}"
+        )
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 3:
+        raise ParameterError(f"n = {n!r} must be an integer >= 3")
+    d = np.geomspace(dmin, dmax, int(n))
+    th = model.theta_r + d
+    v = np.array([_v_rising(model, float(t)) for t in th])
+    vr = model.v_r
+    x, se, A = fit_power_law(d, v - vr)
+    # leading order from the exact Taylor coefficients of G at the fold
+    J, H, _ = derivative_tensors(vector_field(model, 0.0), (vr, model.theta_r))
+    G_th, F_vv = J[0, 1], -H[0, 0, 0]
+    return FlowExponent(
+        exponent=x,
+        stderr=se,
+        prefactor=A,
+        prefactor_theory=float(math.sqrt(2.0 * G_th / F_vv)),
+        delta=d,
+        theta=th,
+        v=v,
+        v_r=vr,
+        theta_r=model.theta_r,
+    )
+
+
+# =====================================================================================
+# Avalanche cycle at fixed omega and the bifurcation diagram
+# =====================================================================================
+@dataclass(frozen=True)
+class CycleExtent:
+    """Range of ``v`` and ``theta`` over one full avalanche cycle (loading + avalanche).
+
+    The cycle is the last one of a run from rest, from the previous stop to the
+    last avalanche's stop. ``v_max`` is the avalanche table's ``v_peak``;
+    ``theta_max`` is ``theta_B``; the minima come from the samples.
+    """
+
+    omega: float
+    v_min: float
+    v_max: float
+    theta_min: float
+    theta_max: float
+    period: float
+
+
+def cycle_extent(
+    model: DrumModel | None,
+    omega: float,
+    *,
+    n_avalanches: int = 3,
+    sample_every: float = 0.5,
+    max_slip: float | None = None,
+) -> CycleExtent | None:
+    """The avalanche cycle's extent at fixed ``omega``, or None if the run ends in continuous flow.
+
+    Runs :func:`drumflow.simulate` from rest at ``theta_r`` (deterministic, adaptive)
+    for ``n_avalanches`` (``>= 2``: the first avalanche is a transient).
+    """
+    model = _check_model(model)
+    omega = check_finite("omega", omega, positive=True)
+    if isinstance(n_avalanches, bool) or not isinstance(n_avalanches, (int, np.integer)) or n_avalanches < 2:
+        raise ParameterError(f"n_avalanches = {n_avalanches!r} must be an integer >= 2")
+    kw = {} if max_slip is None else {"max_slip": max_slip}
+    run = simulate(model, omega, avalanches=int(n_avalanches), sample_every=sample_every, **kw)
+    if run.regime != "intermittent" or len(run.avalanches) < n_avalanches:
+        return None
+    row = run.avalanches.iloc[-1]
+    t0 = float(row.t_B - row.tau_A)
+    t1 = float(row.t_B + row.tau_B + row.tau_C + row.tau_D)
+    s = run.samples
+    sel = s[(s.t >= t0) & (s.t <= t1)]
+    return CycleExtent(
+        omega=omega,
+        v_min=0.0,
+        v_max=float(row.v_peak),
+        theta_min=float(min(sel.theta.min(), row.theta_A)),
+        theta_max=float(max(sel.theta.max(), row.theta_B)),
+        period=t1 - t0,
+    )
+
+
+@dataclass(frozen=True)
+class UnstableCycle:
+    """The unstable periodic orbit born at the subcritical Hopf point (``omega > omega_hopf``).
+
+    Attributes
+    ----------
+    omega : float
+    radius : float
+        ``|z|`` where the orbit crosses the section ``arg z = 0``, with
+        ``z = <p, x - x*>`` the Hopf coordinate (``<p, q> = 1``, see
+        :func:`first_lyapunov_coefficient`).
+    radius_normal_form : float
+        The normal-form prediction ``sqrt(-mu(omega) / (omega0 l1))``, ``mu = trace / 2``.
+    v_min, v_max, theta_min, theta_max : float
+        Extent of the orbit.
+    period : float
+    """
+
+    omega: float
+    radius: float
+    radius_normal_form: float
+    v_min: float
+    v_max: float
+    theta_min: float
+    theta_max: float
+    period: float
+
+
+def _return_map(model: DrumModel, omega: float, x0: np.ndarray, q: np.ndarray, p: np.ndarray, period: float):
+    """``r -> (r' - r, solution)`` for the first return to the section ``arg z = 0``.
+
+    A trajectory that reaches ``v = 0`` sticks and joins the avalanche cycle: it is
+    outside the unstable cycle, so its displacement counts as ``+inf``.
+    """
+    from scipy.integrate import solve_ivp
+
+    f = vector_field(model, omega)
+
+    def rhs(t, x):
+        return f(x)
+
+    def section(t, x):
+        return float(np.vdot(p, x - x0).imag)
+
+    section.terminal = True
+    section.direction = 1
+
+    def stick(t, x):
+        return x[0]
+
+    stick.terminal = True
+    opts = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14}
+
+    def disp(r: float, dense: bool = False):
+        start = x0 + 2.0 * (r * q).real  # z = r exactly
+        # first half a turn without the section (z starts on it), then up to the next upward crossing
+        half = solve_ivp(rhs, (0.0, 0.5 * period), start, events=[stick], **opts)
+        if half.t_events[0].size:
+            return math.inf, None
+        sol = solve_ivp(
+            rhs, (half.t[-1], 200.0 * period), half.y[:, -1], events=[section, stick], dense_output=dense, **opts
+        )
+        if sol.t_events[1].size or not sol.t_events[0].size:
+            return math.inf, None
+        z1 = np.vdot(p, sol.y_events[0][0] - x0)
+        if not z1.real > 0:
+            return math.inf, None
+        if dense:
+            full = solve_ivp(rhs, (0.0, float(sol.t_events[0][0])), start, dense_output=True, **opts)
+            return float(z1.real) - r, full
+        return float(z1.real) - r, sol
+
+    return disp
+
+
+def unstable_cycle(model: DrumModel | None, omega: float, *, hopf: HopfPoint | None = None) -> UnstableCycle | None:
+    """The unstable (canard) cycle around the stable steady flow, or None where there is none.
+
+    For a subcritical Hopf point the steady flow just above ``omega_hopf`` is a
+    stable focus surrounded by an unstable cycle. It is the fixed point ``r*`` of the
+    return map of the section ``{arg z = 0}`` (``z`` the Hopf coordinate at this
+    ``omega``): the displacement ``P(r) - r`` is negative inside, positive outside
+    (orbits outside grow until they stick at ``v = 0``). Bracketed by growing ``r``
+    from ``r_nf / 4`` (``r_nf`` the normal-form radius), refined by bisection to
+    ``1e-13``, and accepted only if the displacement there is below ``1e-10``
+    (otherwise the sign change is the edge of the sticking orbits, not a cycle).
+    Orbits are integrated by ``scipy.integrate.solve_ivp`` (DOP853, ``rtol = 1e-12``).
+    """
+    model = _check_model(model)
+    omega = check_finite("omega", omega, positive=True)
+    hopf = hopf_point(model) if hopf is None else hopf
+    if omega <= hopf.omega_hopf:
+        return None
+    br = steady_branch(model, [omega])
+    k = int(np.argmax(br.v))
+    x0 = np.array([br.v[k], br.theta[k]])
+    A = br.jacobian[k]
+    lam, vecs = np.linalg.eig(A)
+    i = int(np.argmax(lam.imag))
+    if not lam[i].imag > 0 or not lam[i].real < 0:
+        return None
+    q = vecs[:, i]
+    lamT, vecsT = np.linalg.eig(A.T)
+    p = vecsT[:, np.argmin(np.abs(lamT - np.conj(lam[i])))]
+    p = p / np.conj(np.vdot(p, q))
+    period = 2.0 * math.pi / float(lam[i].imag)
+    r_nf = (
+        math.sqrt(-float(lam[i].real) / (float(lam[i].imag) * hopf.lyapunov_coefficient))
+        if hopf.lyapunov_coefficient > 0
+        else 1e-3
+    )
+    disp = _return_map(model, omega, x0, q, p, period)
+    lo = 0.25 * r_nf
+    if not disp(lo)[0] < 0:
+        return None
+    hi = lo
+    while True:
+        hi *= 1.5
+        if hi > 1.0:
+            return None
+        d_hi = disp(hi)[0]
+        if d_hi >= 0:
+            break
+        lo = hi
+    d_lo = -1.0
+    while hi - lo > 1e-13 * hi:
+        mid = 0.5 * (lo + hi)
+        d = disp(mid)[0]
+        if d < 0:
+            lo, d_lo = mid, d
+        else:
+            hi = mid
+    if not abs(d_lo) < 1e-10:
+        return None
+    _, sol = disp(lo, dense=True)
+    t1 = float(sol.t[-1])
+    tt = np.linspace(0.0, t1, 4001)
+    y = sol.sol(tt)
+    return UnstableCycle(
+        omega=omega,
+        radius=float(lo),
+        radius_normal_form=float(r_nf),
+        v_min=float(y[0].min()),
+        v_max=float(y[0].max()),
+        theta_min=float(y[1].min()),
+        theta_max=float(y[1].max()),
+        period=t1,
+    )
+
+
+def _stops(model: DrumModel, omega: float, n_avalanches: int, max_slip: float | None) -> bool:
+    kw = {} if max_slip is None else {"max_slip": max_slip}
+    run = simulate(model, omega, avalanches=n_avalanches, **kw)
+    return run.regime == "intermittent" and len(run.avalanches) >= n_avalanches
+
+
+def find_cycle_end(
+    model: DrumModel | None = None,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    tol: float = 1e-9,
+    n_avalanches: int = 3,
+    max_slip: float | None = None,
+) -> float:
+    """Largest fixed ``omega`` at which a run from rest still stops ``n_avalanches`` times.
+
+    Bisection on ``simulate(model, omega, avalanches=n_avalanches).regime`` between
+    ``lo`` (stops; default ``0.99 omega_r``) and ``hi`` (continuous; default
+    ``1.01 omega_r``) to an absolute ``tol``. Returns the midpoint of the last bracket.
+
+    Raises
+    ------
+    ParameterError
+        If the bracket is not intermittent at ``lo`` and continuous at ``hi``.
+    """
+    model = _check_model(model)
+    lo = 0.99 * model.omega_r if lo is None else check_finite("lo", lo, positive=True)
+    hi = 1.01 * model.omega_r if hi is None else check_finite("hi", hi, positive=True)
+    tol = check_finite("tol", tol, positive=True)
+    if not lo < hi:
+        raise ParameterError(f"need lo < hi, got lo = {lo:g}, hi = {hi:g}")
+    if not _stops(model, lo, n_avalanches, max_slip):
+        raise ParameterError(f"lo = {lo:g}: the run from rest does not stop {n_avalanches} times")
+    if _stops(model, hi, n_avalanches, max_slip):
+        raise ParameterError(f"hi = {hi:g}: the run from rest still stops {n_avalanches} times")
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if _stops(model, mid, n_avalanches, max_slip):
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@dataclass(frozen=True, eq=False)
+class BifurcationDiagram:
+    """Steady branch and avalanche cycle against a fixed drive ``omega``.
+
+    Attributes
+    ----------
+    omega : array
+        The drives (sorted).
+    theta_star, v_star, stable : arrays
+        The steady state (the one with the largest ``v*`` where several exist).
+    cycle : bool array
+        Whether the run from rest settles on a stopping avalanche cycle.
+    cycle_v_min, cycle_v_max, cycle_theta_min, cycle_theta_max : arrays
+        The cycle's extent (NaN where there is no cycle).
+    ucycle_v_min, ucycle_v_max, ucycle_theta_min, ucycle_theta_max : arrays
+        Extent of the unstable cycle of :func:`unstable_cycle` (NaN where none, or
+        where it was not computed: only for ``omega_hopf < omega <= 2 omega_cycle_end - omega_hopf``).
+    omega_hopf, omega_cycle_end : float
+        Where the steady flow turns stable, and the largest drive at which the
+        cycle still stops (to ``tol``).
+    window : (float, float) or None
+        ``(omega_hopf, omega_cycle_end)``, the coexistence of a stable steady flow with
+        the avalanche cycle (bistability); None if empty.
+    """
+
+    omega: np.ndarray
+    theta_star: np.ndarray
+    v_star: np.ndarray
+    stable: np.ndarray
+    cycle: np.ndarray
+    cycle_v_min: np.ndarray
+    cycle_v_max: np.ndarray
+    cycle_theta_min: np.ndarray
+    cycle_theta_max: np.ndarray
+    ucycle_v_min: np.ndarray
+    ucycle_v_max: np.ndarray
+    ucycle_theta_min: np.ndarray
+    ucycle_theta_max: np.ndarray
+    omega_hopf: float
+    omega_cycle_end: float
+    window: tuple[float, float] | None
+
+    def to_dict(self) -> dict:
+        """Plain lists (None where there is no cycle)."""
+
+        def nan_to_none(a: np.ndarray) -> list:
+            return [None if not math.isfinite(x) else float(x) for x in a]
+
+        return {
+            "omega": self.omega.tolist(),
+            "theta_star": self.theta_star.tolist(),
+            "v_star": self.v_star.tolist(),
+            "stable": self.stable.tolist(),
+            "cycle": self.cycle.tolist(),
+            "cycle_v_min": nan_to_none(self.cycle_v_min),
+            "cycle_v_max": nan_to_none(self.cycle_v_max),
+            "cycle_theta_min": nan_to_none(self.cycle_theta_min),
+            "cycle_theta_max": nan_to_none(self.cycle_theta_max),
+            "ucycle_v_min": nan_to_none(self.ucycle_v_min),
+            "ucycle_v_max": nan_to_none(self.ucycle_v_max),
+            "ucycle_theta_min": nan_to_none(self.ucycle_theta_min),
+            "ucycle_theta_max": nan_to_none(self.ucycle_theta_max),
+            "omega_hopf": self.omega_hopf,
+            "omega_cycle_end": self.omega_cycle_end,
+            "window": None if self.window is None else list(self.window),
+        }
+
+
+def _primary(branch: SteadyBranch) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per input drive, the root with the largest ``v*`` (the continuous-flow one)."""
+    th = np.full(branch.omega_in.size, np.nan)
+    v = np.full(branch.omega_in.size, np.nan)
+    st = np.zeros(branch.omega_in.size, dtype=bool)
+    start = np.concatenate([[0], np.cumsum(branch.n_roots)])
+    for i in range(branch.omega_in.size):
+        a, b = start[i], start[i + 1]
+        if b > a:
+            k = a + int(np.argmax(branch.v[a:b]))
+            th[i], v[i], st[i] = branch.theta[k], branch.v[k], branch.stable[k]
+    return th, v, st
+
+
+def bifurcation_diagram(
+    model: DrumModel | None,
+    omegas: Any,
+    *,
+    n_avalanches: int = 3,
+    sample_every: float = 0.5,
+    omega_hopf: float | None = None,
+    omega_cycle_end: float | None = None,
+    tol: float = 1e-9,
+    dense: int = 0,
+    unstable: bool = True,
+) -> BifurcationDiagram:
+    """Steady branch and avalanche cycle for each fixed ``omega``.
+
+    Parameters
+    ----------
+    model : DrumModel or None
+    omegas : array_like
+        Drives (sorted on output).
+    n_avalanches : int
+        Avalanches per run (the last full cycle is measured).
+    sample_every : float
+        Sampling interval of the runs (for the cycle's minimum angle).
+    omega_hopf, omega_cycle_end : float, optional
+        Computed (:func:`hopf_point`, :func:`find_cycle_end` to ``tol``) if omitted.
+    dense : int
+        Extra drives placed evenly across ``[omega_hopf, omega_cycle_end]`` (the
+        window is a few ``1e-7`` wide at the defaults and would fall between the points).
+    unstable : bool
+        Also trace the unstable cycle (:func:`unstable_cycle`) for
+        ``omega_hopf < omega <= 2 omega_cycle_end - omega_hopf``.
+    """
+    model = _check_model(model)
+    w = _check_omegas(omegas)
+    if isinstance(dense, bool) or not isinstance(dense, (int, np.integer)) or dense < 0:
+        raise ParameterError(f"dense = {dense!r} must be an integer >= 0")
+    hopf = hopf_point(model)
+    oh = hopf.omega_hopf if omega_hopf is None else check_finite("omega_hopf", omega_hopf, positive=True)
+    if omega_cycle_end is None:
+        oc = find_cycle_end(model, 0.999 * oh, 1.01 * model.omega_r, tol=tol, n_avalanches=n_avalanches)
+    else:
+        oc = check_finite("omega_cycle_end", omega_cycle_end, positive=True)
+    if dense and oc > oh:
+        w = np.concatenate([w, np.linspace(oh, oc, int(dense) + 2)[1:-1]])
+    w = np.unique(w)
+    th, v, st = _primary(steady_branch(model, w))
+    ext = np.full((w.size, 4), np.nan)
+    has = np.zeros(w.size, dtype=bool)
+    for i, om in enumerate(w):
+        e = cycle_extent(model, float(om), n_avalanches=n_avalanches, sample_every=sample_every)
+        if e is not None:
+            has[i] = True
+            ext[i] = (e.v_min, e.v_max, e.theta_min, e.theta_max)
+    uext = np.full((w.size, 4), np.nan)
+    if unstable and hopf.hopf_kind == "subcritical":
+        for i, om in enumerate(w):
+            if oh < om <= oc + (oc - oh):
+                u = unstable_cycle(model, float(om), hopf=hopf)
+                if u is not None:
+                    uext[i] = (u.v_min, u.v_max, u.theta_min, u.theta_max)
+    return BifurcationDiagram(
+        omega=w,
+        theta_star=th,
+        v_star=v,
+        stable=st,
+        cycle=has,
+        cycle_v_min=ext[:, 0],
+        cycle_v_max=ext[:, 1],
+        cycle_theta_min=ext[:, 2],
+        cycle_theta_max=ext[:, 3],
+        ucycle_v_min=uext[:, 0],
+        ucycle_v_max=uext[:, 1],
+        ucycle_theta_min=uext[:, 2],
+        ucycle_theta_max=uext[:, 3],
+        omega_hopf=float(oh),
+        omega_cycle_end=float(oc),
+        window=(float(oh), float(oc)) if oc > oh else None,
+    )
+
+
+# =====================================================================================
+# Everything for `drumflow steady`
+# =====================================================================================
+@dataclass(frozen=True, eq=False)
+class SteadyResult:
+    """Steady continuous flow: branch, Hopf point, flow exponent, bifurcation diagram.
+
+    See :meth:`to_dict` for the JSON contract.
+    """
+
+    model: DrumModel
+    branch: SteadyBranch
+    hopf: HopfPoint
+    flow: FlowExponent
+    diagram: BifurcationDiagram
+    quick: bool
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def omega_cycle_end(self) -> float:
+        """Largest fixed drive at which a run from rest still stops."""
+        return self.diagram.omega_cycle_end
+
+    @property
+    def window(self) -> tuple[float, float] | None:
+        """The bistable window ``(omega_hopf, omega_cycle_end)`` or None."""
+        return self.diagram.window
+
+    def to_dict(self) -> dict:
+        """JSON-ready dictionary.
+
+        Keys: ``omega_hopf, theta_hopf, v_hopf, hopf_frequency, hopf_period, hopf_det,
+        hopf_trace_slope, hopf_on_rising_branch, omega_r_minus_hopf, lyapunov_coefficient,
+        hopf_kind, flow_exponent, flow_exponent_stderr, flow_prefactor,
+        flow_prefactor_theory, flow_window, omega_cycle_end, coexistence_window,
+        coexistence_width, omega_r, omega_m, theta_r, v_r, branch_omega, branch_theta,
+        branch_v, branch_stable, branch_rising, branch_trace, branch_det, diagram,
+        model, quick``.
+        """
+        h, f, d, b = self.hopf, self.flow, self.diagram, self.branch
+        return {
+            "omega_hopf": h.omega_hopf,
+            "theta_hopf": h.theta_hopf,
+            "v_hopf": h.v_hopf,
+            "hopf_frequency": h.frequency,
+            "hopf_period": h.period,
+            "hopf_det": h.det,
+            "hopf_trace_slope": h.trace_slope,
+            "hopf_on_rising_branch": h.on_rising_branch,
+            "omega_r_minus_hopf": h.omega_r_minus_hopf,
+            "lyapunov_coefficient": h.lyapunov_coefficient,
+            "hopf_kind": h.hopf_kind,
+            "flow_exponent": f.exponent,
+            "flow_exponent_stderr": f.stderr,
+            "flow_prefactor": f.prefactor,
+            "flow_prefactor_theory": f.prefactor_theory,
+            "flow_window": [float(f.delta[0]), float(f.delta[-1])],
+            "omega_cycle_end": d.omega_cycle_end,
+            "coexistence_window": None if d.window is None else list(d.window),
+            "coexistence_width": 0.0 if d.window is None else d.window[1] - d.window[0],
+            "omega_r": self.model.omega_r,
+            "omega_m": self.model.omega_m,
+            "theta_r": self.model.theta_r,
+            "v_r": self.model.v_r,
+            "branch_omega": b.omega.tolist(),
+            "branch_theta": b.theta.tolist(),
+            "branch_v": b.v.tolist(),
+            "branch_stable": b.stable.tolist(),
+            "branch_rising": b.rising.tolist(),
+            "branch_trace": b.trace.tolist(),
+            "branch_det": b.det.tolist(),
+            "diagram": d.to_dict(),
+            "model": self.model.params(),
+            "quick": self.quick,
+        }
+
+
+def analyse_steady(model: DrumModel | None = None, quick: bool = False) -> SteadyResult:
+    """Compute the steady branch, the Hopf point, the flow exponent and the bifurcation diagram.
+
+    Parameters
+    ----------
+    model : DrumModel, optional
+        Parameters (the paper's defaults if omitted).
+    quick : bool
+        Fewer drives in the diagram and a coarser cycle-end bisection (``1e-8``
+        instead of ``1e-10``) and branch.
+
+    Returns
+    -------
+    SteadyResult
+    """
+    model = _check_model(model)
+    if not isinstance(quick, (bool, np.bool_)):
+        raise ParameterError(f"quick = {quick!r} must be True or False")
+    hopf = hopf_point(model)
+    flow = flow_exponent(model, n=13 if quick else 25)
+    lo_w, hi_w = 0.2 * model.omega_r, 1.2 * model.omega_m
+    n_branch = 120 if quick else 600
+    w_branch = np.unique(
+        np.concatenate(
+            [
+                np.geomspace(lo_w, hi_w, n_branch),
+                hopf.omega_hopf + np.linspace(-1, 1, 41 if quick else 201) * 2e-6,
+            ]
+        )
+    )
+    branch = steady_branch(model, w_branch)
+    tol = 1e-8 if quick else 1e-10
+    oc = find_cycle_end(model, 0.999 * hopf.omega_hopf, 1.01 * model.omega_r, tol=tol)
+    n_diag = 12 if quick else 40
+    w_diag = np.concatenate(
+        [
+            np.linspace(lo_w, hi_w, n_diag),
+            hopf.omega_hopf + np.linspace(-3, 3, 7 if quick else 25) * max(oc - hopf.omega_hopf, 1e-8),
+        ]
+    )
+    diagram = bifurcation_diagram(
+        model, w_diag, omega_hopf=hopf.omega_hopf, omega_cycle_end=oc, dense=4 if quick else 16
+    )
+    return SteadyResult(
+        model=model,
+        branch=branch,
+        hopf=hopf,
+        flow=flow,
+        diagram=diagram,
+        quick=bool(quick),
+        meta={"cycle_end_tol": tol},
+    )
