@@ -59,6 +59,7 @@ __all__ = [
     "vector_field",
     "jacobian",
     "derivative_tensors",
+    "hopf_basis",
     "first_lyapunov_coefficient",
     "steady_branch",
     "hopf_point",
@@ -263,12 +264,40 @@ def derivative_tensors(
     return J, H, T
 
 
+def hopf_basis(A: np.ndarray) -> tuple[complex, np.ndarray, np.ndarray]:
+    """Critical eigenvalue and the eigenvectors used for the Hopf coordinate ``z``.
+
+    ``lam`` is the eigenvalue with ``Im lam > 0`` nearest the imaginary axis;
+    ``A q = lam q`` with ``<q, q> = 1/2`` and ``A^T p = conj(lam) p`` with
+    ``<p, q> = 1`` (``<a, b> = conj(a) . b``). Then ``x - x* = z q + conj(z q)``
+    with ``z = <p, x - x*>``; the factor 1/2 makes ``z = x + i y`` for a field whose
+    linear part is already ``[[0, -w], [w, 0]]``, so that ``|z|`` is the Euclidean
+    radius of a circular orbit.
+
+    Raises
+    ------
+    ParameterError
+        If ``A`` has no complex pair of eigenvalues.
+    """
+    A = np.asarray(A, dtype=float)
+    lam, vecs = np.linalg.eig(A)
+    pos = np.flatnonzero(lam.imag > 0)
+    if pos.size == 0:
+        raise ParameterError("the Jacobian has no complex pair of eigenvalues: not a Hopf point or focus")
+    i = pos[np.argmin(np.abs(lam[pos].real))]
+    q = vecs[:, i] / math.sqrt(2.0) / np.linalg.norm(vecs[:, i])
+    lamT, vecsT = np.linalg.eig(A.T)
+    p = vecsT[:, np.argmin(np.abs(lamT - np.conj(lam[i])))]
+    p = p / np.conj(np.vdot(p, q))
+    return complex(lam[i]), q, p
+
+
 def first_lyapunov_coefficient(A: np.ndarray, H: np.ndarray, T: np.ndarray) -> tuple[float, float]:
     """First Lyapunov coefficient ``l1`` of a Hopf point, and the frequency ``omega0``.
 
     Kuznetsov's invariant formula (*Elements of Applied Bifurcation Theory*,
-    3rd ed., eq. 3.20 brought to ``R^n``, Sec. 5.4): with ``A q = i omega0 q``,
-    ``A^T p = -i omega0 p``, ``<p, q> = conj(p) . q = 1``,
+    3rd ed., Sec. 3.5 and eq. (5.39) of Sec. 5.4): with ``A q = i omega0 q``,
+    ``A^T p = -i omega0 p``, ``<p, q> = conj(p) . q = 1`` (:func:`hopf_basis`),
     ``B(x, y)_i = H_ijk x_j y_k`` and ``C(x, y, z)_i = T_ijkl x_j y_k z_l``,
 
     .. math::
@@ -278,15 +307,18 @@ def first_lyapunov_coefficient(A: np.ndarray, H: np.ndarray, T: np.ndarray) -> t
         + \\langle p, B(\\bar q, (2 i\\omega_0 - A)^{-1} B(q, q))\\rangle\\Big].
 
     Normalisation: ``l1 = Re(c1) / omega0`` where ``dz/dt = i omega0 z + c1 z|z|^2 + ...``
-    is the Poincaré normal form; so ``x' = -w y + a x r^2, y' = w x + a y r^2``
-    has ``l1 = a / w``. ``l1 > 0``: subcritical, ``l1 < 0``: supercritical. The
-    return map of the amplitude is ``r -> r + 2 pi l1 r^3 + O(r^4)``.
+    is the Poincaré normal form in the coordinate ``z = <p, x - x*>``. The magnitude
+    of ``l1`` depends on the length of ``q`` (only its sign is invariant): with
+    ``<q, q> = 1/2`` as here the textbook normal form ``x' = mu x - w y + a x r^2``,
+    ``y' = w x + mu y + a y r^2`` has ``l1 = a / w`` (Guckenheimer & Holmes' ``a`` of
+    eq. 3.4.11 divided by ``w``); with Kuznetsov's ``<q, q> = 1`` it would be twice
+    that. ``l1 > 0``: subcritical, ``l1 < 0``: supercritical. The return map of
+    ``|z|`` is ``r -> r + 2 pi l1 r^3 + O(r^4)``.
 
     Parameters
     ----------
     A : (n, n) array
-        Jacobian at the Hopf point (a pair of eigenvalues on the imaginary axis;
-        the real part of the pair, if not exactly 0, is ignored).
+        Jacobian at the Hopf point (a pair of eigenvalues on the imaginary axis).
     H, T : arrays
         Second and third derivative tensors (see :func:`derivative_tensors`).
 
@@ -297,17 +329,8 @@ def first_lyapunov_coefficient(A: np.ndarray, H: np.ndarray, T: np.ndarray) -> t
         ``Im`` of the critical eigenvalue.
     """
     A = np.asarray(A, dtype=float)
-    lam, vecs = np.linalg.eig(A)
-    pos = np.flatnonzero(lam.imag > 0)
-    if pos.size == 0:
-        raise ParameterError("first_lyapunov_coefficient: A has no complex pair of eigenvalues (not a Hopf point)")
-    i = pos[np.argmin(np.abs(lam[pos].real))]
-    w0 = float(lam[i].imag)
-    q = vecs[:, i]
-    lamT, vecsT = np.linalg.eig(A.T)
-    p = vecsT[:, np.argmin(np.abs(lamT - np.conj(lam[i])))]
-    p = p / np.conj(np.vdot(p, q))
-    # the linear part used below is the critical one, with the pair exactly on the axis
+    lam, q, p = hopf_basis(A)
+    w0 = lam.imag
     n = A.shape[0]
 
     def B(x, y):
@@ -320,7 +343,7 @@ def first_lyapunov_coefficient(A: np.ndarray, H: np.ndarray, T: np.ndarray) -> t
     term1 = np.vdot(p, C(q, q, qb))
     term2 = np.vdot(p, B(q, np.linalg.solve(A, B(q, qb))))
     term3 = np.vdot(p, B(qb, np.linalg.solve(2j * w0 * np.eye(n) - A, B(q, q))))
-    return float((term1 - 2.0 * term2 + term3).real / (2.0 * w0)), w0
+    return float((term1 - 2.0 * term2 + term3).real / (2.0 * w0)), float(w0)
 
 
 # =====================================================================================
@@ -944,20 +967,13 @@ def unstable_cycle(model: DrumModel | None, omega: float, *, hopf: HopfPoint | N
     k = int(np.argmax(br.v))
     x0 = np.array([br.v[k], br.theta[k]])
     A = br.jacobian[k]
-    lam, vecs = np.linalg.eig(A)
-    i = int(np.argmax(lam.imag))
-    if not lam[i].imag > 0 or not lam[i].real < 0:
+    if not br.det[k] > 0.25 * br.trace[k] ** 2:
+        return None  # not a focus
+    lam, q, p = hopf_basis(A)
+    if not lam.real < 0:
         return None
-    q = vecs[:, i]
-    lamT, vecsT = np.linalg.eig(A.T)
-    p = vecsT[:, np.argmin(np.abs(lamT - np.conj(lam[i])))]
-    p = p / np.conj(np.vdot(p, q))
-    period = 2.0 * math.pi / float(lam[i].imag)
-    r_nf = (
-        math.sqrt(-float(lam[i].real) / (float(lam[i].imag) * hopf.lyapunov_coefficient))
-        if hopf.lyapunov_coefficient > 0
-        else 1e-3
-    )
+    period = 2.0 * math.pi / lam.imag
+    r_nf = math.sqrt(-lam.real / (lam.imag * hopf.lyapunov_coefficient)) if hopf.lyapunov_coefficient > 0 else 1e-3
     disp = _return_map(model, omega, x0, q, p, period)
     lo = 0.25 * r_nf
     if not disp(lo)[0] < 0:
