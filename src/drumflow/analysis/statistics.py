@@ -805,6 +805,7 @@ def analyse_statistics(
     dt: float | None = None,
     scan: bool = True,
     deterministic: bool = True,
+    progress: bool = False,
 ) -> StatsResult:
     """Phase statistics and the tail of ``tau_D`` of a noisy run at constant ``omega``.
 
@@ -840,6 +841,8 @@ def analyse_statistics(
         Also fit the tail at fixed thresholds (:func:`tail_scan`).
     deterministic : bool
         Also compute the noise-free phase durations at the same ``omega``.
+    progress : bool
+        Progress bar of the simulation (on a terminal).
 
     Returns
     -------
@@ -873,7 +876,7 @@ def analyse_statistics(
         noise = DEFAULT_NOISE if noise is None else noise
         if avalanches is None:
             avalanches = QUICK_AVALANCHES if quick else FULL_AVALANCHES
-        run = simulate(model, omega=omega, noise=noise, avalanches=avalanches, seed=seed, dt=dt)
+        run = simulate(model, omega=omega, noise=noise, avalanches=avalanches, seed=seed, dt=dt, progress=progress)
         table, regime, n_micro = run.avalanches, run.regime, run.n_microslips
         seed_out = run.metadata.get("seed")
         if len(table) == 0:
