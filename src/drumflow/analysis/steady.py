@@ -45,7 +45,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..model import DrumModel, ParameterError, check_finite
-from ..simulate import simulate
+from ..simulate import DEFAULT_MAX_SLIP, simulate
 
 __all__ = [
     "Jet",
@@ -839,20 +839,23 @@ def cycle_extent(
     omega: float,
     *,
     n_avalanches: int = 3,
-    sample_every: float = 0.5,
+    sample_every: float = 0.1,
     max_slip: float | None = None,
 ) -> CycleExtent | None:
     """The avalanche cycle's extent at fixed ``omega``, or None if the run ends in continuous flow.
 
     Runs :func:`drumflow.simulate` from rest at ``theta_r`` (deterministic, adaptive)
-    for ``n_avalanches`` (``>= 2``: the first avalanche is a transient).
+    for ``n_avalanches`` (``>= 2``: the first avalanche is a transient). The extremes
+    of ``theta`` are read off samples every ``sample_every``; near them ``theta' = 0``,
+    so the error is ``~ rho |v'| sample_every^2 / 8`` (``~1e-7`` at the default 0.1).
     """
     model = _check_model(model)
     omega = check_finite("omega", omega, positive=True)
     if isinstance(n_avalanches, bool) or not isinstance(n_avalanches, (int, np.integer)) or n_avalanches < 2:
         raise ParameterError(f"n_avalanches = {n_avalanches!r} must be an integer >= 2")
-    kw = {} if max_slip is None else {"max_slip": max_slip}
-    run = simulate(model, omega, avalanches=int(n_avalanches), sample_every=sample_every, **kw)
+    run = simulate(
+        model, omega, avalanches=int(n_avalanches), sample_every=sample_every, max_slip=_max_slip(model, max_slip)
+    )
     if run.regime != "intermittent" or len(run.avalanches) < n_avalanches:
         return None
     row = run.avalanches.iloc[-1]
@@ -924,6 +927,11 @@ def _return_map(model: DrumModel, omega: float, x0: np.ndarray, q: np.ndarray, p
     opts = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14}
 
     def disp(r: float, dense: bool = False):
+        # solve_ivp's minimum step is nextafter(t) - t, which underflows at t = 0 (harmless)
+        with np.errstate(under="ignore"):
+            return _disp(r, dense)
+
+    def _disp(r: float, dense: bool):
         start = x0 + 2.0 * (r * q).real  # z = r exactly
         # first half a turn without the section (z starts on it), then up to the next upward crossing
         half = solve_ivp(rhs, (0.0, 0.5 * period), start, events=[stick], **opts)
@@ -1013,9 +1021,20 @@ def unstable_cycle(model: DrumModel | None, omega: float, *, hopf: HopfPoint | N
     )
 
 
+def _max_slip(model: DrumModel, max_slip: float | None) -> float:
+    """Slip duration beyond which a run counts as continuous flow.
+
+    Default: ``max(DEFAULT_MAX_SLIP, 20 / rho)``. The slow phases of an avalanche
+    last ``O(1/rho)``, so a fixed limit would call the long avalanches of a model
+    with a small ``rho`` continuous.
+    """
+    if max_slip is None:
+        return max(DEFAULT_MAX_SLIP, 20.0 / model.rho)
+    return check_finite("max_slip", max_slip, positive=True)
+
+
 def _stops(model: DrumModel, omega: float, n_avalanches: int, max_slip: float | None) -> bool:
-    kw = {} if max_slip is None else {"max_slip": max_slip}
-    run = simulate(model, omega, avalanches=n_avalanches, **kw)
+    run = simulate(model, omega, avalanches=n_avalanches, max_slip=_max_slip(model, max_slip))
     return run.regime == "intermittent" and len(run.avalanches) >= n_avalanches
 
 
@@ -1145,7 +1164,7 @@ def bifurcation_diagram(
     omegas: Any,
     *,
     n_avalanches: int = 3,
-    sample_every: float = 0.5,
+    sample_every: float = 0.1,
     omega_hopf: float | None = None,
     omega_cycle_end: float | None = None,
     tol: float = 1e-9,
@@ -1305,8 +1324,9 @@ def analyse_steady(model: DrumModel | None = None, quick: bool = False) -> Stead
     model : DrumModel, optional
         Parameters (the paper's defaults if omitted).
     quick : bool
-        Fewer drives in the diagram and a coarser cycle-end bisection (``1e-8``
-        instead of ``1e-10``) and branch.
+        Fewer drives in the diagram and branch, and a coarser cycle-end bisection:
+        to ``0.02 (omega_r - omega_hopf)`` instead of ``0.001 (omega_r - omega_hopf)``
+        (``7e-9`` and ``4e-10`` at the defaults).
 
     Returns
     -------
@@ -1323,12 +1343,14 @@ def analyse_steady(model: DrumModel | None = None, quick: bool = False) -> Stead
         np.concatenate(
             [
                 np.geomspace(lo_w, hi_w, n_branch),
-                hopf.omega_hopf + np.linspace(-1, 1, 41 if quick else 201) * 2e-6,
+                # resolve the Hopf point and the window, both O(omega_r - omega_hopf) wide
+                hopf.omega_hopf + np.linspace(-1, 1, 41 if quick else 201) * 5.0 * max(hopf.omega_r_minus_hopf, 1e-12),
             ]
         )
     )
     branch = steady_branch(model, w_branch)
-    tol = 1e-8 if quick else 1e-10
+    # the window scales like rho^2 (omega_r - omega_hopf = 3.7e-7 at the defaults): a relative tolerance
+    tol = (2e-2 if quick else 1e-3) * max(hopf.omega_r_minus_hopf, 1e-12)
     oc = find_cycle_end(model, 0.999 * hopf.omega_hopf, 1.01 * model.omega_r, tol=tol)
     n_diag = 12 if quick else 40
     w_diag = np.concatenate(
