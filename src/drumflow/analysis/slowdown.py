@@ -47,6 +47,14 @@ which direction it attracts), and :func:`canard_omega_c` finds ``omega_c`` as th
 parameter at which the forward trajectory from ``(0, theta_m)`` meets the canard
 on the fold line ``v = v_r(theta)``.
 
+What double precision can see: ``delta >= ~1e-16 omega_c`` puts ``ln(1/delta)`` at
+37 at most, while the canard for the paper's parameters runs from the fold to
+``v = v_r / 20`` (near ``theta_m``) in about 920 time units with a total growth
+``Lambda ~ 290``. Within the linear picture an orbit would need ``delta ~ e^-290``
+to follow it to its end, where it reaches ``v = 0`` and sticks near ``theta_m``: the
+growth of ``tau_D`` seen in any computation is the start of a slow passage along a
+canard of finite length, not a divergence at a saddle point.
+
 In the planar slip field ``f = (sin(theta) - F, omega - rho v tan(theta))`` the normal
 separation from an orbit grows at ``lambda_n = tr J - f.J f / |f|^2`` (area growth
 ``exp(int tr J)`` over the tangential length ``|f|``).
