@@ -240,6 +240,9 @@ def read_transitions(
     """
     t_turn = check_finite("t_turn", t_turn)
     t_end = check_finite("t_end", t_end)
+    missing = {"t_B", "tau_A", "tau_B", "tau_C", "tau_D"} - set(getattr(avalanches, "columns", ()))
+    if missing:
+        raise ParameterError(f"avalanches: not an avalanche table, missing columns {sorted(missing)}")
     tab = avalanches.reset_index(drop=True)
     tb = tab["t_B"].to_numpy(float)
     ta = _stop_times(tab)
@@ -433,6 +436,9 @@ class RampResult:
 
 def _loop_table(samples: pd.DataFrame, t0: float, t_turn: float, t_end: float, window: float) -> pd.DataFrame:
     """Time average of ``v`` over windows of length ~``window`` on each branch of the ramp."""
+    cols = ["branch", "t_start", "t_stop", "omega", "v_mean"]
+    if len(samples) == 0:
+        return pd.DataFrame(columns=cols)
     t = samples["t"].to_numpy(float)
     v = samples["v"].to_numpy(float)
     w = samples["omega"].to_numpy(float)
@@ -448,7 +454,7 @@ def _loop_table(samples: pd.DataFrame, t0: float, t_turn: float, t_end: float, w
                 continue
             mid = 0.5 * (edges[k] + edges[k + 1])
             rows.append((branch, edges[k], edges[k + 1], float(np.interp(mid, t, w)), float(v[i:j].mean())))
-    return pd.DataFrame(rows, columns=["branch", "t_start", "t_stop", "omega", "v_mean"])
+    return pd.DataFrame(rows, columns=cols)
 
 
 def ramp_hysteresis(

@@ -93,6 +93,8 @@ def plot_fig1(ramp_result: RampResult, fig: Figure | None = None, t_range: tuple
     axes[2].axhline(
         PAPER_OMEGA_MINUS * 1e4, color=_MINUS, ls=":", lw=0.8, label=f"paper $\\omega_-$ = {PAPER_OMEGA_MINUS:.3e}"
     )
+    if t_range is not None:
+        axes[2].set_xlim(*t_range)
     if not tr.became_continuous:
         axes[0].text(0.02, 0.9, "flow never became continuous", transform=axes[0].transAxes, fontsize=8, va="top")
     elif not tr.stopped:
@@ -155,6 +157,8 @@ def plot_loop(ramp_result: RampResult, ax: Axes | None = None) -> Figure:
     for w, col, name in ((tr.omega_plus, _PLUS, r"$\omega_+$"), (tr.omega_minus, _MINUS, r"$\omega_-$")):
         if math.isfinite(w):
             ax.axvline(w * 1e4, color=col, ls="--", lw=0.9, label=f"{name} = {w:.4e}")
+    if not tr.became_continuous:
+        ax.text(0.98, 0.03, "flow never became continuous", transform=ax.transAxes, ha="right", fontsize=8)
     ax.set_xlabel(r"$\omega$  ($10^{-4}$)")
     ax.set_ylabel(r"$\langle v \rangle$  (time average over a window)")
     noise = "0" if r.noise == 0 else f"{r.noise:.0e}"
