@@ -15,7 +15,7 @@ from ._version import __version__
 from .io import check_output_path, to_jsonable, write_table
 from .model import DrumModel, ParameterError
 from .protocol import constant, ramp
-from .simulate import DEFAULT_ATOL, DEFAULT_DT, DEFAULT_MAX_SLIP, DEFAULT_RTOL, simulate
+from .simulate import DEFAULT_ATOL, DEFAULT_DT, DEFAULT_RTOL, simulate
 
 # ------------------------------------------------------------------ shared options
 
@@ -116,9 +116,8 @@ def constants(alpha, alpha1, beta, rho, as_json):
 @click.option(
     "--max-slip",
     type=float,
-    default=DEFAULT_MAX_SLIP,
-    show_default=True,
-    help="A slip longer than this is continuous flow.",
+    default=None,
+    help="A slip longer than this is continuous flow [default: max(2e4, 20/rho)].",
 )
 @click.option(
     "--out", "-o", type=click.Path(dir_okay=False), default=None, help="Write the avalanche table (.csv or .parquet)."
@@ -204,6 +203,94 @@ def save_figure(fig, path) -> None:
 figure_option = click.option(
     "--figure", type=click.Path(dir_okay=False), default=None, help="Save the figure here (.png/.pdf/.svg)."
 )
+
+
+@cli.command()
+@model_options
+@click.option("--quick", is_flag=True, help="Coarser branch and diagram (a few seconds).")
+@click.option(
+    "--bifurcation-figure", type=click.Path(dir_okay=False), default=None, help="Save the bifurcation diagram."
+)
+@click.option(
+    "--friction-figure",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Save Fig. 2(a): F(v) with one avalanche loop.",
+)
+@figure_option
+@json_option
+def steady(alpha, alpha1, beta, rho, quick, bifurcation_figure, friction_figure, figure, as_json):
+    """The continuous-flow branch (Eq. 5), its stability change (Hopf point, first Lyapunov coefficient),
+    the flow curve v - v_r ~ (theta - theta_r)^x (Eq. 7) and the bifurcation diagram.
+
+    --figure saves the flow curve.
+    """
+    from .analysis.steady import analyse_steady
+
+    model = make_model(alpha, alpha1, beta, rho)
+    for path in (figure, bifurcation_figure, friction_figure):
+        if path is not None:
+            check_output_path(path, table=False)
+    res = analyse_steady(model, quick=quick)
+    if figure or bifurcation_figure or friction_figure:
+        from .plotting import steady as ps
+
+        if figure:
+            save_figure(ps.plot_flow_curve(res), figure)
+        if bifurcation_figure:
+            save_figure(ps.plot_bifurcation(res), bifurcation_figure)
+        if friction_figure:
+            save_figure(ps.plot_friction_loop(model), friction_figure)
+    d = res.to_dict()
+    if as_json:
+        emit_json(d)
+        return
+    click.echo(f"Hopf point: omega = {d['omega_hopf']:.10g}, theta = {d['theta_hopf']:.10g}, v = {d['v_hopf']:.10g}")
+    click.echo(f"  first Lyapunov coefficient l1 = {d['lyapunov_coefficient']:.4g}: {d['hopf_kind']}")
+    click.echo(f"  paper's bounds: omega_r = {d['omega_r']:.6g}, omega_m = {d['omega_m']:.6g}")
+    click.echo(
+        f"avalanche cycle ends at omega = {fmt(d['omega_cycle_end'], '.10g')}; bistable window width {fmt(d['coexistence_width'], '.4g')}"
+    )
+    click.echo(f"flow exponent x = {d['flow_exponent']:.6f} +- {d['flow_exponent_stderr']:.2g} (Eq. 7: 1/2)")
+
+
+@cli.command()
+@model_options
+@click.option("--quick", is_flag=True, help="Fewer points.")
+@click.option("--rtol", type=float, default=1e-12, show_default=True, help="Tolerance of the deterministic runs.")
+@figure_option
+@json_option
+def slowdown(alpha, alpha1, beta, rho, quick, rtol, figure, as_json):
+    """Critical slowing down (Fig. 4(a)): tau_D as omega approaches the exact end omega_c of the
+    intermittent regime (D0 = 0), with the paper's power law, a fitted power law and a logarithmic law
+    compared by AIC.
+    """
+    from .analysis.slowdown import analyse_slowdown
+
+    model = make_model(alpha, alpha1, beta, rho)
+    if figure is not None:
+        check_output_path(figure, table=False)
+    res = analyse_slowdown(model, quick=quick, rtol=rtol)
+    if figure is not None:
+        from .plotting.slowdown import plot_slowdown
+
+        save_figure(plot_slowdown(res), figure)
+    d = res.to_dict()
+    if as_json:
+        emit_json(d)
+        return
+    lo, hi = d["omega_c_bracket"]
+    click.echo(f"omega_c = {d['omega_c']:.14g}  (bracket [{lo:.15g}, {hi:.15g}])")
+    click.echo(
+        f"paper's law, omega_+ = 4.76e-4:  p = {d['p_paper_omega_plus']:.4f} +- {d['p_paper_omega_plus_stderr']:.2g} (paper: 0.34)"
+    )
+    click.echo(
+        f"power law, omega_+ fitted:        p = {d['p_fitted']:.4g} +- {fmt(d['p_fitted_stderr'], '.2g')}, omega_+ = {d['omega_plus_fitted']:.12g}"
+    )
+    click.echo(
+        f"logarithmic law: tau_D = -a ln(omega_c - omega) + b,  a = {d['log_coefficient']:.4g} +- {d['log_coefficient_stderr']:.2g}"
+    )
+    click.echo(f"best law close to omega_c (AIC): {d['best_law']}")
 
 
 @cli.command()

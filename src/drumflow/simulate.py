@@ -134,7 +134,7 @@ def simulate(
     microslip_threshold: float = 0.1,
     sample_every: float | None = None,
     t_max: float | None = None,
-    max_slip: float = DEFAULT_MAX_SLIP,
+    max_slip: float | None = None,
     stop_on_continuous: bool | None = None,
     progress: bool = False,
 ) -> Run:
@@ -172,8 +172,10 @@ def simulate(
         Store ``t, v, theta, omega`` at this interval.
     t_max : float, optional
         Hard time limit (default generous, scaled with ``avalanches``).
-    max_slip : float
-        A slip longer than this is continuous flow.
+    max_slip : float, optional
+        A slip longer than this is continuous flow. Default ``max(2e4, 20 / rho)``:
+        avalanches of the default model last at most ~1e3 even next to the end of
+        the intermittent regime, and their slow phase scales like ``1 / rho``.
     stop_on_continuous : bool, optional
         Stop as soon as the flow is continuous (default: for constant drive only).
     progress : bool
@@ -235,10 +237,15 @@ def simulate(
     thr = check_finite("microslip_threshold", microslip_threshold, positive=True)
     if sample_every is not None:
         sample_every = check_finite("sample_every", sample_every, positive=True)
-    max_slip = check_finite("max_slip", max_slip, positive=True) if math.isfinite(max_slip) else math.inf
+    if max_slip is None:
+        max_slip = max(DEFAULT_MAX_SLIP, 20.0 / model.rho)
+    elif not (isinstance(max_slip, float) and math.isinf(max_slip) and max_slip > 0):
+        max_slip = check_finite("max_slip", max_slip, positive=True)
     if stop_on_continuous is None:
         stop_on_continuous = proto.is_constant
-    if t_max is None:
+    if t_max is None and t_end is not None:
+        t_max = t_end  # a time-limited run (a ramp, say) runs to its end
+    elif t_max is None:
         w = float(np.mean(proto.omegas))
         period = (model.theta_m - model.theta_r) / w + 2e3 if w > 0 else 1e6
         t_max = t0 + min(1e12, 1e6 + 10.0 * (avalanches or 1) * period)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, FigureBase
 from matplotlib.ticker import NullFormatter
 
 from ..analysis.statistics import StatsResult
@@ -30,7 +30,7 @@ def _new_figure(fig: Figure | None, size: tuple[float, float]) -> Figure:
     if fig is None:
         # a bare Figure (no pyplot): nothing global, safe in any backend
         return Figure(figsize=size, layout="constrained")
-    if not isinstance(fig, Figure):
+    if not isinstance(fig, FigureBase):
         raise ParameterError(f"fig must be a matplotlib Figure, not {type(fig).__name__}")
     fig.clear()
     return fig
