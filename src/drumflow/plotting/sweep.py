@@ -1,0 +1,324 @@
+"""Figures of parameter sweeps (from :func:`drumflow.sweep.run_sweep` results).
+
+``plot_phase_diagram``
+    The regime in the ``(omega, D0)`` plane (intermittent, continuous, bistable),
+    a zoom on the narrow window where both regimes coexist, and ``<tau_D>``.
+``plot_hysteresis``
+    ``omega_+`` and ``omega_-`` against the ramp rate (log axis), one colour per noise.
+``plot_stats``
+    Mean phase durations against ``omega``, one line per noise.
+``plot_slowdown``
+    ``omega_c`` against the swept parameter.
+``plot_sweep``
+    Whichever of these fits the measurement.
+
+Each takes an :class:`xarray.Dataset` and optional axes and returns the Figure.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+
+from ..model import ParameterError
+
+__all__ = ["plot_phase_diagram", "plot_hysteresis", "plot_stats", "plot_slowdown", "plot_sweep"]
+
+#: The paper's hysteresis values (Fig. 1, D0 = 0, ramp rate not given).
+PAPER_OMEGA_PLUS = 4.76e-4
+PAPER_OMEGA_MINUS = 4.66e-4
+
+_REGIME_COLOURS = {
+    -1: ("not computed", "#ffffff"),
+    0: ("intermittent", "#4c72b0"),
+    1: ("continuous", "#dd8452"),
+    2: ("bistable", "#8c2d8c"),
+    3: ("inverted", "#999999"),
+}
+
+
+def _measurement(ds, expected: str) -> None:
+    m = ds.attrs.get("measurement")
+    if m != expected:
+        raise ParameterError(f"this figure needs a '{expected}' sweep, the results are of '{m}'")
+
+
+def _reduce(ds, keep: tuple[str, ...]):
+    """Drop grid dimensions of length 1 outside ``keep``; refuse others (say which to select)."""
+    extra = [d for d in ds["done"].dims if d not in keep]
+    for d in extra:
+        if ds.sizes[d] == 1:
+            ds = ds.isel({d: 0})
+        else:
+            raise ParameterError(
+                f"the results have {ds.sizes[d]} values of {d!r}: select one first, e.g. ds.isel({d}=0)"
+            )
+    return ds
+
+
+def _noise_values(ds) -> np.ndarray:
+    return np.atleast_1d(ds["noise"].values) if "noise" in ds.coords else np.array([0.0])
+
+
+def _by_noise(ds, name: str):
+    """``(noise values, 2-D array [noise, ...])`` of a variable, with a length-1 noise axis if noise is fixed."""
+    da = ds[name]
+    if "noise" in da.dims:
+        da = da.transpose("noise", ...)
+        return _noise_values(ds), np.asarray(da.values)
+    return _noise_values(ds), np.asarray(da.values)[None, ...]
+
+
+def _noise_label(d0: float) -> str:
+    return "$D_0 = 0$" if d0 == 0 else f"$D_0 = {_sci(d0)}$"
+
+
+def _sci(x: float) -> str:
+    if x == 0:
+        return "0"
+    e = math.floor(math.log10(abs(x)))
+    m = x / 10**e
+    return f"10^{{{e}}}" if abs(m - 1) < 1e-9 else f"{m:.3g} \\times 10^{{{e}}}"
+
+
+def _edges(x: np.ndarray) -> np.ndarray:
+    """Cell edges halfway between sorted centres (the outer cells as wide as their neighbours)."""
+    if x.size == 1:
+        w = abs(x[0]) * 0.05 or 1.0
+        return np.array([x[0] - w, x[0] + w])
+    mid = 0.5 * (x[1:] + x[:-1])
+    return np.concatenate([[x[0] - (mid[0] - x[0])], mid, [x[-1] + (x[-1] - mid[-1])]])
+
+
+def _figure(axes, n: int, size: tuple[float, float], **kw) -> tuple[Figure, list[Axes]]:
+    if axes is None:
+        fig = Figure(figsize=size, layout="constrained")
+        return fig, list(fig.subplots(1, n, **kw)) if n > 1 else [fig.add_subplot()]
+    axs = [axes] if isinstance(axes, Axes) else list(np.ravel(axes))
+    if len(axs) != n or not all(isinstance(a, Axes) for a in axs):
+        raise ParameterError(f"this figure needs {n} matplotlib Axes")
+    return axs[0].get_figure(), axs
+
+
+# ======================================================================= phase diagram
+def plot_phase_diagram(ds, axes=None) -> Figure:
+    """Phase diagram of a ``regime`` sweep in the ``(omega, D0)`` plane.
+
+    Left: the regime at every point (cells between neighbouring points): intermittent
+    (runs from stick and from the steady state both stop), continuous (both flow),
+    bistable (from stick it stops, from the steady state it flows). Middle: the
+    same points near the coexistence window, ``omega`` measured from the Hopf point
+    ``omega_H`` (from the results' attributes when the sweep placed points there).
+    Right: ``<tau_D>`` of the runs from stick against ``omega``, one line per ``D0``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Results of a ``regime`` sweep with an ``omega`` axis (and optionally ``noise``).
+    axes : sequence of 3 Axes, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    _measurement(ds, "regime")
+    if "omega" not in ds["done"].dims:
+        raise ParameterError("the phase diagram needs an omega axis in the results")
+    ds = _reduce(ds, ("noise", "omega"))
+    fig, (ax0, ax1, ax2) = _figure(axes, 3, (15.0, 4.6), gridspec_kw={"width_ratios": [1.25, 1.0, 1.1]})
+    omega = np.asarray(ds["omega"].values, dtype=float)
+    noises, reg = _by_noise(ds, "regime")
+    reg = reg.astype(int)
+    codes = sorted(_REGIME_COLOURS)
+    cmap = ListedColormap([_REGIME_COLOURS[c][1] for c in codes])
+    norm = BoundaryNorm(np.arange(codes[0] - 0.5, codes[-1] + 1.0), cmap.N)
+    rows = np.arange(noises.size)
+    scale = 1e4
+
+    # (a) the whole range: cells, the noise as rows (0 has no place on a log axis)
+    ax0.pcolormesh(_edges(omega) * scale, _edges(rows.astype(float)), reg, cmap=cmap, norm=norm, shading="flat")
+    ax0.set_yticks(rows, [_noise_label(d) for d in noises])
+    ax0.set_xlabel(r"$\omega\ [10^{-4}]$")
+    ax0.set_ylabel("noise $D_0$")
+    ax0.set_title("(a) regime in the $(\\omega, D_0)$ plane")
+    wh = ds.attrs.get("omega_hopf")
+    we = ds.attrs.get("omega_cycle_end")
+    for w, ls in ((wh, ":"), (we, "--")):
+        if w is not None:
+            ax0.axvline(float(w) * scale, color="k", ls=ls, lw=0.8)
+    present = sorted(set(np.unique(reg).tolist()))
+    handles = [
+        Patch(facecolor=_REGIME_COLOURS[c][1], edgecolor="k", lw=0.5, label=_REGIME_COLOURS[c][0]) for c in present
+    ]
+    if wh is not None:
+        handles.append(Line2D([], [], color="k", ls=":", lw=0.8, label=r"Hopf point $\omega_H$"))
+    if we is not None:
+        handles.append(Line2D([], [], color="k", ls="--", lw=0.8, label=r"end of stick-slip ($D_0=0$)"))
+    ax0.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
+
+    # (b) zoom: the coexistence window is ~1e-3 of the range, invisible in (a)
+    if wh is not None and we is not None:
+        lo, hi = float(wh), float(we)
+        ref, ref_name = lo, r"\omega_H"
+    else:
+        change = np.flatnonzero(np.any(np.diff(reg, axis=1) != 0, axis=0))
+        if change.size:
+            lo, hi = omega[change.min()], omega[min(change.max() + 1, omega.size - 1)]
+        else:
+            lo, hi = omega[0], omega[-1]
+        ref, ref_name = lo, r"\omega_0"
+    pad = 0.6 * (hi - lo) if hi > lo else 0.05 * abs(lo)
+    sel = (omega >= lo - pad) & (omega <= hi + pad)
+    unit = 10 ** math.floor(math.log10(max(hi - lo, 1e-300) if hi > lo else abs(lo) * 1e-3))
+    for j, code in enumerate(codes):
+        for i in rows:
+            m = sel & (reg[i] == code)
+            if m.any():
+                ax1.scatter((omega[m] - ref) / unit, np.full(m.sum(), i), s=70, marker="s", color=_REGIME_COLOURS[code][1],
+                            edgecolor="k", lw=0.4, zorder=3)  # fmt: skip
+        del j
+    if wh is not None:
+        ax1.axvline(0.0, color="k", ls=":", lw=0.8)
+    if we is not None:
+        ax1.axvline((float(we) - ref) / unit, color="k", ls="--", lw=0.8)
+    ax1.set_xlim((lo - pad - ref) / unit, (hi + pad - ref) / unit)
+    ax1.set_ylim(-0.5, noises.size - 0.5)
+    ax1.set_yticks(rows, [_noise_label(d) for d in noises])
+    ax1.set_xlabel(rf"$(\omega - {ref_name})\ [{_sci(unit)}]$")
+    ax1.set_title(f"(b) coexistence window ({int(sel.sum())} $\\omega$ points)")
+    ax1.grid(axis="x", alpha=0.3)
+
+    # (c) <tau_D> from stick
+    _, tau = _by_noise(ds, "tau_D_mean")
+    for i, d0 in enumerate(noises):
+        ok = np.isfinite(tau[i])
+        if ok.any():
+            ax2.plot(omega[ok] * scale, tau[i][ok], "o-", ms=3, lw=1, label=_noise_label(d0))
+    for w, ls in ((wh, ":"), (we, "--")):
+        if w is not None:
+            ax2.axvline(float(w) * scale, color="k", ls=ls, lw=0.8)
+    ax2.set_yscale("log")
+    ax2.set_xlabel(r"$\omega\ [10^{-4}]$")
+    ax2.set_ylabel(r"$\langle \tau_D \rangle$ (runs from stick)")
+    ax2.set_title(r"(c) mean $\tau_D$")
+    ax2.legend(fontsize=8)
+    ax2.grid(alpha=0.3, which="both")
+    fig.suptitle(
+        f"drumflow regime sweep: {omega.size} $\\omega$ x {noises.size} $D_0$, "
+        f"{int(ds['done'].sum())} points (seed {ds.attrs.get('seed')})",
+        fontsize=10,
+    )
+    return fig
+
+
+# ======================================================================= hysteresis
+def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
+    """``omega_+`` and ``omega_-`` of a ``ramp`` sweep against the ramp rate (log axis), one colour per noise.
+
+    Markers are the means over the ramps of a point (start offsets spread over an
+    avalanche period, and noise seeds); bars span their smallest to largest value.
+    The paper's values (4.76e-4, 4.66e-4; its rate is not given) and, when recorded,
+    the Hopf point and the end of stick-slip at fixed ``omega`` are drawn for reference.
+    """
+    _measurement(ds, "ramp")
+    if "rate" not in ds["done"].dims:
+        raise ParameterError("the hysteresis figure needs a rate axis in the results")
+    ds = _reduce(ds, ("noise", "rate"))
+    fig, (ax,) = _figure(ax, 1, (7.5, 5.0))
+    rate = np.asarray(ds["rate"].values, dtype=float)
+    noises, _ = _by_noise(ds, "omega_plus_mean")
+    colours = [f"C{i % 10}" for i in range(noises.size)]
+    for name, marker, ls in (("omega_plus", "^", "-"), ("omega_minus", "v", "--")):
+        _, mean = _by_noise(ds, f"{name}_mean")
+        _, lo = _by_noise(ds, f"{name}_min")
+        _, hi = _by_noise(ds, f"{name}_max")
+        for i in range(noises.size):
+            ok = np.isfinite(mean[i])
+            if not ok.any():
+                continue
+            err = np.vstack([mean[i][ok] - lo[i][ok], hi[i][ok] - mean[i][ok]]) * 1e4
+            ax.errorbar(rate[ok], mean[i][ok] * 1e4, yerr=err, color=colours[i], marker=marker, ls=ls, ms=5, lw=1,
+                        capsize=2)  # fmt: skip
+    ax.axhline(PAPER_OMEGA_PLUS * 1e4, color="0.4", lw=0.8, ls="-.")
+    ax.axhline(PAPER_OMEGA_MINUS * 1e4, color="0.4", lw=0.8, ls=(0, (1, 3)))
+    wh, we = ds.attrs.get("omega_hopf"), ds.attrs.get("omega_cycle_end")
+    ref = []
+    if wh is not None:
+        ax.axhline(float(wh) * 1e4, color="k", lw=0.6, ls=":")
+        ref.append(Line2D([], [], color="k", lw=0.6, ls=":", label=r"Hopf point $\omega_H$"))
+    if we is not None:
+        ax.axhline(float(we) * 1e4, color="k", lw=0.6, ls="--")
+        ref.append(Line2D([], [], color="k", lw=0.6, ls="--", label=r"end of stick-slip, fixed $\omega$"))
+    ax.set_xscale("log")
+    ax.set_xlabel(r"ramp rate $|d\omega/dt|$")
+    ax.set_ylabel(r"$\omega\ [10^{-4}]$")
+    ax.set_title(r"hysteresis: $\omega_+$ (up, $\blacktriangle$) and $\omega_-$ (down, $\blacktriangledown$)")
+    handles = [Line2D([], [], color=colours[i], marker="o", lw=1, label=_noise_label(d)) for i, d in enumerate(noises)]
+    handles += [
+        Line2D([], [], color="k", marker="^", ls="-", lw=1, label=r"$\omega_+$"),
+        Line2D([], [], color="k", marker="v", ls="--", lw=1, label=r"$\omega_-$"),
+        Line2D([], [], color="0.4", lw=0.8, ls="-.", label=r"paper $\omega_+ = 4.76\times10^{-4}$"),
+        Line2D([], [], color="0.4", lw=0.8, ls=(0, (1, 3)), label=r"paper $\omega_- = 4.66\times10^{-4}$"),
+        *ref,
+    ]
+    ax.legend(handles=handles, fontsize=8, loc="best")
+    ax.grid(alpha=0.3, which="both")
+    return fig
+
+
+# ======================================================================= stats, slowdown
+def plot_stats(ds, axes=None) -> Figure:
+    """Mean ``tau_A..tau_D`` of a ``stats`` sweep against ``omega`` (log scale), one line style per noise."""
+    _measurement(ds, "stats")
+    if "omega" not in ds["done"].dims:
+        raise ParameterError("this figure needs an omega axis in the results")
+    ds = _reduce(ds, ("noise", "omega"))
+    fig, axs = _figure(axes, 4, (14.0, 3.8), sharex=True)
+    omega = np.asarray(ds["omega"].values, dtype=float)
+    for ax, p in zip(axs, ("tau_A", "tau_B", "tau_C", "tau_D"), strict=True):
+        noises, mean = _by_noise(ds, f"{p}_mean")
+        _, std = _by_noise(ds, f"{p}_std")
+        for i, d0 in enumerate(noises):
+            ok = np.isfinite(mean[i])
+            if ok.any():
+                ax.errorbar(omega[ok] * 1e4, mean[i][ok], yerr=np.nan_to_num(std[i][ok]), marker="o", ms=3, lw=1,
+                            capsize=2, label=_noise_label(d0))  # fmt: skip
+        ax.set_yscale("log")
+        ax.set_xlabel(r"$\omega\ [10^{-4}]$")
+        ax.set_title(rf"$\langle \tau_{p[-1]} \rangle \pm$ std")
+        ax.grid(alpha=0.3, which="both")
+    axs[0].set_ylabel("time")
+    axs[0].legend(fontsize=8)
+    return fig
+
+
+def plot_slowdown(ds, ax: Axes | None = None) -> Figure:
+    """``omega_c`` of a ``slowdown`` sweep against its one gridded parameter."""
+    _measurement(ds, "slowdown")
+    dims = [d for d in ds["done"].dims if ds.sizes[d] > 1] or list(ds["done"].dims)
+    if len(dims) != 1:
+        raise ParameterError(f"this figure needs one gridded parameter, the results have {dims}")
+    d = dims[0]
+    ds = _reduce(ds, (d,))
+    fig, (ax,) = _figure(ax, 1, (6.0, 4.2))
+    ax.plot(ds[d].values, ds["omega_c"].values, "o-")
+    ax.set_xlabel(d)
+    ax.set_ylabel(r"$\omega_c$")
+    ax.set_title(r"end of the intermittent regime $\omega_c$ ($D_0 = 0$)")
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_sweep(ds) -> Figure:
+    """The figure for the results' measurement (``regime``, ``ramp``, ``stats`` or ``slowdown``)."""
+    m = ds.attrs.get("measurement")
+    funcs = {"regime": plot_phase_diagram, "ramp": plot_hysteresis, "stats": plot_stats, "slowdown": plot_slowdown}
+    if m not in funcs:
+        raise ParameterError(f"not a drumflow sweep result (measurement {m!r})")
+    return funcs[m](ds)

@@ -1,0 +1,543 @@
+"""What a sweep measures at each grid point, one chunk at a time.
+
+A measurement has three parts, all plain functions so that Dask can ship them:
+
+``run(coords, chunk, n_chunks, seed, chunk_size, options) -> dict``
+    Chunk ``chunk`` of ``n_chunks`` at one point (one Dask task). ``seed`` is the chunk's
+    :class:`numpy.random.SeedSequence` (see :func:`drumflow.sweep.grid.chunk_seed`).
+``merge(chunks, options) -> dict``
+    Combines the chunk results of one point, *in chunk order*, into the point's
+    values. Sums and counts are merged exactly; means and variances with Chan's
+    pairwise formula, so the result does not depend on which worker ran what.
+``variables(options) -> {name: (extra dims, attrs)}``
+    The data variables of the result (the grid's dimensions come first).
+
+Measurements
+------------
+``stats``
+    ``simulate(model, omega, noise, avalanches=chunk_size, seed=chunk seed)``
+    from rest at ``theta_r``; means, standard deviations and histograms (fixed,
+    log-spaced bins) of ``tau_A..tau_D``, means of ``theta_A`` and ``v_peak``,
+    micro-slips and the number of chunks that ended in continuous flow. Each chunk
+    is an independent run; its first avalanche has no ``tau_A`` (DESIGN.md 2).
+``regime``
+    Two runs per chunk: from stick (rest at ``theta_r``) and from the steady
+    continuous flow ``(theta*, v*)`` of Eq. 5 (``theta*`` nudged by
+    ``perturbation``). Each ends intermittent (it stops ``chunk_size`` times) or
+    continuous (a slip longer than ``observe``, the same for both). A point is
+    intermittent, continuous, or *bistable* (from stick it stops, from the steady
+    state it flows). Also ``<tau_D>`` of the stick runs and the linear stability of
+    the steady state.
+``ramp``
+    One up-down ramp per chunk (:func:`drumflow.analysis.hysteresis.ramp_hysteresis`),
+    chunk ``k`` of ``n`` starting ``k/n`` of an avalanche period (at ``omega_low``) late:
+    ``omega_+``, ``omega_-``, their mean and spread over start offsets.
+``slowdown``
+    ``omega_c``, the end of the intermittent regime, and its bisection bracket
+    (:func:`drumflow.analysis.slowdown.omega_c`); one chunk.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..avalanches import PHASES
+from ..model import DrumModel, ParameterError, check_finite
+from ..simulate import DEFAULT_DT, DEFAULT_MAX_SLIP, simulate
+from .grid import MODEL_DIMS
+
+__all__ = ["Measurement", "MEASUREMENTS", "REGIME_CODES", "get_measurement", "model_of"]
+
+#: Quantities whose mean and standard deviation ``stats`` reports.
+QUANTITIES: tuple[str, ...] = (*PHASES, "theta_A", "v_peak")
+#: Codes of the ``regime`` variable (CF ``flag_values`` / ``flag_meanings``); -1: not computed.
+REGIME_CODES: dict[str, int] = {"intermittent": 0, "continuous": 1, "bistable": 2, "inverted": 3}
+
+Result = dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """A measurement the sweep can run at each grid point.
+
+    Attributes
+    ----------
+    name : str
+    uses : tuple of str
+        Grid dimensions it reads (others may not be gridded).
+    needs : tuple of str
+        Dimensions that must have a value (gridded or fixed).
+    chunk_size : int
+        Default work per chunk (its unit is given by ``chunk_unit``).
+    chunk_unit : str
+    chunks : int
+        Default number of chunks per point.
+    deterministic_one_chunk : bool
+        Whether a noise-free point needs only one chunk (every chunk would be identical).
+    defaults : dict
+        Options and their default values.
+    run, merge, variables, coords : callables
+        See the module docstring; ``coords(options)`` gives extra coordinates
+        (e.g. histogram bins).
+    """
+
+    name: str
+    uses: tuple[str, ...]
+    needs: tuple[str, ...]
+    chunk_size: int
+    chunk_unit: str
+    chunks: int
+    deterministic_one_chunk: bool
+    defaults: Mapping[str, Any]
+    run: Callable[..., Result]
+    merge: Callable[[Sequence[Result], Mapping[str, Any]], Result]
+    variables: Callable[[Mapping[str, Any]], dict[str, tuple[tuple[str, ...], dict]]]
+    coords: Callable[[Mapping[str, Any]], dict[str, tuple[str, np.ndarray, dict]]] = field(default=lambda opts: {})
+
+    def n_chunks(self, coords: Mapping[str, float | None], chunks: int) -> int:
+        """Chunks at a point: ``chunks``, or 1 for a noise-free point when all chunks would be identical."""
+        if self.deterministic_one_chunk and not coords.get("noise"):
+            return 1
+        return int(chunks)
+
+    def check_options(self, options: Mapping[str, Any] | None) -> dict[str, Any]:
+        """Fill in defaults and validate; unknown options raise :class:`ParameterError`."""
+        opts = dict(self.defaults)
+        for k, v in (options or {}).items():
+            if k not in self.defaults:
+                known = ", ".join(self.defaults) or "none"
+                raise ParameterError(
+                    f"option {k!r} is not used by the {self.name!r} measurement (its options: {known})"
+                )
+            opts[k] = v
+        return _CHECKS[self.name](opts)
+
+
+def model_of(coords: Mapping[str, float | None]) -> DrumModel:
+    """The :class:`DrumModel` of a grid point."""
+    return DrumModel(**{d: float(coords[d]) for d in MODEL_DIMS})  # type: ignore[arg-type]
+
+
+# ======================================================================= merging helpers
+def _moments(x: np.ndarray) -> tuple[int, float, float]:
+    """``(n, mean, M2)`` of the finite values; ``M2 = sum (x - mean)^2``."""
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return 0, 0.0, 0.0
+    mean = float(x.mean())
+    return int(x.size), mean, float(((x - mean) ** 2).sum())
+
+
+def _combine(a: tuple[int, float, float], b: tuple[int, float, float]) -> tuple[int, float, float]:
+    """Chan et al.'s pairwise update of ``(n, mean, M2)``."""
+    na, ma, qa = a
+    nb, mb, qb = b
+    n = na + nb
+    if nb == 0:
+        return a
+    if na == 0:
+        return b
+    d = mb - ma
+    return n, ma + d * nb / n, qa + qb + d * d * na * nb / n
+
+
+def _mean_std(m: tuple[int, float, float]) -> tuple[float, float]:
+    n, mean, q = m
+    return (mean if n else math.nan), (math.sqrt(q / (n - 1)) if n > 1 else math.nan)
+
+
+# ======================================================================= stats
+def _stats_edges(opts: Mapping[str, Any]) -> np.ndarray:
+    return np.geomspace(opts["hist_min"], opts["hist_max"], int(opts["hist_bins"]) + 1)
+
+
+def _check_stats(opts: dict[str, Any]) -> dict[str, Any]:
+    opts["dt"] = check_finite("dt", opts["dt"], positive=True)
+    opts["microslip_threshold"] = check_finite("microslip_threshold", opts["microslip_threshold"], positive=True)
+    opts["max_slip"] = check_finite("max_slip", opts["max_slip"], positive=True)
+    nb = opts["hist_bins"]
+    if isinstance(nb, bool) or not isinstance(nb, (int, np.integer)) or not 1 <= nb <= 10_000:
+        raise ParameterError(f"hist_bins = {nb!r} must be an integer in [1, 10000]")
+    opts["hist_bins"] = int(nb)
+    lo = check_finite("hist_min", opts["hist_min"], positive=True)
+    hi = check_finite("hist_max", opts["hist_max"], positive=True)
+    if not hi > lo:
+        raise ParameterError(f"histogram range [{lo:g}, {hi:g}]: the upper end must exceed the lower")
+    opts["hist_min"], opts["hist_max"] = lo, hi
+    return opts
+
+
+def _run_stats(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_size: int, opts) -> Result:
+    model = model_of(coords)
+    run = simulate(
+        model,
+        omega=float(coords["omega"]),
+        noise=float(coords["noise"]),
+        avalanches=int(chunk_size),
+        seed=seed,
+        dt=opts["dt"],
+        microslip_threshold=opts["microslip_threshold"],
+        max_slip=opts["max_slip"],
+    )
+    tab = run.avalanches
+    edges = _stats_edges(opts)
+    out: Result = {
+        "n_avalanches": len(tab),
+        "n_microslips": run.n_microslips,
+        "continuous": int(run.regime == "continuous"),
+        "t_simulated": run.t_final,
+        "moments": {q: _moments(tab[q].to_numpy(dtype=float)) for q in QUANTITIES},
+    }
+    hist, under, over = [], [], []
+    for p in PHASES:
+        x = tab[p].to_numpy(dtype=float)
+        x = x[np.isfinite(x)]
+        hist.append(np.histogram(x, bins=edges)[0].tolist())
+        under.append(int((x < edges[0]).sum()))
+        over.append(int((x > edges[-1]).sum()))
+    out.update(hist=hist, under=under, over=over)
+    return out
+
+
+def _merge_stats(chunks: Sequence[Result], opts) -> Result:
+    mom = {q: (0, 0.0, 0.0) for q in QUANTITIES}
+    for c in chunks:
+        for q in QUANTITIES:
+            mom[q] = _combine(mom[q], tuple(c["moments"][q]))
+    out: Result = {}
+    for q in QUANTITIES:
+        mean, std = _mean_std(mom[q])
+        out[f"{q}_mean"], out[f"{q}_std"], out[f"{q}_n"] = mean, std, float(mom[q][0])
+    out["hist"] = np.sum([np.asarray(c["hist"], dtype=np.int64) for c in chunks], axis=0).astype(float)
+    out["hist_underflow"] = np.sum([c["under"] for c in chunks], axis=0).astype(float)
+    out["hist_overflow"] = np.sum([c["over"] for c in chunks], axis=0).astype(float)
+    out["n_avalanches"] = float(sum(c["n_avalanches"] for c in chunks))
+    out["n_microslips"] = float(sum(c["n_microslips"] for c in chunks))
+    out["n_continuous"] = float(sum(c["continuous"] for c in chunks))
+    out["n_chunks"] = float(len(chunks))
+    out["t_simulated"] = math.fsum(c["t_simulated"] for c in chunks)
+    return out
+
+
+def _vars_stats(opts) -> dict[str, tuple[tuple[str, ...], dict]]:
+    v: dict[str, tuple[tuple[str, ...], dict]] = {}
+    for q in QUANTITIES:
+        v[f"{q}_mean"] = ((), {"long_name": f"mean of {q}"})
+        v[f"{q}_std"] = ((), {"long_name": f"standard deviation of {q} (ddof=1)"})
+        v[f"{q}_n"] = ((), {"long_name": f"number of finite {q} values"})
+    v["hist"] = (("phase", "bin"), {"long_name": "avalanches per bin of tau (bins: bin_lower..bin_upper)"})
+    v["hist_underflow"] = (("phase",), {"long_name": "tau below the lowest bin edge"})
+    v["hist_overflow"] = (("phase",), {"long_name": "tau above the highest bin edge"})
+    v["n_avalanches"] = ((), {"long_name": "avalanches (all chunks)"})
+    v["n_microslips"] = ((), {"long_name": "micro-slips with a peak in [1e-3, microslip_threshold)"})
+    v["n_continuous"] = ((), {"long_name": "chunks that ended in continuous flow"})
+    v["n_chunks"] = ((), {"long_name": "chunks (independent runs from rest)"})
+    v["t_simulated"] = ((), {"long_name": "simulated time, all chunks"})
+    return v
+
+
+def _coords_stats(opts) -> dict[str, tuple[str, np.ndarray, dict]]:
+    e = _stats_edges(opts)
+    return {
+        "phase": ("phase", np.array(PHASES), {}),
+        "bin": ("bin", np.sqrt(e[:-1] * e[1:]), {"long_name": "geometric bin centre of tau"}),
+        "bin_lower": ("bin", e[:-1], {"long_name": "lower bin edge of tau"}),
+        "bin_upper": ("bin", e[1:], {"long_name": "upper bin edge of tau"}),
+    }
+
+
+# ======================================================================= regime
+def _check_regime(opts: dict[str, Any]) -> dict[str, Any]:
+    opts["dt"] = check_finite("dt", opts["dt"], positive=True)
+    opts["observe"] = check_finite("observe", opts["observe"], positive=True)
+    opts["perturbation"] = check_finite("perturbation", opts["perturbation"])
+    if abs(opts["perturbation"]) >= 0.1:
+        raise ParameterError(f"perturbation = {opts['perturbation']:g} must be smaller than 0.1 in size")
+    return opts
+
+
+def steady_state(model: DrumModel, omega: float) -> tuple[float, float, bool]:
+    """``(theta*, v*, linearly stable)`` of the steady continuous flow (Eq. 5).
+
+    ``v* = omega / (rho tan theta*)``, ``sin theta* = F(theta*, v*)``. Where Eq. 5 has
+    several roots, the one with the largest ``v*`` (the flowing state). From
+    :func:`drumflow.analysis.steady.steady_branch`.
+    """
+    from ..analysis.steady import steady_branch
+
+    br = steady_branch(model, [omega])
+    if len(br) == 0:
+        raise ParameterError(f"omega = {omega:g}: Eq. 5 has no steady continuous flow")
+    k = int(np.argmax(br.v))
+    return float(br.theta[k]), float(br.v[k]), bool(br.stable[k])
+
+
+def _run_regime(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_size: int, opts) -> Result:
+    model = model_of(coords)
+    omega, noise = float(coords["omega"]), float(coords["noise"])
+    s_stick, s_steady = seed.spawn(2)
+    # the same time limit for both starts: with noise, leaving continuous flow is a rate
+    # process, and unequal limits would call the two starts different for that reason alone
+    stick = simulate(
+        model,
+        omega=omega,
+        noise=noise,
+        avalanches=int(chunk_size),
+        seed=s_stick,
+        dt=opts["dt"],
+        max_slip=opts["observe"],
+    )
+    th, v, stable = steady_state(model, omega)
+    steady = simulate(
+        model,
+        omega=omega,
+        noise=noise,
+        avalanches=int(chunk_size),
+        seed=s_steady,
+        dt=opts["dt"],
+        v0=v,
+        theta0=th + opts["perturbation"],
+        max_slip=opts["observe"],
+    )
+    tab = stick.avalanches
+    return {
+        "stick_continuous": int(stick.regime == "continuous"),
+        "steady_continuous": int(steady.regime == "continuous"),
+        "tau_D": _moments(tab["tau_D"].to_numpy(dtype=float)),
+        "tau_A": _moments(tab["tau_A"].to_numpy(dtype=float)),
+        "theta_star": th,
+        "v_star": v,
+        "stable": int(stable),
+    }
+
+
+def classify(frac_stick: float, frac_steady: float) -> int:
+    """Regime code from the fractions of runs that ended continuous (majority of each start).
+
+    ``intermittent``: both starts stop; ``continuous``: both flow; ``bistable``:
+    from stick it stops, from the steady state it flows; ``inverted``: the reverse.
+    """
+    a, b = frac_stick > 0.5, frac_steady > 0.5
+    key = {(False, False): "intermittent", (True, True): "continuous", (False, True): "bistable"}.get(
+        (a, b), "inverted"
+    )
+    return REGIME_CODES[key]
+
+
+def _merge_regime(chunks: Sequence[Result], opts) -> Result:
+    n = len(chunks)
+    fs = sum(c["stick_continuous"] for c in chunks) / n
+    fc = sum(c["steady_continuous"] for c in chunks) / n
+    out: Result = {"regime": classify(fs, fc), "frac_continuous_stick": fs, "frac_continuous_steady": fc}
+    for q in ("tau_D", "tau_A"):
+        m = (0, 0.0, 0.0)
+        for c in chunks:
+            m = _combine(m, tuple(c[q]))
+        mean, std = _mean_std(m)
+        out[f"{q}_mean"], out[f"{q}_std"], out[f"{q}_n"] = mean, std, float(m[0])
+    out["theta_star"] = chunks[0]["theta_star"]
+    out["v_star"] = chunks[0]["v_star"]
+    out["steady_stable"] = float(chunks[0]["stable"])
+    out["n_runs"] = float(n)
+    return out
+
+
+def _vars_regime(opts) -> dict[str, tuple[tuple[str, ...], dict]]:
+    return {
+        "regime": (
+            (),
+            {
+                "long_name": "flow regime (-1: not computed)",
+                "flag_values": np.array(list(REGIME_CODES.values()), dtype=np.int8),
+                "flag_meanings": " ".join(REGIME_CODES),
+            },
+        ),
+        "frac_continuous_stick": ((), {"long_name": "fraction of runs from stick (rest at theta_r) that flow on"}),
+        "frac_continuous_steady": ((), {"long_name": "fraction of runs from the steady state that flow on"}),
+        "tau_D_mean": ((), {"long_name": "mean tau_D of the runs from stick"}),
+        "tau_D_std": ((), {"long_name": "standard deviation of tau_D (runs from stick)"}),
+        "tau_D_n": ((), {"long_name": "number of tau_D values"}),
+        "tau_A_mean": ((), {"long_name": "mean tau_A of the runs from stick"}),
+        "tau_A_std": ((), {"long_name": "standard deviation of tau_A (runs from stick)"}),
+        "tau_A_n": ((), {"long_name": "number of tau_A values"}),
+        "theta_star": ((), {"long_name": "steady angle theta* (Eq. 5)"}),
+        "v_star": ((), {"long_name": "steady velocity v* (Eq. 5)"}),
+        "steady_stable": ((), {"long_name": "1 if the steady state is linearly stable"}),
+        "n_runs": ((), {"long_name": "run pairs (stick, steady)"}),
+    }
+
+
+# ======================================================================= ramp
+def _check_ramp(opts: dict[str, Any]) -> dict[str, Any]:
+    lo = check_finite("omega_low", opts["omega_low"], nonneg=True)
+    hi = check_finite("omega_high", opts["omega_high"], positive=True)
+    if not hi > lo:
+        raise ParameterError(f"omega_high = {hi:g} must be > omega_low = {lo:g}")
+    opts["omega_low"], opts["omega_high"] = lo, hi
+    opts["dt"] = check_finite("dt", opts["dt"], positive=True)
+    return opts
+
+
+def _hysteresis():
+    try:
+        from ..analysis import hysteresis
+    except ImportError:
+        raise ParameterError(
+            "the 'ramp' measurement needs drumflow.analysis.hysteresis, which this installation lacks"
+        ) from None
+    return hysteresis
+
+
+def _run_ramp(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_size: int, opts) -> Result:
+    hy = _hysteresis()
+    model = model_of(coords)
+    # chunk k of n starts k/n of an avalanche period late: omega_+ depends on where in
+    # the avalanche cycle the ramp starts (DESIGN.md 3), so the chunks sample that spread
+    period = hy.avalanche_period(model, opts["omega_low"]) if opts["omega_low"] > 0 else math.nan
+    offset = chunk * period / n_chunks if math.isfinite(period) else 0.0
+    r = hy.ramp_hysteresis(
+        model,
+        rate=float(coords["rate"]),
+        noise=float(coords["noise"]),
+        seed=seed,
+        omega_low=opts["omega_low"],
+        omega_high=opts["omega_high"],
+        offset=offset,
+        dt=opts["dt"],
+    )
+    return {"omega_plus": float(r.omega_plus), "omega_minus": float(r.omega_minus), "offset": offset}
+
+
+def _merge_ramp(chunks: Sequence[Result], opts) -> Result:
+    out: Result = {}
+    for q in ("omega_plus", "omega_minus"):
+        x = np.array([c[q] for c in chunks], dtype=float)
+        x = x[np.isfinite(x)]
+        m = _moments(x)
+        mean, std = _mean_std(m)
+        out[f"{q}_mean"], out[f"{q}_std"], out[f"{q}_n"] = mean, std, float(m[0])
+        out[f"{q}_min"] = float(x.min()) if x.size else math.nan
+        out[f"{q}_max"] = float(x.max()) if x.size else math.nan
+    out["n_ramps"] = float(len(chunks))
+    return out
+
+
+def _vars_ramp(opts) -> dict[str, tuple[tuple[str, ...], dict]]:
+    v: dict[str, tuple[tuple[str, ...], dict]] = {}
+    for q, what in (("omega_plus", "omega at B of the first avalanche that does not stop (up)"),
+                    ("omega_minus", "omega at the first stop on the way down")):  # fmt: skip
+        v[f"{q}_mean"] = ((), {"long_name": f"{q}: {what}; mean over ramps"})
+        v[f"{q}_std"] = ((), {"long_name": f"{q}: standard deviation over ramps"})
+        v[f"{q}_min"] = ((), {"long_name": f"{q}: smallest over ramps"})
+        v[f"{q}_max"] = ((), {"long_name": f"{q}: largest over ramps"})
+        v[f"{q}_n"] = ((), {"long_name": f"ramps with a finite {q}"})
+    v["n_ramps"] = ((), {"long_name": "ramps (start offsets x noise seeds)"})
+    return v
+
+
+# ======================================================================= slowdown
+def _check_slowdown(opts: dict[str, Any]) -> dict[str, Any]:
+    opts["rel_tol"] = check_finite("rel_tol", opts["rel_tol"], positive=True)
+    return opts
+
+
+def _run_slowdown(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_size: int, opts) -> Result:
+    try:
+        from ..analysis.slowdown import omega_c
+    except ImportError:
+        raise ParameterError(
+            "the 'slowdown' measurement needs drumflow.analysis.slowdown, which this installation lacks"
+        ) from None
+    w = omega_c(model_of(coords), rel_tol=opts["rel_tol"])
+    return {"omega_c": float(w.omega_c), "lo": float(w.lo), "hi": float(w.hi)}
+
+
+def _merge_slowdown(chunks: Sequence[Result], opts) -> Result:
+    c = chunks[0]
+    return {"omega_c": c["omega_c"], "omega_c_lo": c["lo"], "omega_c_hi": c["hi"]}
+
+
+def _vars_slowdown(opts) -> dict[str, tuple[tuple[str, ...], dict]]:
+    return {
+        "omega_c": ((), {"long_name": "largest fixed omega at which the avalanche from stick stops (D0 = 0)"}),
+        "omega_c_lo": ((), {"long_name": "lower end of the bisection bracket of omega_c (stops)"}),
+        "omega_c_hi": ((), {"long_name": "upper end of the bisection bracket of omega_c (flows on)"}),
+    }
+
+
+_CHECKS = {"stats": _check_stats, "regime": _check_regime, "ramp": _check_ramp, "slowdown": _check_slowdown}
+
+MEASUREMENTS: dict[str, Measurement] = {
+    "stats": Measurement(
+        name="stats",
+        uses=(*MODEL_DIMS, "noise", "omega", "replicate"),
+        needs=("omega",),
+        chunk_size=1000,
+        chunk_unit="avalanches",
+        chunks=1,
+        deterministic_one_chunk=True,
+        defaults={
+            "dt": DEFAULT_DT,
+            "microslip_threshold": 0.1,
+            "max_slip": DEFAULT_MAX_SLIP,
+            "hist_bins": 64,
+            "hist_min": 1e-1,
+            "hist_max": 1e5,
+        },
+        run=_run_stats,
+        merge=_merge_stats,
+        variables=_vars_stats,
+        coords=_coords_stats,
+    ),
+    "regime": Measurement(
+        name="regime",
+        uses=(*MODEL_DIMS, "noise", "omega", "replicate"),
+        needs=("omega",),
+        chunk_size=5,
+        chunk_unit="avalanches per run",
+        chunks=1,
+        deterministic_one_chunk=True,
+        defaults={"dt": DEFAULT_DT, "observe": 2e5, "perturbation": 1e-4},
+        run=_run_regime,
+        merge=_merge_regime,
+        variables=_vars_regime,
+    ),
+    "ramp": Measurement(
+        name="ramp",
+        uses=(*MODEL_DIMS, "noise", "rate", "replicate"),
+        needs=("rate",),
+        chunk_size=1,
+        chunk_unit="ramp",
+        chunks=4,
+        deterministic_one_chunk=False,
+        defaults={"omega_low": 4.5e-4, "omega_high": 4.9e-4, "dt": DEFAULT_DT},
+        run=_run_ramp,
+        merge=_merge_ramp,
+        variables=_vars_ramp,
+    ),
+    "slowdown": Measurement(
+        name="slowdown",
+        uses=MODEL_DIMS,
+        needs=(),
+        chunk_size=1,
+        chunk_unit="(one computation)",
+        chunks=1,
+        deterministic_one_chunk=True,
+        defaults={"rel_tol": 1e-12},
+        run=_run_slowdown,
+        merge=_merge_slowdown,
+        variables=_vars_slowdown,
+    ),
+}
+
+
+def get_measurement(name: str) -> Measurement:
+    """The measurement called ``name``, else :class:`ParameterError` listing the choices."""
+    if name not in MEASUREMENTS:
+        raise ParameterError(f"measurement {name!r} is unknown; use one of {', '.join(MEASUREMENTS)}")
+    return MEASUREMENTS[name]

@@ -1,0 +1,330 @@
+"""Where a sweep keeps its results: one small file per finished point, and the merged netCDF.
+
+Layout for ``--out RESULTS.nc``::
+
+    RESULTS.nc                 the merged xarray.Dataset (written at the end of every run)
+    RESULTS.nc.parts/
+        config.json            the configuration (its identity guards against mixing sweeps)
+        p0003-0001.json        one finished grid point (indices into the grid's axes)
+
+Every file is written to a temporary file in the same folder and renamed over
+its target (``os.replace`` is atomic on POSIX), so a killed process leaves
+either the old file or the new one, never half of one. Point files are JSON:
+``float.__repr__`` round-trips float64 exactly, and one file per point costs
+nothing next to the point's computing.
+"""
+
+from __future__ import annotations
+
+import errno
+import importlib.util
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..io import to_jsonable
+from ..model import ParameterError
+from .config import SweepConfig
+from .grid import DIMS, point_key
+
+__all__ = ["Store", "assemble", "read_dataset", "netcdf_engine"]
+
+
+def netcdf_engine() -> str:
+    """The xarray engine that writes the results: ``h5netcdf`` (netCDF4) when h5py is installed.
+
+    ``h5netcdf`` needs the ``h5py`` library (its ``[h5py]`` extra); without it the
+    results are written by scipy as netCDF3 (64-bit offset), which every netCDF
+    reader opens as well.
+    """
+    if importlib.util.find_spec("h5netcdf") is not None and importlib.util.find_spec("h5py") is not None:
+        return "h5netcdf"
+    return "scipy"
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _umask()
+
+
+def _oserror(what: str, path: Path, exc: OSError) -> ParameterError:
+    reason = exc.strerror or str(exc)
+    if exc.errno == errno.ENOSPC:
+        reason = "no space left on device"
+    return ParameterError(f"could not write {what} {str(path)!r}: {reason}")
+
+
+def atomic_write(path: Path, write: Callable[[str], None], what: str = "file") -> None:
+    """Write ``path`` through ``write(tmp)`` on a temporary file in the same folder, then rename it over."""
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        write(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600 files; give the usual permissions
+        os.replace(tmp, path)
+        tmp = None
+    except OSError as exc:
+        raise _oserror(what, path, exc) from None
+    finally:
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _write_json(path: Path, obj: Any, what: str) -> None:
+    text = json.dumps(to_jsonable(obj), allow_nan=False, sort_keys=True)
+
+    def w(tmp: str) -> None:
+        with open(tmp, "w") as fh:
+            fh.write(text)
+            fh.write("\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+
+    atomic_write(path, w, what)
+
+
+def _differences(a: Mapping, b: Mapping) -> list[str]:
+    keys = sorted(set(a) | set(b))
+    return [k for k in keys if a.get(k) != b.get(k)]
+
+
+class Store:
+    """The results folder of one sweep (see the module docstring).
+
+    Use :meth:`open`; it checks the output path, compares an existing
+    configuration with this one and removes stale temporary files.
+    """
+
+    def __init__(self, config: SweepConfig, out: Path) -> None:
+        self.config = config
+        self.out = out
+        self.parts = out.with_name(out.name + ".parts")
+        self.identity = config.identity
+        #: Overridable for tests of a failing disk: ``writer(path, obj, what)``.
+        self.writer: Callable[[Path, Any, str], None] = _write_json
+
+    # ---------------------------------------------------------------- opening
+    @classmethod
+    def open(cls, config: SweepConfig, out: str | os.PathLike, *, overwrite: bool = False) -> Store:
+        """Prepare ``out`` (a ``.nc`` path) for ``config``.
+
+        Raises
+        ------
+        ParameterError
+            If the path is unusable, or if results of a different configuration are
+            there and ``overwrite`` is false.
+        """
+        p = Path(out)
+        if p.suffix.lower() != ".nc":
+            raise ParameterError(f"--out {str(p)!r}: the results file must end in .nc (netCDF)")
+        parent = p.parent if str(p.parent) else Path(".")
+        if not parent.is_dir():
+            raise ParameterError(f"--out {str(p)!r}: folder {str(parent)!r} does not exist")
+        if p.is_dir():
+            raise ParameterError(f"--out {str(p)!r} is a folder")
+        if not os.access(parent, os.W_OK):
+            raise ParameterError(f"--out {str(p)!r}: folder {str(parent)!r} is not writable")
+        store = cls(config, p)
+        old = store._existing_config()
+        if old is not None and old.get("identity") != store.identity:
+            if not overwrite:
+                diff = _differences(old.get("config", {}), config.to_dict())
+                what = ", ".join(diff) if diff else "unreadable configuration"
+                raise ParameterError(
+                    f"{str(p)!r} holds results of a different sweep configuration (differs in: {what}); "
+                    "use --overwrite to replace them, or another --out"
+                )
+            store._remove_all()
+            old = None
+        try:
+            store.parts.mkdir(exist_ok=True)
+        except OSError as exc:
+            raise _oserror("folder", store.parts, exc) from None
+        for f in store.parts.glob(".*.tmp"):  # left by a killed process
+            f.unlink(missing_ok=True)
+        if not (store.parts / "config.json").is_file():
+            store.writer(store.parts / "config.json", {"identity": store.identity, "config": config.to_dict()}, "file")
+        if p.exists() and not any(store.parts.glob("p*.json")):
+            store._recover_from_dataset()
+        return store
+
+    def _existing_config(self) -> dict | None:
+        """``{"identity", "config"}`` of results already at this path, or None."""
+        cfg = self.parts / "config.json"
+        if cfg.is_file():
+            try:
+                return json.loads(cfg.read_text())
+            except (OSError, ValueError):
+                return {}
+        if self.out.exists():
+            try:
+                ds = read_dataset(self.out)
+            except ParameterError:
+                return {}
+            text = ds.attrs.get("config")
+            ds.close()
+            if not text:
+                return {}
+            d = json.loads(text)
+            return {"identity": SweepConfig.from_dict(d).identity, "config": d}
+        return None
+
+    def _remove_all(self) -> None:
+        if self.parts.is_dir():
+            shutil.rmtree(self.parts)
+        if self.out.exists():
+            self.out.unlink()
+
+    def _recover_from_dataset(self) -> None:
+        """Re-create point files from a merged file of the same configuration (its folder was deleted)."""
+        ds = read_dataset(self.out)
+        if "done" not in ds:
+            return
+        spec = self.config.spec
+        names = list(spec.variables(self.config.options_dict))
+        for idx in self.config.grid.indices():
+            if not bool(ds["done"].values[idx]):
+                continue
+            values = {n: _cell(ds[n].values, idx) for n in names}
+            self.write_point(idx, values)
+
+    # ---------------------------------------------------------------- points
+    def path_of(self, index: tuple[int, ...]) -> Path:
+        return self.parts / f"{point_key(index)}.json"
+
+    def write_point(self, index: tuple[int, ...], values: Mapping[str, Any]) -> Path:
+        """Save one finished point atomically."""
+        coords = self.config.grid.coords(index)
+        obj = {"identity": self.identity, "index": list(index), "coords": coords, "values": dict(values)}
+        path = self.path_of(index)
+        self.writer(path, obj, "results file")
+        return path
+
+    def read_point(self, index: tuple[int, ...]) -> dict[str, Any] | None:
+        """The values of a saved point, or None if absent or not this sweep's (then it is recomputed)."""
+        path = self.path_of(index)
+        try:
+            obj = json.loads(path.read_text())
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError):
+            return None
+        if obj.get("identity") != self.identity or tuple(obj.get("index", ())) != tuple(index):
+            return None
+        return obj["values"]
+
+    def done(self) -> dict[tuple[int, ...], dict[str, Any]]:
+        """All saved points of this sweep, by grid index."""
+        out = {}
+        for idx in self.config.grid.indices():
+            v = self.read_point(idx)
+            if v is not None:
+                out[idx] = v
+        return out
+
+    # ---------------------------------------------------------------- merged file
+    def write_dataset(self, ds) -> None:
+        """Write the merged Dataset to ``out`` atomically."""
+        atomic_write(self.out, lambda tmp: ds.to_netcdf(tmp, engine=netcdf_engine()), "results file")
+
+
+def _cell(arr: np.ndarray, idx: tuple[int, ...]) -> Any:
+    x = arr[idx]
+    return x.tolist() if isinstance(x, np.ndarray) else x.item()
+
+
+def assemble(config: SweepConfig, points: Mapping[tuple[int, ...], Mapping[str, Any]]):
+    """The sweep's :class:`xarray.Dataset` from its finished points (missing points: NaN, ``done = 0``).
+
+    The grid's dimensions are the coordinates; fixed dimensions are scalar
+    coordinates; the configuration (JSON) and the package version are attributes.
+    """
+    import xarray as xr
+
+    grid = config.grid
+    spec = config.spec
+    opts = config.options_dict
+    extra = spec.coords(opts)
+    sizes = {dim: len(vals) for _, (dim, vals, _) in extra.items()}
+    data_vars = {}
+    for name, (edims, attrs) in spec.variables(opts).items():
+        shape = grid.shape + tuple(sizes[d] for d in edims)
+        if name == "regime":
+            arr = np.full(shape, -1, dtype=np.int8)
+        else:
+            arr = np.full(shape, np.nan)
+        for idx, vals in points.items():
+            arr[idx] = np.asarray(vals[name], dtype=float) if arr.dtype.kind == "f" else int(vals[name])
+        data_vars[name] = (grid.dims + tuple(edims), arr, attrs)
+    done = np.zeros(grid.shape, dtype=np.int8)
+    for idx in points:
+        done[idx] = 1
+    data_vars["done"] = (grid.dims, done, {"long_name": "1 where the point has been computed"})
+    coords: dict[str, Any] = {d: (d, np.asarray(v, dtype=float), _COORD_ATTRS.get(d, {})) for d, v in grid.axes}
+    for d, v in grid.base:
+        if v is not None:
+            coords[d] = ((), float(v), _COORD_ATTRS.get(d, {}))
+    for name, (dim, vals, attrs) in extra.items():
+        coords[name] = (dim, vals, attrs)
+    ds = xr.Dataset(data_vars=data_vars, coords=coords)
+    ds.attrs = {
+        "title": f"drumflow parameter sweep ({config.measurement})",
+        "measurement": config.measurement,
+        "drumflow_version": config.version,
+        "config": config.to_json(),
+        "config_identity": config.identity,
+        "seed": config.seed,
+        "chunk_size": config.chunk_size,
+        "chunk_unit": spec.chunk_unit,
+        "chunks": config.chunks,
+        "n_points": grid.size,
+        "n_points_done": len(points),
+        "complete": int(len(points) == grid.size),
+    }
+    for k, v in config.notes:
+        ds.attrs[k] = v
+    return ds
+
+
+_COORD_ATTRS = {
+    "omega": {"long_name": "drum angular velocity omega (dimensionless)"},
+    "noise": {"long_name": "noise strength D0: <eta(t) eta(t')> = D0 delta(t - t')"},
+    "rate": {"long_name": "ramp rate |d omega / dt|"},
+    "replicate": {"long_name": "replicate (independent seeds)"},
+    "alpha": {"long_name": "dry-friction coefficient alpha"},
+    "alpha1": {"long_name": "velocity scale alpha1 of the dry-friction weakening"},
+    "beta": {"long_name": "collisional friction coefficient beta"},
+    "rho": {"long_name": "mass-transport rate rho"},
+}
+assert set(_COORD_ATTRS) == set(DIMS)
+
+
+def read_dataset(path: str | os.PathLike):
+    """Open a sweep's netCDF results fully into memory (the file is closed again).
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing or not readable as netCDF.
+    """
+    import xarray as xr
+
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"results file {str(p)!r} does not exist")
+    try:
+        with xr.open_dataset(p) as ds:  # the engine is detected: netCDF4 or netCDF3
+            return ds.load()
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"could not read {str(p)!r} as netCDF: {exc}") from None
