@@ -311,11 +311,11 @@ def make_report(r: dict) -> str:
         "|---|---|---|---|",
         f"| θ_m | ≈ {paper['theta_m']} | {c['theta_m']:.6f} | arctan α |",
         f"| θ_r | ≈ {paper['theta_r']} | {c['theta_r']:.6f} | arctan(α(2√c − 1)/c) |",
-        f"| ω_+ (D0 = 0) | {paper['omega_plus']:.3g} (rate not given) | {_w(row and row['omega_plus'])} at rate {_g(rate, '.2g')} "
+        f"| ω_+ (D0 = 0) | {paper['omega_plus']:.2e} (rate not given) | {_w(row and row['omega_plus'])} at rate {_g(rate, '.2g')} "
         f"(offsets: {_w(row and row['omega_plus_min'])} … {_w(row and row['omega_plus_max'])}) | spread over start offsets "
         f"{_g(spread and spread['spread'], '.2g')} ≈ rate × period; rate → 0: {_pm(lim_plus.get('omega0'), lim_plus.get('omega0_err'), '.5e')}; "
         f"residual to paper {_g(pm.get('residual_plus'), '.2g')} |",
-        f"| ω_− (D0 = 0) | {paper['omega_minus']:.3g} | {_w(row and row['omega_minus'])} at the same rate | set by a delayed loss of "
+        f"| ω_− (D0 = 0) | {paper['omega_minus']:.2e} | {_w(row and row['omega_minus'])} at the same rate | set by a delayed loss of "
         f"stability past the Hopf point; rate → 0: {_pm(lim_minus.get('omega0'), lim_minus.get('omega0_err'), '.5e')}; residual "
         f"{_g(pm.get('residual_minus'), '.2g')} |",
         f"| p in τ_D ~ (ω_+ − ω)^−p | {paper['p']} | {_pm(p_fit, sl['p_paper_omega_plus_stderr'])} | paper's ω_+ = 4.76e-4, 20 ω in "
@@ -339,7 +339,7 @@ def make_report(r: dict) -> str:
         f"{'below' if sl['omega_c'] < c['omega_r'] else 'above'} it: at ω = ρ v_r tan θ_r the flow is "
         f"{'continuous' if not sl.get('omega_r_stops') else 'intermittent'} |",
         f"| paper's bound ρ v_m tan θ_m | continuous above | {c['omega_m']:.7e} | a loose bound: continuous flow is the only state "
-        f"from ω_c = {sl['omega_c']:.4g} on |",
+        f"from ω_c = {_w(sl['omega_c'])} on |",
         "",
     ]
 
