@@ -555,7 +555,7 @@ def test_cli_runs_a_2d_grid_resumes_refuses_and_plots(main, tmp_path, capsys):
             "--chunks", "2", "--workers", "2", "-q", "-o", str(out)]  # fmt: skip
     assert main(args) == 0
     text = capsys.readouterr()
-    assert "stats over noise (2) x omega (2) = 4 points, 6 tasks; 0 points saved, 4 to compute" in text.err
+    assert "stats over noise (2) x omega (2) = 4 points, 6 tasks; 0 saved, 4 to compute" in text.err
     assert "4 computed, 0 reused" in text.out
     assert_same_numbers(read_dataset(out), direct(small_stats_config()))
     assert main([*args[:-2], "--json", "-o", str(out)]) == 0
@@ -569,32 +569,48 @@ def test_cli_runs_a_2d_grid_resumes_refuses_and_plots(main, tmp_path, capsys):
     assert main(["sweep", "plot", str(tmp_path / "nope.nc")]) == 2
 
 
-def test_cli_killed_process_resumes(main, tmp_path, capsys):
-    """SIGKILL the whole command (client and its embedded cluster) mid-sweep; the same command finishes the rest."""
+def test_cli_ctrl_c_then_killed_process_then_resume(main, tmp_path, capsys):
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it), then SIGKILL of the whole
+    command (client and its embedded cluster); each time the same command computes only what is missing."""
     out = tmp_path / "kill.nc"
-    args = ["sweep", "--omega", "3e-4,4e-4", "--noise", "1e-9,1e-8", "--chunk-size", "150", "--chunks", "2",
+    args = ["sweep", "--omega", "3e-4,3.5e-4,4e-4", "--noise", "1e-9,1e-8", "--chunk-size", "100", "--chunks", "2",
             "--seed", "3", "--workers", "1", "-q", "-o", str(out)]  # fmt: skip
     code = (
         "import sys; from drumflow.cli import cli, main; from drumflow.cli_sweep import sweep; "
         "cli.add_command(sweep); sys.exit(main(sys.argv[1:]))"
     )
-    proc = subprocess.Popen(
-        [sys.executable, "-c", code, *args], start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
-    )
     parts = Path(str(out) + ".parts")
-    try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and not list(parts.glob("p*.json")) and proc.poll() is None:
-            time.sleep(0.02)
-        saved_at_kill = len(list(parts.glob("p*.json")))
-        os.killpg(proc.pid, signal.SIGKILL)
-    finally:
-        proc.wait(timeout=30)
-    assert 1 <= saved_at_kill < 4, proc.stderr.read().decode()[-2000:]
-    saved = len(list(parts.glob("p*.json")))
+
+    def n_saved() -> int:
+        return len(list(parts.glob("p*.json")))
+
+    def run_until_one_more_point(sig: int) -> tuple[int, str, int]:
+        before = n_saved()
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code, *args], start_new_session=True, stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )  # fmt: skip
+        try:
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and n_saved() == before and proc.poll() is None:
+                time.sleep(0.02)
+            os.killpg(proc.pid, sig)
+            _, err = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+        return proc.returncode, err.decode(), n_saved()
+
+    rc, err, saved = run_until_one_more_point(signal.SIGINT)
+    assert rc == 130 and "Traceback" not in err, err[-2000:]
+    assert f"interrupted: {saved} of 6 points are saved" in err and "drumflow: interrupted" in err
+    assert 1 <= saved < 6
+    rc, err, saved2 = run_until_one_more_point(signal.SIGKILL)
+    assert rc == -signal.SIGKILL and saved < saved2 < 6, err[-2000:]
     assert main(args) == 0
-    assert f"{4 - saved} computed, {saved} reused" in capsys.readouterr().out
-    cfg = make_config("stats", {"omega": "3e-4,4e-4", "noise": "1e-9,1e-8"}, seed=3, chunk_size=150, chunks=2)
+    assert f"{6 - saved2} computed, {saved2} reused" in capsys.readouterr().out
+    cfg = make_config("stats", {"omega": "3e-4,3.5e-4,4e-4", "noise": "1e-9,1e-8"}, seed=3, chunk_size=100, chunks=2)
     assert_same_numbers(read_dataset(out), direct(cfg))
 
 

@@ -160,7 +160,8 @@ def plot_phase_diagram(ds, axes=None) -> Figure:
         handles.append(Line2D([], [], color="k", ls=":", lw=0.8, label=r"Hopf point $\omega_H$"))
     if we is not None:
         handles.append(Line2D([], [], color="k", ls="--", lw=0.8, label=r"end of stick-slip ($D_0=0$)"))
-    ax0.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
+    # below the map: inside it would hide cells
+    ax0.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, fontsize=8, frameon=False)
 
     # (b) zoom: the coexistence window is ~1e-3 of the range, invisible in (a)
     if wh is not None and we is not None:
@@ -230,7 +231,7 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
     if "rate" not in ds["done"].dims:
         raise ParameterError("the hysteresis figure needs a rate axis in the results")
     ds = _reduce(ds, ("noise", "rate"))
-    fig, (ax,) = _figure(ax, 1, (7.5, 5.0))
+    fig, (ax,) = _figure(ax, 1, (9.0, 5.0))
     rate = np.asarray(ds["rate"].values, dtype=float)
     noises, _ = _by_noise(ds, "omega_plus_mean")
     colours = [f"C{i % 10}" for i in range(noises.size)]
@@ -267,7 +268,7 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
         Line2D([], [], color="0.4", lw=0.8, ls=(0, (1, 3)), label=r"paper $\omega_- = 4.66\times10^{-4}$"),
         *ref,
     ]
-    ax.legend(handles=handles, fontsize=8, loc="best")
+    ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     ax.grid(alpha=0.3, which="both")
     return fig
 

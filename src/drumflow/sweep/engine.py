@@ -156,6 +156,7 @@ def _connect(scheduler: str | None, workers: int | None, timeout: float):
             processes=True,
             dashboard_address=":0",  # any free port: several sweeps may run on one machine
             silence_logs=logging.ERROR,
+            preload=["drumflow.sweep._worker"],  # workers leave Ctrl-C to the client
         )
         client = Client(cluster, set_as_default=False)
     try:
@@ -243,7 +244,7 @@ def run_sweep(
     shape = " x ".join(f"{d} ({n})" for d, n in zip(g.dims, g.shape, strict=True))
     log(
         f"sweep: {config.measurement} over {shape} = {g.size} points, {config.n_tasks()} tasks; "
-        f"{n_reused} points saved, {len(todo)} to compute"
+        f"{n_reused} saved, {len(todo)} to compute"
     )
     n_tasks = 0
     n_workers = 0
