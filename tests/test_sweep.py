@@ -489,6 +489,7 @@ def test_unreachable_scheduler_fails_fast_with_one_line(tmp_path, stats_referenc
     ):
         run_sweep(cfg, tmp_path / "u.nc", scheduler=f"tcp://127.0.0.1:{port}", connect_timeout=2)
     assert time.perf_counter() - t0 < 30
+    Store.open(small_stats_config(seed=99), tmp_path / "u.nc")  # nothing was computed: nothing to protect
 
 
 # ----------------------------------------------------------------------------- command line

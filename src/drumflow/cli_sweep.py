@@ -34,10 +34,15 @@ _AXES = (
 _MEASURE_OPTIONS = (
     ("dt", "dt", float, "step of the stochastic scheme (stats, regime, ramp)"),
     ("microslip-threshold", "microslip_threshold", float, "slips with a lower peak are micro-slips (stats)"),
-    ("max-slip", "max_slip", float, "a slip longer than this is continuous flow (stats)"),
+    ("max-slip", "max_slip", float, "a slip longer than this is continuous flow (stats) [max(2e4, 20/rho)]"),
     ("hist-bins", "hist_bins", int, "log-spaced histogram bins of tau (stats) [64]"),
     ("hist-range", None, str, "histogram range LO:HI of tau (stats) [0.1:1e5]"),
-    ("observe", "observe", float, "a run that slides this long is continuous flow, from either start (regime) [2e5]"),
+    (
+        "observe",
+        "observe",
+        float,
+        "a run that slides this long is continuous flow, from either start (regime) [200/rho]",
+    ),
     ("perturbation", "perturbation", float, "theta offset of the start from the steady state (regime) [1e-4]"),
     ("omega-low", "omega_low", float, "lower end of the ramp (ramp) [4.5e-4]"),
     ("omega-high", "omega_high", float, "upper end of the ramp (ramp) [4.9e-4]"),

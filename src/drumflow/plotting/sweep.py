@@ -34,6 +34,7 @@ __all__ = ["plot_phase_diagram", "plot_hysteresis", "plot_stats", "plot_slowdown
 PAPER_OMEGA_PLUS = 4.76e-4
 PAPER_OMEGA_MINUS = 4.66e-4
 
+_SYMBOLS = {"alpha": r"$\alpha$", "alpha1": r"$\alpha_1$", "beta": r"$\beta$", "rho": r"$\rho$"}
 _REGIME_COLOURS = {
     -1: ("not computed", "#ffffff"),
     0: ("intermittent", "#4c72b0"),
@@ -290,12 +291,20 @@ def plot_stats(ds, axes=None) -> Figure:
             if ok.any():
                 ax.errorbar(omega[ok] * 1e4, mean[i][ok], yerr=np.nan_to_num(std[i][ok]), marker="o", ms=3, lw=1,
                             capsize=2, label=_noise_label(d0))  # fmt: skip
-        ax.set_yscale("log")
+        finite = mean[np.isfinite(mean) & (mean > 0)]
+        if finite.size and finite.max() > 10 * finite.min():  # log only where tau spans decades (near the end)
+            ax.set_yscale("log")
         ax.set_xlabel(r"$\omega\ [10^{-4}]$")
         ax.set_title(rf"$\langle \tau_{p[-1]} \rangle \pm$ std")
         ax.grid(alpha=0.3, which="both")
     axs[0].set_ylabel("time")
     axs[0].legend(fontsize=8)
+    n = ds["n_avalanches"].values
+    fig.suptitle(
+        f"drumflow stats sweep: phase durations against $\\omega$ ({int(np.nansum(n))} avalanches, "
+        f"seed {ds.attrs.get('seed')})",
+        fontsize=10,
+    )
     return fig
 
 
@@ -309,7 +318,7 @@ def plot_slowdown(ds, ax: Axes | None = None) -> Figure:
     ds = _reduce(ds, (d,))
     fig, (ax,) = _figure(ax, 1, (6.0, 4.2))
     ax.plot(ds[d].values, ds["omega_c"].values, "o-")
-    ax.set_xlabel(d)
+    ax.set_xlabel(_SYMBOLS.get(d, d))
     ax.set_ylabel(r"$\omega_c$")
     ax.set_title(r"end of the intermittent regime $\omega_c$ ($D_0 = 0$)")
     ax.grid(alpha=0.3)

@@ -24,7 +24,8 @@ Measurements
     Two runs per chunk: from stick (rest at ``theta_r``) and from the steady
     continuous flow ``(theta*, v*)`` of Eq. 5 (``theta*`` nudged by
     ``perturbation``). Each ends intermittent (it stops ``chunk_size`` times) or
-    continuous (a slip longer than ``observe``, the same for both). A point is
+    continuous (a slip longer than ``observe``, the same for both; default
+    ``200 / rho``, 2e5 at the paper's ``rho``). A point is
     intermittent, continuous, or *bistable* (from stick it stops, from the steady
     state it flows). Also ``<tau_D>`` of the stick runs and the linear stability of
     the steady state.
@@ -48,7 +49,7 @@ import numpy as np
 
 from ..avalanches import PHASES
 from ..model import DrumModel, ParameterError, check_finite
-from ..simulate import DEFAULT_DT, DEFAULT_MAX_SLIP, simulate
+from ..simulate import DEFAULT_DT, simulate
 from .grid import MODEL_DIMS
 
 __all__ = ["Measurement", "MEASUREMENTS", "REGIME_CODES", "get_measurement", "model_of"]
@@ -159,7 +160,8 @@ def _stats_edges(opts: Mapping[str, Any]) -> np.ndarray:
 def _check_stats(opts: dict[str, Any]) -> dict[str, Any]:
     opts["dt"] = check_finite("dt", opts["dt"], positive=True)
     opts["microslip_threshold"] = check_finite("microslip_threshold", opts["microslip_threshold"], positive=True)
-    opts["max_slip"] = check_finite("max_slip", opts["max_slip"], positive=True)
+    if opts["max_slip"] is not None:  # None: simulate's default, max(2e4, 20 / rho)
+        opts["max_slip"] = check_finite("max_slip", opts["max_slip"], positive=True)
     nb = opts["hist_bins"]
     if isinstance(nb, bool) or not isinstance(nb, (int, np.integer)) or not 1 <= nb <= 10_000:
         raise ParameterError(f"hist_bins = {nb!r} must be an integer in [1, 10000]")
@@ -254,7 +256,8 @@ def _coords_stats(opts) -> dict[str, tuple[str, np.ndarray, dict]]:
 # ======================================================================= regime
 def _check_regime(opts: dict[str, Any]) -> dict[str, Any]:
     opts["dt"] = check_finite("dt", opts["dt"], positive=True)
-    opts["observe"] = check_finite("observe", opts["observe"], positive=True)
+    if opts["observe"] is not None:  # None: 200 / rho, ten times simulate's continuous-flow limit
+        opts["observe"] = check_finite("observe", opts["observe"], positive=True)
     opts["perturbation"] = check_finite("perturbation", opts["perturbation"])
     if abs(opts["perturbation"]) >= 0.1:
         raise ParameterError(f"perturbation = {opts['perturbation']:g} must be smaller than 0.1 in size")
@@ -281,6 +284,7 @@ def _run_regime(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence,
     model = model_of(coords)
     omega, noise = float(coords["omega"]), float(coords["noise"])
     s_stick, s_steady = seed.spawn(2)
+    observe = opts["observe"] if opts["observe"] is not None else 200.0 / model.rho
     # the same time limit for both starts: with noise, leaving continuous flow is a rate
     # process, and unequal limits would call the two starts different for that reason alone
     stick = simulate(
@@ -290,7 +294,7 @@ def _run_regime(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence,
         avalanches=int(chunk_size),
         seed=s_stick,
         dt=opts["dt"],
-        max_slip=opts["observe"],
+        max_slip=observe,
     )
     th, v, stable = steady_state(model, omega)
     steady = simulate(
@@ -302,7 +306,7 @@ def _run_regime(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence,
         dt=opts["dt"],
         v0=v,
         theta0=th + opts["perturbation"],
-        max_slip=opts["observe"],
+        max_slip=observe,
     )
     tab = stick.avalanches
     return {
@@ -484,7 +488,7 @@ MEASUREMENTS: dict[str, Measurement] = {
         defaults={
             "dt": DEFAULT_DT,
             "microslip_threshold": 0.1,
-            "max_slip": DEFAULT_MAX_SLIP,
+            "max_slip": None,
             "hist_bins": 64,
             "hist_min": 1e-1,
             "hist_max": 1e5,
@@ -502,7 +506,7 @@ MEASUREMENTS: dict[str, Measurement] = {
         chunk_unit="avalanches per run",
         chunks=1,
         deterministic_one_chunk=True,
-        defaults={"dt": DEFAULT_DT, "observe": 2e5, "perturbation": 1e-4},
+        defaults={"dt": DEFAULT_DT, "observe": None, "perturbation": 1e-4},
         run=_run_regime,
         merge=_merge_regime,
         variables=_vars_regime,

@@ -137,6 +137,9 @@ class Store:
             raise ParameterError(f"--out {str(p)!r}: folder {str(parent)!r} is not writable")
         store = cls(config, p)
         old = store._existing_config()
+        if old is not None and not p.exists() and not any(store.parts.glob("p*.json")):
+            old = None  # an earlier attempt computed nothing (e.g. the scheduler was unreachable)
+            store._remove_all()
         if old is not None and old.get("identity") != store.identity:
             if not overwrite:
                 diff = _differences(old.get("config", {}), config.to_dict())
