@@ -261,21 +261,7 @@ def test_classify_codes():
     assert classify(0.25, 0.75) == 2
 
 
-@pytest.mark.parametrize(("name", "module"), [("ramp", "hysteresis"), ("slowdown", "slowdown")])
-def test_ramp_and_slowdown_without_their_analysis_module(name, module):
-    """Both call the analyses of drumflow.analysis; a missing module is one clear error, not a traceback."""
-    import importlib.util
-
-    if importlib.util.find_spec(f"drumflow.analysis.{module}") is not None:
-        pytest.skip(f"drumflow.analysis.{module} is installed")
-    cfg = make_config(name, {"rate": "1e-8"} if name == "ramp" else {"rho": "1e-3"}, chunks=1)
-    coords = cfg.grid.coords((0,))
-    with pytest.raises(ParameterError, match=f"needs drumflow.analysis.{module}"):
-        cfg.spec.run(coords, 0, 1, chunk_seed(0, coords, 0), 1, cfg.options_dict)
-
-
 def test_ramp_measurement_reads_omega_plus_minus():
-    pytest.importorskip("drumflow.analysis.hysteresis")
     from drumflow.analysis.hysteresis import ramp_hysteresis
 
     cfg = make_config("ramp", {"rate": "1e-8"}, chunks=2)
@@ -654,7 +640,6 @@ def test_phase_diagram_figure(regime_dataset):
 
 
 def test_hysteresis_figure():
-    pytest.importorskip("drumflow.analysis.hysteresis")
     from drumflow.plotting.sweep import plot_hysteresis
 
     cfg = make_config("ramp", {"rate": "3e-9,1e-8", "noise": "0,1e-9"}, chunks=2)

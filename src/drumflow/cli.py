@@ -503,7 +503,14 @@ def stats(
 
 
 @cli.command(short_help="Reproduce every result and figure of the paper, with a side-by-side report.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="drumflow-results", show_default=True, help="Output folder.")
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False),
+    default="drumflow-results",
+    show_default=True,
+    help="Output folder.",
+)
 @click.option("--quick", is_flag=True, help="Smaller sizes (under two minutes).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noisy runs.")
 @json_option
@@ -519,6 +526,15 @@ def reproduce(out_dir, quick, seed, as_json, quiet):
         emit_json(res.results)
         return
     click.echo(f"wrote {len(res.files)} files to {res.out_dir}/ (report.md, results.json, fig1..fig4)")
+
+
+def _attach_sweep() -> None:
+    from .cli_sweep import sweep
+
+    cli.add_command(sweep)
+
+
+_attach_sweep()
 
 
 # ------------------------------------------------------------------ entry point

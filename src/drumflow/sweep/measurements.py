@@ -388,12 +388,8 @@ def _check_ramp(opts: dict[str, Any]) -> dict[str, Any]:
 
 
 def _hysteresis():
-    try:
-        from ..analysis import hysteresis
-    except ImportError:
-        raise ParameterError(
-            "the 'ramp' measurement needs drumflow.analysis.hysteresis, which this installation lacks"
-        ) from None
+    from ..analysis import hysteresis  # imported late: workers load it only for ramp sweeps
+
     return hysteresis
 
 
@@ -451,12 +447,8 @@ def _check_slowdown(opts: dict[str, Any]) -> dict[str, Any]:
 
 
 def _run_slowdown(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_size: int, opts) -> Result:
-    try:
-        from ..analysis.slowdown import omega_c
-    except ImportError:
-        raise ParameterError(
-            "the 'slowdown' measurement needs drumflow.analysis.slowdown, which this installation lacks"
-        ) from None
+    from ..analysis.slowdown import omega_c
+
     w = omega_c(model_of(coords), rel_tol=opts["rel_tol"])
     return {"omega_c": float(w.omega_c), "lo": float(w.lo), "hi": float(w.hi)}
 
