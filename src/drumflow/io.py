@@ -138,20 +138,24 @@ def read_table(path: str | os.PathLike) -> tuple[pd.DataFrame, dict]:
 
 
 def to_jsonable(obj):
-    """Recursively convert numpy scalars/arrays to Python objects and non-finite floats to ``None``."""
+    """JSON-ready copy: mappings, sequences, arrays and DataFrames (as lists of records) recursively,
+    numpy scalars to Python numbers, non-finite floats to ``None``."""
     import math
+    from collections.abc import Mapping
 
     import numpy as np
 
-    if isinstance(obj, dict):
+    if isinstance(obj, Mapping):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
         return [to_jsonable(v) for v in obj.tolist()]
+    if isinstance(obj, pd.DataFrame):
+        return [to_jsonable(r) for r in obj.to_dict(orient="records")]
     if isinstance(obj, (np.bool_, bool)):
         return bool(obj)
-    if isinstance(obj, (np.integer,)):
+    if isinstance(obj, (int, np.integer)):
         return int(obj)
     if isinstance(obj, (float, np.floating)):
         x = float(obj)

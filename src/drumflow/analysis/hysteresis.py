@@ -40,6 +40,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq, curve_fit
 
+from ..io import to_jsonable as _json
 from ..model import DrumModel, ParameterError, check_finite
 from ..protocol import Protocol, up_down
 from ..simulate import DEFAULT_DT, DEFAULT_RTOL, simulate
@@ -71,26 +72,6 @@ PAPER_OMEGA_MINUS = 4.66e-4
 
 
 # ----------------------------------------------------------------------------- helpers
-def _json(x: Any) -> Any:
-    """Make ``x`` JSON-safe: NaN/inf -> None, numpy scalars -> Python, recursively."""
-    if isinstance(x, dict):
-        return {str(k): _json(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return [_json(v) for v in x.tolist()]
-    if isinstance(x, pd.DataFrame):
-        return [_json(r) for r in x.to_dict(orient="records")]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        x = float(x)
-        return x if math.isfinite(x) else None
-    return x
-
-
 def _check_model(model: DrumModel | None) -> DrumModel:
     if model is None:
         return DrumModel()

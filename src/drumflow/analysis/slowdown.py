@@ -72,6 +72,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, least_squares
 
+from ..io import to_jsonable as _json
 from ..model import DrumModel, ParameterError, check_finite
 from ..simulate import simulate
 
@@ -147,23 +148,6 @@ def _default_max_slip(model: DrumModel) -> float:
     # An avalanche lasts about 1/rho (tau_C ~ 0.7/rho for the defaults, 1e3 at most
     # in double precision near omega_c): 20/rho (2e4 for the defaults) is a 20-fold margin.
     return 20.0 / model.rho
-
-
-def _json(x: Any) -> Any:
-    """JSON-ready copy: arrays to lists, non-finite floats to ``None``."""
-    if isinstance(x, Mapping):
-        return {str(k): _json(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return [_json(v) for v in x.tolist()]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    return x
 
 
 # =====================================================================================

@@ -38,6 +38,8 @@ import numpy as np
 import pandas as pd
 
 from ..avalanches import PHASES
+from ..io import to_jsonable as _jsonable
+from ..io import to_jsonable as _none_if_nan
 from ..model import DrumModel, ParameterError, check_finite
 
 __all__ = [
@@ -70,30 +72,6 @@ ALPHA_MAX = 1000.0
 LR_SIGNIFICANCE = 0.1
 #: Tail fractions (of the data above ``xmin``) of :func:`tail_scan`'s default thresholds.
 SCAN_QUANTILES = (0.25, 0.5, 0.75, 0.9, 0.95, 0.98)
-
-
-def _none_if_nan(x):
-    """JSON-safe float: ``None`` for NaN/inf, plain ``float``/``int`` otherwise."""
-    if x is None:
-        return None
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, str) or obj is None:
-        return obj
-    if isinstance(obj, (float, int, np.floating, np.integer, np.bool_, bool)):
-        return _none_if_nan(obj)
-    return obj
 
 
 # --------------------------------------------------------------------------- phases
