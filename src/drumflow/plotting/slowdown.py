@@ -9,10 +9,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.figure import Figure, FigureBase
+from matplotlib.figure import Figure
 
 from ..analysis.slowdown import PAPER_P, SlowdownResult
 from ..model import ParameterError
+from ._figure import new_figure as _new_figure
 
 __all__ = ["plot_slowdown"]
 
@@ -22,16 +23,6 @@ _STYLE = {
     "logarithmic": {"color": "C0", "ls": "-", "label": r"$-a\ln(\omega_c-\omega)+b$"},
     "canard": {"color": "k", "ls": ":", "label": r"canard: $\Lambda^{-1}(\ln 1/\delta + C) + T_0$"},
 }
-
-
-def _new_figure(fig: Figure | None, size: tuple[float, float]) -> Figure:
-    if fig is None:
-        # a bare Figure (no pyplot): nothing global, safe in any backend
-        return Figure(figsize=size, layout="constrained")
-    if not isinstance(fig, FigureBase):
-        raise ParameterError(f"fig must be a matplotlib Figure, not {type(fig).__name__}")
-    fig.clear()
-    return fig
 
 
 def _sci(x: float, digits: int = 4) -> str:

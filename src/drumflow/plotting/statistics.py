@@ -9,12 +9,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from matplotlib.figure import Figure, FigureBase
+from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
 from ..analysis.statistics import StatsResult
 from ..avalanches import PHASES
 from ..model import ParameterError
+from ._figure import new_figure as _new_figure
 
 __all__ = ["plot_fig3", "plot_fig4b"]
 
@@ -24,16 +25,6 @@ _LABELS = {
     "tau_C": r"$\tau_C$ (slow decrease, C$\to$D)",
     "tau_D": r"$\tau_D$ (final decrease, D$\to$A)",
 }
-
-
-def _new_figure(fig: Figure | None, size: tuple[float, float]) -> Figure:
-    if fig is None:
-        # a bare Figure (no pyplot): nothing global, safe in any backend
-        return Figure(figsize=size, layout="constrained")
-    if not isinstance(fig, FigureBase):
-        raise ParameterError(f"fig must be a matplotlib Figure, not {type(fig).__name__}")
-    fig.clear()
-    return fig
 
 
 def _check_result(result) -> StatsResult:
