@@ -273,6 +273,16 @@ def _spread_at_rate(h: dict, rate: float) -> dict | None:
     return None
 
 
+def _tolerance_range(h: dict, rate: float | None) -> str:
+    """Spread of omega_- at D0 = 0 over solver settings, at the sensitivity-study rate nearest ``rate``."""
+    rows = [x for x in h.get("tolerance") or [] if x.get("noise") == 0.0 and x.get("omega_minus") is not None]
+    if not rows or rate is None:
+        return "n/a"
+    near = min({x["rate"] for x in rows}, key=lambda q: abs(math.log(q / rate)))
+    w = [x["omega_minus"] for x in rows if x["rate"] == near]
+    return f"{min(w):.5e} … {max(w):.5e} over rtol 1e-8…1e-12 and Heun dt at rate {near:.2g}"
+
+
 def make_report(r: dict) -> str:
     """``report.md`` from ``results``: the side-by-side table and a paragraph per figure.
 
@@ -316,8 +326,8 @@ def make_report(r: dict) -> str:
         f"{_g(spread and spread['spread'], '.2g')} ≈ rate × period; rate → 0: {_pm(lim_plus.get('omega0'), lim_plus.get('omega0_err'), '.5e')}; "
         f"residual to paper {_g(pm.get('residual_plus'), '.2g')} |",
         f"| ω_− (D0 = 0) | {paper['omega_minus']:.2e} | {_w(row and row['omega_minus'])} at the same rate | set by a delayed loss of "
-        f"stability past the Hopf point; rate → 0: {_pm(lim_minus.get('omega0'), lim_minus.get('omega0_err'), '.5e')}; residual "
-        f"{_g(pm.get('residual_minus'), '.2g')} |",
+        f"stability past the Hopf point; solver sensitivity {_tolerance_range(hy, rate)}; rate → 0: "
+        f"{_pm(lim_minus.get('omega0'), lim_minus.get('omega0_err'), '.5e')}; residual {_g(pm.get('residual_minus'), '.2g')} |",
         f"| p in τ_D ~ (ω_+ − ω)^−p | {paper['p']} | {_pm(p_fit, sl['p_paper_omega_plus_stderr'])} | paper's ω_+ = 4.76e-4, 20 ω in "
         f"[3e-4, 4.73e-4]; close to the true end the best law (AIC) is **{sl['best_law']}**, "
         f"τ_D = −a ln(ω_c − ω) + b with a = {_pm(sl['log_coefficient'], sl['log_coefficient_stderr'])} |",
