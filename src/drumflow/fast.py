@@ -1,0 +1,418 @@
+"""The fast path for noisy avalanche statistics at constant drive.
+
+:func:`simulate_fast` returns the same :class:`~drumflow.simulate.Run` as
+:func:`drumflow.simulate`, with the same avalanche table (columns, phase
+definitions, micro-slip rule), from many independent trajectories ("chains") run
+in parallel. Two ideas make it fast (the compiled kernel is
+:mod:`drumflow._fastkernel`, whose docstring holds the design note):
+
+* the loading phase A -> B, about half of every avalanche, is not stepped at all:
+  its duration is an exact inverse-Gaussian first-passage time;
+* the slip B -> A is integrated by a Strang splitting of the noise-free flow (an
+  error-controlled Dormand-Prince 5(4) step with dense output for the events) and
+  of the noise (exact Gaussian kicks on ``theta``, kept on one Brownian path by a
+  Brownian bridge when a step is retried), with short steps only where the noise
+  decides an event (the onset and micro-slips near ``v = 0``, the peak C, the fold D).
+
+:func:`simulate_fixed_chains` runs the plain fixed-step stochastic Heun of
+:func:`drumflow.simulate` (``method="heun"``), every step simulated, on the same
+chains: the yardstick the fast path is measured against.
+
+Chains and seeds
+----------------
+Chain ``i`` draws its random numbers from its own xoshiro256** stream seeded by the
+``i``-th child of ``SeedSequence(seed)`` (``SeedSequence.spawn``), so a result depends
+on ``seed``, ``chains`` and ``avalanches`` but not on ``threads``. Each chain starts at
+rest at ``theta0``. Chain 0 keeps its first avalanche, whose ``tau_A`` is missing as in
+:func:`drumflow.simulate` (its loading did not start from a stop); every other chain
+first runs ``burn_in`` avalanches that are discarded, so all other rows have a real
+``tau_A``. Rows are ordered by chain, then by time; ``t_B`` is the time within its
+chain and ``metadata["chain_rows"]`` gives the number of rows of each chain.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+import numba
+import numpy as np
+
+from . import _fastkernel as FK
+from ._version import __version__
+from .avalanches import to_frame
+from .model import DrumModel, ParameterError, check_finite
+from .simulate import DEFAULT_DT, DEFAULT_MAX_SLIP, MICROSLIP_FLOOR, Run, _seed_repr, _seed_sequence, stability_limit
+
+__all__ = ["FastSteps", "simulate_fast", "simulate_fixed_chains", "DEFAULT_CHAINS", "chain_seeds"]
+
+#: Default number of chains: enough for 64 threads, few enough that the discarded
+#: burn-in avalanches (one per chain) cost nothing at the sizes statistics need.
+DEFAULT_CHAINS = 64
+
+
+@dataclass(frozen=True)
+class FastSteps:
+    """Step control of the fast path's slip integrator (:mod:`drumflow._fastkernel`).
+
+    The defaults are the converged settings of ``benchmarks/README.md``: halving any of the
+    step limits, or dividing the tolerances by 10, changes no statistic of the avalanche
+    table beyond its sampling error at 6e4 avalanches (``omega = 3e-4`` and ``4.6e-4``,
+    ``D0 = 1e-8``).
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Local error tolerances of the noise-free steps on ``v`` and ``theta`` (as in the
+        deterministic kernel), used on the slow branch C -> D.
+    fast_tol_factor : float
+        B -> C and D -> A use tolerances this many times larger: their event times are
+        far less sensitive to the local error than the slow drift of ``theta`` from C to D.
+    h_min : float
+        Shortest step: the resolution of the onset and of micro-slips near ``v = 0``
+        (the fixed-step reference resolves them with ``dt = 0.005``).
+    h_max : float
+        Longest step.
+    stability : float
+        An explicit step never exceeds ``stability / |d f_v/d v|`` (Dormand-Prince is stable
+        up to about 3.3 times the inverse rate of the fast relaxation of ``v``).
+    eta : float
+        Resolution of the events the noise decides: a step is short enough that the noise
+        inside it moves the event function by at most about ``eta`` times its distance from
+        zero (onset: ``h <= (eta v / (k_1 sqrt(D0)))^(2/3)``; peak C and fold D:
+        ``h <= (eta g / (|dg/dtheta| sqrt(D0)))^2``, ``g`` the event function).
+    h_fall : float
+        Longest step from D to A (the bottleneck after the fold, whose passage time is
+        sensitive to the noise).
+    slow_v_weight : float
+        Weight of the error estimate of ``v`` on the slow branch (Dormand-Prince steps):
+        there ``v`` is slaved to ``theta`` and its local errors relax instead of accumulating;
+        what matters is the error of ``theta``.
+    fold_gap, h_fold : float
+        Where ``v - v_r(theta) < fold_gap`` on the way to D the step is at most ``h_fold``:
+        near the fold the response of ``v`` to the noise decides when D comes.
+    exp_jacobian : float
+        The exponential step (exact on the fast relaxation, no stability limit) is used on
+        the slow branch where ``d f_v / d v < -exp_jacobian``; closer to the fold, Dormand-Prince.
+    exp_v_weight : float
+        Weight of the error estimate of ``v`` in the exponential steps (see ``slow_v_weight``).
+    h_exp : float
+        Longest exponential step.
+    """
+
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    fast_tol_factor: float = 10.0
+    h_min: float = 0.005
+    h_max: float = 50.0
+    stability: float = 3.0
+    eta: float = 1.0
+    h_fall: float = 2.0
+    slow_v_weight: float = 0.1
+    fold_gap: float = 0.05
+    h_fold: float = 1.0
+    exp_jacobian: float = 0.2
+    exp_v_weight: float = 0.01
+    h_exp: float = 20.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            positive = f.name not in ("fold_gap", "slow_v_weight", "exp_v_weight")
+            object.__setattr__(
+                self, f.name, check_finite(f.name, getattr(self, f.name), positive=positive, nonneg=not positive)
+            )
+        if not 1e-12 <= self.rtol <= 1e-2:
+            raise ParameterError(f"rtol = {self.rtol:g} must lie in [1e-12, 1e-2]")
+        if self.fast_tol_factor < 1:
+            raise ParameterError(f"fast_tol_factor = {self.fast_tol_factor:g} must be >= 1")
+        if self.h_max < self.h_min:
+            raise ParameterError(f"h_max = {self.h_max:g} must be >= h_min = {self.h_min:g}")
+        if self.stability > 3.3:
+            raise ParameterError(
+                f"stability = {self.stability:g} must be <= 3.3 (Dormand-Prince's real stability limit)"
+            )
+        for name in ("slow_v_weight", "exp_v_weight"):
+            if getattr(self, name) > 1:
+                raise ParameterError(f"{name} = {getattr(self, name):g} must lie in [0, 1]")
+
+
+def chain_seeds(seed, chains: int) -> np.ndarray:
+    """The xoshiro256** states of ``chains`` chains: ``(chains, 4)`` uint64.
+
+    Chain ``i`` is seeded from ``SeedSequence(entropy, spawn_key + (i,))``, the
+    ``i``-th child that ``SeedSequence.spawn`` would give, without changing ``seed``
+    when it is a ``SeedSequence`` (so the same object always gives the same run).
+    """
+    ss = _seed_sequence(seed)
+    out = np.empty((chains, 4), dtype=np.uint64)
+    for i in range(chains):
+        child = np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + (i,), pool_size=ss.pool_size)
+        st = child.generate_state(4, np.uint64)
+        if not st.any():  # xoshiro's one forbidden state (probability 2**-256)
+            st[0] = np.uint64(0x9E3779B97F4A7C15)
+        out[i] = st
+    return out
+
+
+def _check_common(model, omega, noise, avalanches, chains, threads, theta0, microslip_threshold, max_slip, burn_in):
+    model = DrumModel() if model is None else model
+    if not isinstance(model, DrumModel):
+        raise ParameterError("model must be a DrumModel")
+    if omega is None:
+        raise ParameterError("omega (the constant drive) is required")
+    omega = check_finite("omega", omega)
+    if not omega > 0:
+        raise ParameterError(
+            f"omega = {omega:g} must be > 0: the fast path samples the loading as a first passage with drift omega"
+        )
+    noise = check_finite("noise", 0.0 if noise is None else noise, nonneg=True)
+    if noise == 0:
+        raise ParameterError(
+            "noise = 0: the fast path is for noisy runs; use simulate(..., method='dopri5') for D0 = 0"
+        )
+    if isinstance(avalanches, bool) or not isinstance(avalanches, (int, np.integer)) or avalanches < 1:
+        raise ParameterError(f"avalanches = {avalanches!r} must be an integer >= 1")
+    avalanches = int(avalanches)
+    if isinstance(chains, bool) or not isinstance(chains, (int, np.integer)) or chains < 1:
+        raise ParameterError(f"chains = {chains!r} must be an integer >= 1")
+    chains = min(int(chains), avalanches)
+    n_max = numba.config.NUMBA_NUM_THREADS
+    if threads is None:
+        threads = n_max
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= n_max:
+        raise ParameterError(f"threads = {threads!r} must be an integer in [1, {n_max}] (the cores numba may use)")
+    theta0 = model.theta_r if theta0 is None else check_finite("theta0", theta0)
+    if not (0.0 < theta0 < math.pi / 2):
+        raise ParameterError(f"theta0 = {theta0:g} must lie in (0, pi/2)")
+    thr = check_finite("microslip_threshold", microslip_threshold, positive=True)
+    max_slip = check_finite("max_slip", max_slip, positive=True) if math.isfinite(max_slip) else math.inf
+    if isinstance(burn_in, bool) or not isinstance(burn_in, (int, np.integer)) or burn_in < 0:
+        raise ParameterError(f"burn_in = {burn_in!r} must be an integer >= 0")
+    return model, omega, noise, avalanches, chains, int(threads), theta0, thr, max_slip, int(burn_in)
+
+
+def _run_chains(
+    kind, model, omega, noise, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc
+):
+    """Split ``avalanches`` over the chains, run the compiled kernel, wrap the rows in a :class:`Run`."""
+    per = np.full(chains, avalanches // chains, dtype=np.int64)
+    per[: avalanches % chains] += 1
+    offsets = np.zeros(chains + 1, dtype=np.int64)
+    offsets[1:] = np.cumsum(per)
+    n_burn = np.full(chains, burn_in, dtype=np.int64)
+    n_burn[0] = 0  # chain 0 is the run's own first trajectory: its first row keeps tau_A = NaN
+    if t_max is None:
+        period = (model.theta_m - model.theta_r) / omega + 2e3
+        t_max = min(1e12, 1e6 + 10.0 * (int(per.max()) + burn_in) * period)
+    t_max = check_finite("t_max", t_max, positive=True)
+    Fc[FK.F_THR] = thr
+    Fc[FK.F_FLOOR] = MICROSLIP_FLOOR
+    Fc[FK.F_MAXSLIP] = max_slip
+    Fc[FK.F_TMAX] = t_max
+    states = chain_seeds(seed, chains)
+    rows = np.full((avalanches, FK.NROW), np.nan)
+    outs = np.zeros((chains, FK.NOUT))
+    P = model.as_array()
+    kernel = FK.run_fast if kind == "fast" else FK.run_fixed
+    old = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        kernel(P, float(omega), float(noise), Fc, states, rows, offsets, n_burn, float(theta0), outs)
+    finally:
+        numba.set_num_threads(old)
+    got = outs[:, FK.O_NROWS].astype(np.int64)
+    keep = np.concatenate([np.arange(offsets[i], offsets[i] + got[i]) for i in range(chains)])
+    status = outs[:, FK.O_STATUS].astype(np.int64)
+    regime = "continuous" if np.any(status == FK.STATUS_CONTINUOUS) else "intermittent"
+    meta = {
+        "drumflow_version": __version__,
+        "model": model.params(),
+        "protocol": {"times": [0.0], "omegas": [float(omega)]},
+        "noise": noise,
+        "method": kind,
+        "seed": _seed_repr(_seed_sequence(seed)),
+        "initial": {"t0": 0.0, "v0": 0.0, "theta0": theta0},
+        "microslip_threshold": thr,
+        "max_slip": max_slip,
+        "t_max": t_max,
+        "avalanches_requested": avalanches,
+        "chains": chains,
+        "burn_in": burn_in,
+        "threads": threads,
+        "chain_rows": got.tolist(),
+        "chains_continuous": int(np.sum(status == FK.STATUS_CONTINUOUS)),
+        "n_loading_draws": int(outs[:, FK.O_NDRAWS].sum()),
+    }
+    if kind == "fast":
+        meta["steps"] = {
+            "B-C": int(outs[:, FK.O_STEPS_BC].sum()),
+            "C-D": int(outs[:, FK.O_STEPS_CD].sum()),
+            "D-A": int(outs[:, FK.O_STEPS_DA].sum()),
+            "retried": int(outs[:, FK.O_NREJ].sum()),
+            "exponential": int(outs[:, FK.O_STEPS_EXP].sum()),
+        }
+    return Run(
+        avalanches=to_frame(rows[keep]),
+        regime=regime,
+        n_microslips=int(outs[:, FK.O_NMICRO].sum()),
+        samples=None,
+        t_final=float(outs[:, FK.O_T].sum()),
+        v_final=float(outs[0, FK.O_V]),
+        theta_final=float(outs[0, FK.O_TH]),
+        n_steps=int(outs[:, FK.O_NSTEPS].sum()),
+        metadata=meta,
+    )
+
+
+def _fast_controls(steps: FastSteps) -> np.ndarray:
+    """The kernel's control vector for a :class:`FastSteps` (limits are filled in by :func:`_run_chains`)."""
+    Fc = np.zeros(FK.NFCTRL)
+    Fc[FK.F_RTOL] = steps.rtol
+    Fc[FK.F_ATOL] = steps.atol
+    Fc[FK.F_FASTW] = 1.0 / steps.fast_tol_factor
+    Fc[FK.F_HMIN] = steps.h_min
+    Fc[FK.F_HMAX] = steps.h_max
+    Fc[FK.F_STAB] = steps.stability
+    Fc[FK.F_ETA] = steps.eta
+    Fc[FK.F_HFALL] = steps.h_fall
+    Fc[FK.F_SLOWW] = steps.slow_v_weight
+    Fc[FK.F_FOLDGAP] = steps.fold_gap
+    Fc[FK.F_HFOLD] = steps.h_fold
+    Fc[FK.F_JEXP] = steps.exp_jacobian
+    Fc[FK.F_EXPW] = steps.exp_v_weight
+    Fc[FK.F_HEXP] = steps.h_exp
+    return Fc
+
+
+def simulate_fast(
+    model: DrumModel | None = None,
+    omega: float | None = None,
+    noise: float | None = None,
+    avalanches: int | None = None,
+    seed: int | np.random.SeedSequence | None = None,
+    *,
+    chains: int = DEFAULT_CHAINS,
+    threads: int | None = None,
+    theta0: float | None = None,
+    microslip_threshold: float = 0.1,
+    max_slip: float = DEFAULT_MAX_SLIP,
+    t_max: float | None = None,
+    burn_in: int = 1,
+    steps: FastSteps | None = None,
+) -> Run:
+    """Avalanche statistics at constant ``omega`` and noise ``D0 > 0``, fast.
+
+    Parameters
+    ----------
+    model : DrumModel, optional
+        Parameters (the paper's defaults if omitted).
+    omega : float
+        Constant drive, ``> 0``.
+    noise : float
+        ``D0 > 0``: ``<eta(t) eta(t')> = D0 delta(t - t')`` on ``theta``.
+    avalanches : int
+        Number of rows of the table (all chains together).
+    seed : int or SeedSequence, optional
+        Root seed; chain ``i`` uses its ``i``-th spawned child.
+    chains : int
+        Independent trajectories (at most ``avalanches``); the result depends on it.
+    threads : int, optional
+        Threads to run the chains on (default: all numba may use); the result does
+        not depend on it.
+    theta0 : float, optional
+        Angle at rest at the start of every chain (default ``theta_r``).
+    microslip_threshold : float
+        Slip episodes whose peak stays below it are micro-slips (part of loading).
+    max_slip : float
+        A slip longer than this is continuous flow; the chain stops there and the
+        regime is ``"continuous"`` if any chain did.
+    t_max : float, optional
+        Time limit of each chain.
+    burn_in : int
+        Avalanches discarded at the start of every chain but the first.
+    steps : FastSteps, optional
+        Step control of the slip integrator.
+
+    Returns
+    -------
+    Run
+        ``avalanches`` (the table of :func:`drumflow.simulate`), ``regime``,
+        ``n_microslips``, ``n_steps`` (slip steps of all chains), ``t_final`` (the
+        simulated time of all chains together, so that ``n_avalanches / t_final`` is a
+        rate), ``metadata`` (with ``chains``, ``chain_rows``, ``steps`` per phase).
+
+    Examples
+    --------
+    >>> run = simulate_fast(omega=3e-4, noise=1e-8, avalanches=8, seed=1, chains=2)
+    >>> len(run.avalanches), run.regime
+    (8, 'intermittent')
+    """
+    steps = FastSteps() if steps is None else steps
+    if not isinstance(steps, FastSteps):
+        raise ParameterError("steps must be a FastSteps")
+    model, omega, noise, avalanches, chains, threads, theta0, thr, max_slip, burn_in = _check_common(
+        model, omega, noise, avalanches, chains, threads, theta0, microslip_threshold, max_slip, burn_in
+    )
+    Fc = _fast_controls(steps)
+    run = _run_chains(
+        "fast", model, omega, noise, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc
+    )
+    run.metadata["step_control"] = asdict(steps)
+    return run
+
+
+def simulate_fixed_chains(
+    model: DrumModel | None = None,
+    omega: float | None = None,
+    noise: float | None = None,
+    avalanches: int | None = None,
+    seed: int | np.random.SeedSequence | None = None,
+    *,
+    dt: float = DEFAULT_DT,
+    chains: int = DEFAULT_CHAINS,
+    threads: int | None = None,
+    theta0: float | None = None,
+    microslip_threshold: float = 0.1,
+    max_slip: float = DEFAULT_MAX_SLIP,
+    t_max: float | None = None,
+    burn_in: int = 1,
+) -> Run:
+    """The fixed-step stochastic Heun of :func:`drumflow.simulate` on parallel chains.
+
+    The scheme, the event location (linear interpolation inside the step) and the
+    definitions are those of ``simulate(..., method="heun", dt=dt)`` -- with
+    ``noise = 0`` and one chain the table is the same to the last bit -- and every
+    step is simulated, loading included. Chains, seeds and burn-in as in
+    :func:`simulate_fast`, so that the two are compared on equal terms.
+
+    Parameters
+    ----------
+    dt : float
+        The fixed step.
+
+    Other parameters are those of :func:`simulate_fast`; ``noise = 0`` is allowed here.
+
+    Returns
+    -------
+    Run
+    """
+    model = DrumModel() if model is None else model
+    if not isinstance(model, DrumModel):
+        raise ParameterError("model must be a DrumModel")
+    dt = check_finite("dt", dt, positive=True)
+    if dt > stability_limit(model):
+        raise ParameterError(
+            f"dt = {dt:g} is too large: stochastic Heun is stable only for dt <= {stability_limit(model):.4g}"
+        )
+    nz = check_finite("noise", 0.0 if noise is None else noise, nonneg=True)
+    # the common checks refuse noise = 0 (the fast path needs it); the fixed step does not
+    model, omega, _, avalanches, chains, threads, theta0, thr, max_slip, burn_in = _check_common(
+        model, omega, nz if nz > 0 else 1.0, avalanches, chains, threads, theta0, microslip_threshold, max_slip, burn_in
+    )
+    Fc = np.zeros(FK.NFCTRL)
+    Fc[FK.F_DT] = dt
+    run = _run_chains(
+        "heun-chains", model, omega, nz, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc
+    )
+    run.metadata["dt"] = dt
+    return run
