@@ -281,3 +281,32 @@ def test_bad_step_control_raises_parameter_error(kw):
 def test_fixed_chains_refuse_an_unstable_step():
     with pytest.raises(ParameterError):
         simulate_fixed_chains(omega=W, noise=D0, avalanches=2, dt=5.0)
+
+
+# ---------------------------------------------------------------- simulate(method="fast")
+def test_simulate_dispatches_to_the_fast_path():
+    a = df.simulate(omega=W, noise=D0, avalanches=50, seed=4, method="fast")
+    b = simulate_fast(omega=W, noise=D0, avalanches=50, seed=4)
+    assert a.avalanches.equals(b.avalanches) and a.metadata["method"] == "fast"
+    c = df.simulate(protocol=df.constant(W), noise=D0, avalanches=50, seed=4, method="fast")
+    assert c.avalanches.equals(b.avalanches)
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(noise=0.0),
+        dict(protocol=df.ramp(3e-4, 4e-4, 1e-8), omega=None),
+        dict(sample_every=1.0),
+        dict(t_end=1e4, avalanches=None),
+        dict(v0=0.5),
+        dict(t0=5.0),
+        dict(dt=0.01),
+        dict(stop_on_continuous=False),
+    ],
+)
+def test_simulate_fast_refuses_what_it_does_not_support(kw):
+    base = dict(omega=W, noise=D0, avalanches=10, seed=1, method="fast")
+    base.update(kw)
+    with pytest.raises(ParameterError):
+        df.simulate(**base)

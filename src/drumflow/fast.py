@@ -44,7 +44,14 @@ from .avalanches import to_frame
 from .model import DrumModel, ParameterError, check_finite
 from .simulate import DEFAULT_DT, DEFAULT_MAX_SLIP, MICROSLIP_FLOOR, Run, _seed_repr, _seed_sequence, stability_limit
 
-__all__ = ["FastSteps", "simulate_fast", "simulate_fixed_chains", "DEFAULT_CHAINS", "chain_seeds"]
+__all__ = [
+    "FastSteps",
+    "simulate_fast",
+    "simulate_fixed_chains",
+    "DEFAULT_CHAINS",
+    "chain_seeds",
+    "from_simulate_arguments",
+]
 
 #: Default number of chains: enough for 64 threads, few enough that the discarded
 #: burn-in avalanches (one per chain) cost nothing at the sizes statistics need.
@@ -185,7 +192,10 @@ def _check_common(model, omega, noise, avalanches, chains, threads, theta0, micr
     if not (0.0 < theta0 < math.pi / 2):
         raise ParameterError(f"theta0 = {theta0:g} must lie in (0, pi/2)")
     thr = check_finite("microslip_threshold", microslip_threshold, positive=True)
-    max_slip = check_finite("max_slip", max_slip, positive=True) if math.isfinite(max_slip) else math.inf
+    if max_slip is None:  # as simulate(): a slip this long is continuous flow
+        max_slip = max(DEFAULT_MAX_SLIP, 20.0 / model.rho)
+    elif not (isinstance(max_slip, float) and math.isinf(max_slip) and max_slip > 0):
+        max_slip = check_finite("max_slip", max_slip, positive=True)
     if isinstance(burn_in, bool) or not isinstance(burn_in, (int, np.integer)) or burn_in < 0:
         raise ParameterError(f"burn_in = {burn_in!r} must be an integer >= 0")
     return model, omega, noise, avalanches, chains, int(threads), theta0, thr, max_slip, int(burn_in)
@@ -295,7 +305,7 @@ def simulate_fast(
     threads: int | None = None,
     theta0: float | None = None,
     microslip_threshold: float = 0.1,
-    max_slip: float = DEFAULT_MAX_SLIP,
+    max_slip: float | None = None,
     t_max: float | None = None,
     burn_in: int = 1,
     steps: FastSteps | None = None,
@@ -323,9 +333,10 @@ def simulate_fast(
         Angle at rest at the start of every chain (default ``theta_r``).
     microslip_threshold : float
         Slip episodes whose peak stays below it are micro-slips (part of loading).
-    max_slip : float
-        A slip longer than this is continuous flow; the chain stops there and the
-        regime is ``"continuous"`` if any chain did.
+    max_slip : float, optional
+        A slip longer than this is continuous flow (default as :func:`drumflow.simulate`:
+        ``max(2e4, 20 / rho)``); the chain stops there, and the regime is ``"continuous"``
+        if any chain did.
     t_max : float, optional
         Time limit of each chain.
     burn_in : int
@@ -373,7 +384,7 @@ def simulate_fixed_chains(
     threads: int | None = None,
     theta0: float | None = None,
     microslip_threshold: float = 0.1,
-    max_slip: float = DEFAULT_MAX_SLIP,
+    max_slip: float | None = None,
     t_max: float | None = None,
     burn_in: int = 1,
 ) -> Run:
@@ -416,3 +427,61 @@ def simulate_fixed_chains(
     )
     run.metadata["dt"] = dt
     return run
+
+
+def from_simulate_arguments(
+    model: DrumModel | None,
+    *,
+    omega: float | None,
+    protocol,
+    noise: float,
+    avalanches: int | None,
+    t_end: float | None,
+    seed,
+    dt: float | None,
+    v0: float,
+    theta0: float | None,
+    t0: float,
+    microslip_threshold: float,
+    sample_every: float | None,
+    t_max: float | None,
+    max_slip: float | None,
+    stop_on_continuous: bool | None,
+) -> Run:
+    """``simulate(..., method="fast")``: the arguments of :func:`drumflow.simulate` that the fast path supports.
+
+    It needs a constant drive ``omega > 0``, ``noise > 0`` and a number of ``avalanches``;
+    everything else (a protocol, ``t_end``, ``sample_every``, a start in motion or at
+    ``t0 != 0``, a fixed ``dt``, running on after continuous flow) is refused with a
+    :class:`ParameterError` naming it. Chains, threads and step control take their defaults.
+    """
+    if protocol is not None:
+        if not protocol.is_constant:
+            raise ParameterError("method = 'fast' needs a constant drive: give omega, not a varying protocol")
+        omega = float(protocol.omegas[0])
+    refused = {
+        "t_end": t_end is not None,
+        "sample_every": sample_every is not None,
+        "dt": dt is not None,
+        "v0": v0 != 0,
+        "t0": t0 != 0,
+        "stop_on_continuous": stop_on_continuous is False,
+    }
+    for name, bad in refused.items():
+        if bad:
+            raise ParameterError(
+                f"method = 'fast' does not support {name}: it returns avalanche statistics from rest at t0 = 0"
+            )
+    if avalanches is None:
+        raise ParameterError("method = 'fast' needs avalanches (a count)")
+    return simulate_fast(
+        model,
+        omega,
+        noise,
+        avalanches,
+        seed,
+        theta0=theta0,
+        microslip_threshold=microslip_threshold,
+        max_slip=max_slip,
+        t_max=t_max,
+    )

@@ -125,7 +125,7 @@ def simulate(
     t_end: float | None = None,
     seed: int | np.random.SeedSequence | None = None,
     dt: float | None = None,
-    method: Literal["auto", "dopri5", "heun"] = "auto",
+    method: Literal["auto", "dopri5", "heun", "fast"] = "auto",
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
     v0: float = 0.0,
@@ -159,8 +159,10 @@ def simulate(
         Seed of the noise (``PCG64``); the same seed gives identical results.
     dt : float, optional
         Fixed step of the stochastic scheme (default :data:`DEFAULT_DT`).
-    method : {"auto", "dopri5", "heun"}
+    method : {"auto", "dopri5", "heun", "fast"}
         ``auto``: adaptive Dormand-Prince when ``noise == 0``, stochastic Heun otherwise.
+        ``fast``: :func:`drumflow.fast.simulate_fast` (parallel chains, exact loading;
+        constant ``omega > 0``, ``noise > 0`` and ``avalanches`` only).
     rtol, atol : float
         Tolerances of the adaptive solver.
     v0, theta0, t0 : float
@@ -198,8 +200,16 @@ def simulate(
         raise ParameterError("give exactly one of omega (constant drive) and protocol")
     proto = constant(omega) if protocol is None else protocol
     noise = check_finite("noise", noise, nonneg=True)
-    if method not in ("auto", "dopri5", "heun"):
-        raise ParameterError(f"method = {method!r} must be one of auto, dopri5, heun")
+    if method not in ("auto", "dopri5", "heun", "fast"):
+        raise ParameterError(f"method = {method!r} must be one of auto, dopri5, heun, fast")
+    if method == "fast":
+        from .fast import from_simulate_arguments  # here: fast imports this module
+
+        return from_simulate_arguments(
+            model, omega=omega, protocol=protocol, noise=noise, avalanches=avalanches, t_end=t_end, seed=seed,
+            dt=dt, v0=v0, theta0=theta0, t0=t0, microslip_threshold=microslip_threshold,
+            sample_every=sample_every, t_max=t_max, max_slip=max_slip, stop_on_continuous=stop_on_continuous,
+        )  # fmt: skip
     use_sde = method == "heun" or (method == "auto" and noise > 0)
     if method == "dopri5" and noise > 0:
         raise ParameterError("method = 'dopri5' is deterministic: it needs noise = 0")
