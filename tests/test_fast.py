@@ -301,7 +301,6 @@ def test_simulate_dispatches_to_the_fast_path():
         dict(t_end=1e4, avalanches=None),
         dict(v0=0.5),
         dict(t0=5.0),
-        dict(dt=0.01),
         dict(stop_on_continuous=False),
     ],
 )

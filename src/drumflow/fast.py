@@ -451,9 +451,11 @@ def from_simulate_arguments(
     """``simulate(..., method="fast")``: the arguments of :func:`drumflow.simulate` that the fast path supports.
 
     It needs a constant drive ``omega > 0``, ``noise > 0`` and a number of ``avalanches``;
-    everything else (a protocol, ``t_end``, ``sample_every``, a start in motion or at
-    ``t0 != 0``, a fixed ``dt``, running on after continuous flow) is refused with a
-    :class:`ParameterError` naming it. Chains, threads and step control take their defaults.
+    everything else (a varying protocol, ``t_end``, ``sample_every``, a start in motion or
+    at ``t0 != 0``, running on after continuous flow) is refused with a
+    :class:`ParameterError` naming it. ``dt`` (like ``rtol`` and ``atol``) is not used: the
+    fast path's steps are adaptive (:class:`FastSteps`); the command line passes a ``dt``
+    always. Chains, threads and step control take their defaults.
     """
     if protocol is not None:
         if not protocol.is_constant:
@@ -462,7 +464,6 @@ def from_simulate_arguments(
     refused = {
         "t_end": t_end is not None,
         "sample_every": sample_every is not None,
-        "dt": dt is not None,
         "v0": v0 != 0,
         "t0": t0 != 0,
         "stop_on_continuous": stop_on_continuous is False,
