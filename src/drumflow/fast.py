@@ -9,10 +9,12 @@ in parallel. Two ideas make it fast (the compiled kernel is
 * the loading phase A -> B, about half of every avalanche, is not stepped at all:
   its duration is an exact inverse-Gaussian first-passage time;
 * the slip B -> A is integrated by a Strang splitting of the noise-free flow (an
-  error-controlled Dormand-Prince 5(4) step with dense output for the events) and
-  of the noise (exact Gaussian kicks on ``theta``, kept on one Brownian path by a
-  Brownian bridge when a step is retried), with short steps only where the noise
-  decides an event (the onset and micro-slips near ``v = 0``, the peak C, the fold D).
+  error-controlled Dormand-Prince 5(4) step with dense output for the events or, on
+  the slow branch C -> D, an exponential Rosenbrock step free of the explicit
+  stability limit) and of the noise (exact Gaussian kicks on ``theta``, kept on one
+  Brownian path by a Brownian bridge when a step is retried), with short steps only
+  where the noise decides an event (the onset and micro-slips near ``v = 0``, the
+  peak C, the fold D and the bottleneck after it).
 
 :func:`simulate_fixed_chains` runs the plain fixed-step stochastic Heun of
 :func:`drumflow.simulate` (``method="heun"``), every step simulated, on the same
