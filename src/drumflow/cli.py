@@ -92,10 +92,11 @@ def constants(alpha, alpha1, beta, rho, as_json):
 @click.option("--dt", type=float, default=DEFAULT_DT, show_default=True, help="Step of the stochastic scheme.")
 @click.option(
     "--method",
-    type=click.Choice(["auto", "dopri5", "heun"]),
+    type=click.Choice(["auto", "dopri5", "heun", "fast"]),
     default="auto",
     show_default=True,
-    help="auto: adaptive Dormand-Prince without noise, stochastic Heun with noise.",
+    help="auto: adaptive Dormand-Prince without noise, stochastic Heun with noise; "
+    "fast: exact loading and adaptive slip steps on parallel chains (noisy statistics, constant omega).",
 )
 @click.option("--rtol", type=float, default=DEFAULT_RTOL, show_default=True, help="Relative tolerance (deterministic).")
 @click.option("--atol", type=float, default=DEFAULT_ATOL, show_default=True, help="Absolute tolerance (deterministic).")
@@ -389,7 +390,14 @@ def slowdown(alpha, alpha1, beta, rho, quick, rtol, figure, as_json):
     "--avalanches", "-n", type=int, default=None, help="Avalanches to simulate [default: 10000, --quick: 500]."
 )
 @click.option("--seed", type=int, default=0, show_default=True)
-@click.option("--dt", type=float, default=None, help=f"Step of the stochastic scheme [default: {DEFAULT_DT}].")
+@click.option("--dt", type=float, default=None, help=f"Step of the heun scheme [default: {DEFAULT_DT}].")
+@click.option(
+    "--method",
+    type=click.Choice(["fast", "heun"]),
+    default="fast",
+    show_default=True,
+    help="fast: exact loading, adaptive slip steps, all cores (same distributions, see benchmarks/); heun: fixed dt.",
+)
 @click.option(
     "--from",
     "from_file",
@@ -428,6 +436,7 @@ def stats(
     avalanches,
     seed,
     dt,
+    method,
     from_file,
     p,
     out,
@@ -459,7 +468,7 @@ def stats(
         table, meta = read_table(from_file)
     res = analyse_statistics(
         model, omega=omega, noise=noise, avalanches=avalanches, seed=seed, table=table, p=p, quick=quick,
-        metadata=meta, dt=dt, progress=not quiet,
+        metadata=meta, dt=dt, method=method, progress=not quiet,
     )  # fmt: skip
     if out is not None and res.table is not None:
         write_table(

@@ -145,7 +145,7 @@ def reproduce(
 
     model = DrumModel()
     files: list[Path] = []
-    n_stats = 500 if quick else 10_000
+    n_stats = 2_000 if quick else 100_000  # the fast path: ~10 s for 1e5 noisy avalanches
     results: dict = {
         "drumflow_version": __version__,
         "options": {

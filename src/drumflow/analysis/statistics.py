@@ -784,6 +784,7 @@ def analyse_statistics(
     scan: bool = True,
     deterministic: bool = True,
     progress: bool = False,
+    method: str = "fast",
 ) -> StatsResult:
     """Phase statistics and the tail of ``tau_D`` of a noisy run at constant ``omega``.
 
@@ -821,6 +822,11 @@ def analyse_statistics(
         Also compute the noise-free phase durations at the same ``omega``.
     progress : bool
         Progress bar of the simulation (on a terminal).
+    method : {"fast", "heun"}
+        Integrator of the noisy run: ``"fast"`` (exact inverse-Gaussian loading,
+        adaptive slip steps, parallel chains: the same distributions, see
+        ``benchmarks/README.md``) or the fixed-step ``"heun"`` (step ``dt``).
+        With ``noise = 0`` the exact deterministic solver is used either way.
 
     Returns
     -------
@@ -854,7 +860,12 @@ def analyse_statistics(
         noise = DEFAULT_NOISE if noise is None else noise
         if avalanches is None:
             avalanches = QUICK_AVALANCHES if quick else FULL_AVALANCHES
-        run = simulate(model, omega=omega, noise=noise, avalanches=avalanches, seed=seed, dt=dt, progress=progress)
+        if method not in ("fast", "heun"):
+            raise ParameterError(f"method = {method!r} must be 'fast' or 'heun'")
+        how = "auto" if noise == 0 else method
+        run = simulate(
+            model, omega=omega, noise=noise, avalanches=avalanches, seed=seed, dt=dt, method=how, progress=progress
+        )
         table, regime, n_micro = run.avalanches, run.regime, run.n_microslips
         seed_out = run.metadata.get("seed")
         if len(table) == 0:
