@@ -201,16 +201,30 @@ def test_same_point_in_different_grids_gives_same_numbers():
 # ----------------------------------------------------------------------------- measurements
 
 
-def test_stats_merge_equals_statistics_of_the_concatenated_tables():
+@pytest.mark.parametrize("method", ["fast", "heun"])
+def test_stats_merge_equals_statistics_of_the_concatenated_tables(method):
     """Chunked sums/Chan merge vs numpy on the concatenated avalanche tables of the same seeded runs."""
-    cfg = make_config("stats", {"omega": "3.5e-4", "noise": "1e-8"}, seed=11, chunk_size=30, chunks=3)
+    from drumflow.fast import simulate_fast
+
+    cfg = make_config(
+        "stats", {"omega": "3.5e-4", "noise": "1e-8"}, seed=11, chunk_size=30, chunks=3, options={"method": method}
+    )
     coords = cfg.grid.coords((0, 0))
     opts = cfg.options_dict
     spec = cfg.spec
     merged = spec.merge([spec.run(coords, k, 3, chunk_seed(11, coords, k), 30, opts) for k in range(3)], opts)
-    runs = [
-        simulate(DrumModel(), omega=3.5e-4, noise=1e-8, avalanches=30, seed=chunk_seed(11, coords, k)) for k in range(3)
-    ]
+    if method == "fast":
+        runs = [
+            simulate_fast(
+                DrumModel(), omega=3.5e-4, noise=1e-8, avalanches=30, seed=chunk_seed(11, coords, k), threads=1
+            )
+            for k in range(3)
+        ]
+    else:
+        runs = [
+            simulate(DrumModel(), omega=3.5e-4, noise=1e-8, avalanches=30, seed=chunk_seed(11, coords, k))
+            for k in range(3)
+        ]
     tab = np.concatenate([r.avalanches[list(QUANTITIES)].to_numpy() for r in runs])
     for j, q in enumerate(QUANTITIES):
         x = tab[:, j][np.isfinite(tab[:, j])]
@@ -222,7 +236,9 @@ def test_stats_merge_equals_statistics_of_the_concatenated_tables():
         x = tab[:, QUANTITIES.index(p)]
         np.testing.assert_array_equal(merged["hist"][j], np.histogram(x[np.isfinite(x)], bins=edges)[0])
     assert merged["n_avalanches"] == 90 and merged["n_chunks"] == 3
-    assert merged["tau_A_n"] == 87  # the first avalanche of each run has no loading time
+    assert (
+        merged["tau_A_n"] == 87
+    )  # the first avalanche of each run (each fast run: of its chain 0) has no loading time
     assert merged["n_microslips"] == sum(r.n_microslips for r in runs)
 
 

@@ -32,7 +32,8 @@ _AXES = (
 )
 #: option name -> (measurement option, type, help)
 _MEASURE_OPTIONS = (
-    ("dt", "dt", float, "step of the stochastic scheme (stats, regime, ramp)"),
+    ("method", "method", str, "integrator of noisy stats chunks: fast (exact loading, adaptive steps) or heun [fast]"),
+    ("dt", "dt", float, "step of the heun scheme (stats with --method heun, regime, ramp)"),
     ("microslip-threshold", "microslip_threshold", float, "slips with a lower peak are micro-slips (stats)"),
     ("max-slip", "max_slip", float, "a slip longer than this is continuous flow (stats) [max(2e4, 20/rho)]"),
     ("hist-bins", "hist_bins", int, "log-spaced histogram bins of tau (stats) [64]"),
@@ -75,7 +76,7 @@ def run_options(f):
             "(from the Hopf point to the end of stick-slip, D0 = 0, computed for the model).",
         ),
         click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sweep."),
-        click.option("--chunk-size", type=int, default=None, help="Work per task [stats: 1000 avalanches]."),
+        click.option("--chunk-size", type=int, default=None, help="Work per task [stats: 10000 avalanches]."),
         click.option("--chunks", type=int, default=None, help="Tasks per grid point [stats: 1; ramp: 4 offsets]."),
     ]
     for name, _key, typ, text in _MEASURE_OPTIONS:

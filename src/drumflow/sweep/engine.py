@@ -2,11 +2,11 @@
 
 One task is one *chunk*: a fixed batch of work at one grid point (for ``stats``,
 ``chunk_size`` avalanches of one run; for ``regime`` one pair of runs; for
-``ramp`` one ramp). Not one step or one avalanche: a noisy avalanche costs about
-2 ms and a Dask task about 1 ms of scheduling, so the default ``stats`` chunk of
-1000 avalanches (about 2 s) keeps the overhead under 0.1 %, while a lost worker
-costs at most one chunk per thread and a point of 10^5 avalanches still spreads
-over 100 tasks.
+``ramp`` one ramp). Not one step or one avalanche: a noisy avalanche of the fast
+path costs about 20 us on one thread and a Dask task about 1 ms of scheduling, so
+the default ``stats`` chunk of 10^4 avalanches (about 0.2 s) keeps the overhead under
+1 %, while a lost worker costs at most one chunk per thread and a point of 10^6
+avalanches still spreads over 100 tasks.
 
 The client keeps the chunk results of unfinished points in memory, merges a
 point's chunks in chunk order as soon as all of them are in, and writes the

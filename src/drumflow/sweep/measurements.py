@@ -159,6 +159,8 @@ def _stats_edges(opts: Mapping[str, Any]) -> np.ndarray:
 
 def _check_stats(opts: dict[str, Any]) -> dict[str, Any]:
     opts["dt"] = check_finite("dt", opts["dt"], positive=True)
+    if opts["method"] not in ("fast", "heun"):
+        raise ParameterError(f"method = {opts['method']!r} must be 'fast' or 'heun'")
     opts["microslip_threshold"] = check_finite("microslip_threshold", opts["microslip_threshold"], positive=True)
     if opts["max_slip"] is not None:  # None: simulate's default, max(2e4, 20 / rho)
         opts["max_slip"] = check_finite("max_slip", opts["max_slip"], positive=True)
@@ -176,16 +178,32 @@ def _check_stats(opts: dict[str, Any]) -> dict[str, Any]:
 
 def _run_stats(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_size: int, opts) -> Result:
     model = model_of(coords)
-    run = simulate(
-        model,
-        omega=float(coords["omega"]),
-        noise=float(coords["noise"]),
-        avalanches=int(chunk_size),
-        seed=seed,
-        dt=opts["dt"],
-        microslip_threshold=opts["microslip_threshold"],
-        max_slip=opts["max_slip"],
-    )
+    omega, noise = float(coords["omega"]), float(coords["noise"])
+    if noise > 0 and opts["method"] == "fast":
+        from ..fast import simulate_fast
+
+        # one thread: a Dask worker is one core; the chains of a chunk run one after another
+        run = simulate_fast(
+            model,
+            omega=omega,
+            noise=noise,
+            avalanches=int(chunk_size),
+            seed=seed,
+            threads=1,
+            microslip_threshold=opts["microslip_threshold"],
+            max_slip=opts["max_slip"],
+        )
+    else:
+        run = simulate(
+            model,
+            omega=omega,
+            noise=noise,
+            avalanches=int(chunk_size),
+            seed=seed,
+            dt=opts["dt"],
+            microslip_threshold=opts["microslip_threshold"],
+            max_slip=opts["max_slip"],
+        )
     tab = run.avalanches
     edges = _stats_edges(opts)
     out: Result = {
@@ -473,11 +491,12 @@ MEASUREMENTS: dict[str, Measurement] = {
         name="stats",
         uses=(*MODEL_DIMS, "noise", "omega", "replicate"),
         needs=("omega",),
-        chunk_size=1000,
+        chunk_size=10_000,  # ~0.2 s of the fast path on one core: scheduling (~1 ms) stays < 1 %
         chunk_unit="avalanches",
         chunks=1,
         deterministic_one_chunk=True,
         defaults={
+            "method": "fast",
             "dt": DEFAULT_DT,
             "microslip_threshold": 0.1,
             "max_slip": None,
