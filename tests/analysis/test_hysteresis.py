@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from scipy.optimize import brentq
 
 from drumflow import DrumModel, ParameterError, simulate, up_down
 from drumflow.analysis import hysteresis as H
@@ -34,6 +35,35 @@ def _row(t_b, tau_a, tau_b, tau_c, tau_d, omega_b):
 def proto():
     # rate 1e-9: omega(t) = 4.5e-4 + 1e-9 t up to t_turn = 4e4, then down to t_end = 8e4
     return up_down(LO, HI, 1e-9)
+
+
+def hopf_reference(model: DrumModel) -> tuple[float, float]:
+    """``(omega_H, s)``: the Hopf point of the steady branch and ``s = -d Re(lambda)/d omega`` there.
+
+    On the branch ``v = omega / (rho tan theta)``, ``sin(theta) = F(theta, v)`` (Eq. 5);
+    the Jacobian of ``(dv/dt, dtheta/dt)`` has trace ``-F_v - rho v sec^2(theta)`` and
+    ``Re(lambda) = trace / 2`` while ``det > trace^2 / 4``. An independent
+    reference for :func:`drumflow.analysis.steady.hopf_point` (own root solve, own trace).
+    """
+
+    def state(w: float) -> tuple[float, float]:
+        def g(th: float) -> float:
+            return math.sin(th) - float(model.friction(th, w / (model.rho * math.tan(th))))
+
+        th = brentq(g, model.theta_r - 0.1, model.theta_m, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+        return th, w / (model.rho * math.tan(th))
+
+    def trace(w: float) -> float:
+        th, v = state(w)
+        q = 1.0 + model.alpha1 * v * v / math.cos(th)
+        fv = 2.0 * model.beta * v - 2.0 * model.alpha * model.alpha1 * v / (q * q)
+        return -fv - model.rho * v / math.cos(th) ** 2
+
+    w0 = model.omega_r
+    wh = brentq(trace, 0.9 * w0, 1.1 * w0, xtol=1e-16, rtol=4 * np.finfo(float).eps)
+    h = 1e-3 * wh
+    s = -(trace(wh + h) - trace(wh - h)) / (4.0 * h)
+    return float(wh), float(s)
 
 
 def test_reader_on_synthetic_table(proto):
@@ -186,7 +216,7 @@ def test_spread_over_offsets_is_rate_times_period(spreads):
 
 
 def test_omega_minus_below_omega_plus_and_hopf(spreads):
-    wh_local, s_local = H._hopf_local(DrumModel())
+    wh_local, s_local = hopf_reference(DrumModel())
     wh, s = H._hopf(DrumModel())
     assert wh == pytest.approx(wh_local, abs=1e-12)
     assert s == pytest.approx(s_local, rel=1e-3)
@@ -204,7 +234,7 @@ def test_omega_minus_below_omega_plus_and_hopf(spreads):
 
 def test_omega_minus_delay_scales_like_sqrt_rate():
     # slow passage through the Hopf point: omega_H - omega_minus ~ sqrt(2 rate ln(1/eps) / s)
-    wh, _ = H._hopf_local(DrumModel())
+    wh, _ = hopf_reference(DrumModel())
     r1, r2 = 3e-11, 1e-9
     d1 = wh - H.ramp_hysteresis(rate=r1).omega_minus
     d2 = wh - H.ramp_hysteresis(rate=r2).omega_minus

@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import brentq, curve_fit
+from scipy.optimize import curve_fit
 
 from ..io import to_jsonable as _json
 from ..model import DrumModel, ParameterError, check_finite
@@ -620,41 +620,10 @@ def fixed_omega_limit(
     return lo, hi
 
 
-def _hopf_local(model: DrumModel) -> tuple[float, float]:
-    """``(omega_H, s)``: the Hopf point of the steady branch and ``s = -d Re(lambda)/d omega`` there.
-
-    On the branch ``v = omega / (rho tan theta)``, ``sin(theta) = F(theta, v)`` (Eq. 5);
-    the Jacobian of ``(dv/dt, dtheta/dt)`` has trace ``-F_v - rho v sec^2(theta)`` and
-    ``Re(lambda) = trace / 2`` while ``det > trace^2 / 4``. Used only when
-    :mod:`drumflow.analysis.steady` is not available.
-    """
-
-    def state(w: float) -> tuple[float, float]:
-        def g(th: float) -> float:
-            return math.sin(th) - float(model.friction(th, w / (model.rho * math.tan(th))))
-
-        th = brentq(g, model.theta_r - 0.1, model.theta_m, xtol=1e-15, rtol=4 * np.finfo(float).eps)
-        return th, w / (model.rho * math.tan(th))
-
-    def trace(w: float) -> float:
-        th, v = state(w)
-        q = 1.0 + model.alpha1 * v * v / math.cos(th)
-        fv = 2.0 * model.beta * v - 2.0 * model.alpha * model.alpha1 * v / (q * q)
-        return -fv - model.rho * v / math.cos(th) ** 2
-
-    w0 = model.omega_r
-    wh = brentq(trace, 0.9 * w0, 1.1 * w0, xtol=1e-16, rtol=4 * np.finfo(float).eps)
-    h = 1e-3 * wh
-    s = -(trace(wh + h) - trace(wh - h)) / (4.0 * h)
-    return float(wh), float(s)
-
-
 def _hopf(model: DrumModel) -> tuple[float, float]:
-    """Hopf point and the slope ``s`` of ``-Re(lambda)``; from :mod:`.steady` when it is there."""
-    try:
-        from .steady import hopf_point
-    except ImportError:  # pragma: no cover - the steady-branch module is optional here
-        return _hopf_local(model)
+    """Hopf point and the slope ``s = -d Re(lambda)/d omega`` there (from :func:`.steady.hopf_point`)."""
+    from .steady import hopf_point
+
     h = hopf_point(model)
     return float(h.omega_hopf), float(-h.trace_slope / 2.0)
 
