@@ -16,7 +16,8 @@ during slip
     \\tilde y = y_n + f(y_n) dt + (0, \\Delta W), \\qquad
     y_{n+1} = y_n + \\tfrac12 [f(y_n) + f(\\tilde y)] dt + (0, \\Delta W),
 
-``f = (sin(theta) - F(theta, v), -rho v tan(theta) + omega)``.
+``f = (sin(theta) - F(theta, v), -rho v tan(theta) + omega)``, evaluated by the package's one
+definition of the equations (``drumflow._equations``).
 """
 
 from __future__ import annotations
@@ -26,24 +27,23 @@ import math
 import numba as nb
 import numpy as np
 
-COLUMNS = ("t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B")
+from drumflow._equations import accel, fold_gap, slip_drift
+from drumflow.avalanches import KERNEL_COLUMNS as COLUMNS
 
 
 @nb.njit(cache=True)
-def _drift(v, th, omega, alpha, alpha1, beta, rho):
-    c = math.cos(th)
-    s = math.sin(th)
-    return s - beta * v * v - alpha * c / (1.0 + alpha1 * v * v / c), -rho * v * s / c + omega
+def _drift(v, th, omega, p):
+    return slip_drift(v, math.sin(th), math.cos(th), omega, p)
 
 
 @nb.njit(cache=True)
-def heun_avalanches(alpha, alpha1, beta, rho, omega, d0, dt, n_avalanches, theta0, rng, thr=0.1):
+def heun_avalanches(p, omega, d0, dt, n_avalanches, theta0, rng, thr=0.1):
     """Run one trajectory from rest at ``theta0`` until ``n_avalanches`` avalanches have stopped.
 
-    Returns the ``(n_avalanches, 9)`` table (columns :data:`COLUMNS`) and the number of steps.
+    ``p`` holds the parameters (``DrumModel.kernel_params()``). Returns the
+    ``(n_avalanches, 9)`` table (columns :data:`COLUMNS`) and the number of steps.
     """
-    thm = math.atan(alpha)
-    kf = (math.sqrt(alpha * alpha1 / beta) - 1.0) / alpha1
+    thm = p.theta_m
     rows = np.full((n_avalanches, 9), np.nan)
     sq = math.sqrt(d0 * dt)
     t = 0.0
@@ -64,7 +64,7 @@ def heun_avalanches(alpha, alpha1, beta, rho, omega, d0, dt, n_avalanches, theta
             t_b = t
             th_b = th
             v_peak = 0.0
-            fv, ft = _drift(v, th, omega, alpha, alpha1, beta, rho)
+            fv, ft = _drift(v, th, omega, p)
         dw = sq * rng.standard_normal()
         steps += 1
         t1 = t + dt
@@ -81,11 +81,11 @@ def heun_avalanches(alpha, alpha1, beta, rho, omega, d0, dt, n_avalanches, theta
             if stuck:
                 fv, ft = 0.0, omega
             else:
-                fv, ft = _drift(0.0, th, omega, alpha, alpha1, beta, rho)
+                fv, ft = _drift(0.0, th, omega, p)
             continue
         vp = v + fv * dt
         tp = th + ft * dt + dw
-        gv, gt = _drift(vp, tp, omega, alpha, alpha1, beta, rho)
+        gv, gt = _drift(vp, tp, omega, p)
         v1 = v + 0.5 * (fv + gv) * dt
         th1 = th + 0.5 * (ft + gt) * dt + dw
         s_end = 1.0
@@ -96,8 +96,7 @@ def heun_avalanches(alpha, alpha1, beta, rho, omega, d0, dt, n_avalanches, theta
         the = th + s_end * (th1 - th)
         s0 = 0.0
         if phase == 1 and fv > 0.0:  # C: first maximum of v reaching the threshold
-            ce = math.cos(the)
-            ge = math.sin(the) - beta * ve * ve - alpha * ce / (1.0 + alpha1 * ve * ve / ce)
+            ge = accel(ve, math.sin(the), math.cos(the), p)
             if ge <= 0.0:
                 s_c = fv / (fv - ge)
                 vc = v + s_c * (ve - v)
@@ -107,8 +106,8 @@ def heun_avalanches(alpha, alpha1, beta, rho, omega, d0, dt, n_avalanches, theta
                     phase = 2
                     s0 = s_c * s_end
         if phase == 2:  # D: first downward crossing of the fold v = v_r(theta)
-            g0 = v + s0 * (v1 - v) - math.sqrt(kf * math.cos(th + s0 * (th1 - th)))
-            ge = ve - math.sqrt(kf * math.cos(the))
+            g0 = fold_gap(v + s0 * (v1 - v), math.cos(th + s0 * (th1 - th)), p)
+            ge = fold_gap(ve, math.cos(the), p)
             if g0 > 0.0 and ge <= 0.0:
                 t_d = t + (s0 + (s_end - s0) * g0 / (g0 - ge)) * dt
                 phase = 3
@@ -138,7 +137,7 @@ def heun_avalanches(alpha, alpha1, beta, rho, omega, d0, dt, n_avalanches, theta
         t = t1
         v = v1
         th = th1
-        fv, ft = _drift(v, th, omega, alpha, alpha1, beta, rho)
+        fv, ft = _drift(v, th, omega, p)
     return rows, steps
 
 
@@ -151,4 +150,4 @@ def run_baseline(omega: float, noise: float, avalanches: int, seed: int, dt: flo
 
     m = DrumModel() if model is None else model
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
-    return heun_avalanches(m.alpha, m.alpha1, m.beta, m.rho, omega, noise, dt, avalanches, m.theta_r, rng)
+    return heun_avalanches(m.kernel_params(), omega, noise, dt, avalanches, m.theta_r, rng)

@@ -14,11 +14,19 @@ from scipy.integrate import solve_ivp
 
 import drumflow as df
 from drumflow import _fastkernel as FK
-from drumflow.fast import FastSteps, _fast_controls, chain_seeds, simulate_fast, simulate_fixed_chains
+from drumflow.fast import FastSteps, _fast_controls, chain_seeds, simulate_fast
 from drumflow.model import ParameterError
 
 M = df.DrumModel()
-P = M.as_array()
+
+
+def simulate_fixed_chains(**kw):
+    """The fixed-step reference on parallel chains: ``simulate(method="heun", chains=...)``."""
+    kw.setdefault("chains", 64)
+    return df.simulate(method="heun", **kw)
+
+
+P = M.kernel_params()
 W, D0 = 3e-4, 1e-8
 
 
@@ -32,7 +40,7 @@ def _kernel_run(omega, d0, n, steps=None, seed=0):
     rows = np.full((n, FK.NROW), np.nan)
     outs = np.zeros((1, FK.NOUT))
     FK.run_fast(P, omega, d0, Fc, chain_seeds(seed, 1), rows, np.array([0, n]), np.array([0]), M.theta_r, outs)
-    return pd.DataFrame(rows, columns=list(df.COLUMNS)), outs[0]
+    return pd.DataFrame(rows, columns=list(df.avalanches.KERNEL_COLUMNS)), outs[0]
 
 
 # ---------------------------------------------------------------- exact loading
@@ -79,8 +87,8 @@ def _order(step, hs, y0=(0.9, 0.70), T=20.0):
     for h in hs:
         v, th = y0
         for _ in range(round(T / h)):
-            fv, ft, jv, jt, s, c = FK.slip_rhs(v, th, W, P)
-            v, th = step(v, th, fv, ft, jv, jt, s, c, h)
+            fv, ft, jv, jt, a21, a22, s, c = FK.slip_rhs(v, th, W, P)
+            v, th = step(v, th, fv, ft, jv, jt, a21, a22, s, c, h)
         errs.append(math.hypot(v - ref[0], th - ref[1]))
     return np.polyfit(np.log(hs), np.log(errs), 1)[0]
 
@@ -88,8 +96,8 @@ def _order(step, hs, y0=(0.9, 0.70), T=20.0):
 def test_exponential_step_has_order_three():
     """``exprb32`` (Hochbruck, Ostermann & Schweitzer 2009) is of order 3."""
 
-    def step(v, th, fv, ft, jv, jt, s, c, h):
-        out = FK._exprb32_step(v, th, fv, ft, jv, jt, s, c, h, W, P)
+    def step(v, th, fv, ft, jv, jt, a21, a22, s, c, h):
+        out = FK._exprb32_step(v, th, fv, ft, jv, jt, a21, a22, s, c, h, W, P)
         assert out[6]
         return out[0], out[1]
 
@@ -99,7 +107,7 @@ def test_exponential_step_has_order_three():
 def test_dormand_prince_step_has_order_five():
     K7 = np.empty((7, 2))
 
-    def step(v, th, fv, ft, jv, jt, s, c, h):
+    def step(v, th, fv, ft, jv, jt, a21, a22, s, c, h):
         out = FK._dp_step(v, th, fv, ft, s, c, h, W, P, K7)
         return out[0], out[1]
 
@@ -194,11 +202,15 @@ def test_continuous_flow_is_reported_not_hung():
 
 
 # ---------------------------------------------------------------- the yardsticks
-def test_fixed_chains_are_the_heun_kernel():
-    """One chain, no burn-in, no noise: the table of ``simulate(method="heun")`` to the last bit."""
-    a = simulate_fixed_chains(omega=W, noise=0.0, avalanches=3, chains=1, burn_in=0, dt=0.05).avalanches
-    b = df.simulate(omega=W, avalanches=3, method="heun", dt=0.05).avalanches
-    assert a.equals(b)
+def test_heun_chains_are_the_single_trajectory_kernel():
+    """No noise: every chain is the one trajectory, chains > 0 without their discarded first avalanche."""
+    one = df.simulate(omega=W, avalanches=4, method="heun", dt=0.05).avalanches
+    many = simulate_fixed_chains(omega=W, noise=0.0, avalanches=9, chains=3, dt=0.05).avalanches
+    cols = [c for c in df.COLUMNS if c not in ("chain", "t_B")]
+    assert list(many["chain"]) == [0, 0, 0, 1, 1, 1, 2, 2, 2]
+    assert np.array_equal(many[many.chain == 0][cols].to_numpy(), one[cols].to_numpy()[:3], equal_nan=True)
+    for c in (1, 2):
+        assert np.array_equal(many[many.chain == c][cols].to_numpy(), one[cols].to_numpy()[1:4], equal_nan=True)
 
 
 def test_baseline_is_the_heun_kernel(monkeypatch):
@@ -208,7 +220,7 @@ def test_baseline_is_the_heun_kernel(monkeypatch):
     mod = importlib.import_module("baseline")
     rows, steps = mod.run_baseline(W, D0, 4, seed=9)
     ref = df.simulate(omega=W, noise=D0, avalanches=4, method="heun", dt=0.05, seed=9)
-    assert np.array_equal(rows, ref.avalanches.to_numpy(), equal_nan=True)
+    assert np.array_equal(rows, ref.avalanches[list(mod.COLUMNS)].to_numpy(), equal_nan=True)
     assert steps == ref.n_steps
 
 
@@ -283,11 +295,49 @@ def test_fixed_chains_refuse_an_unstable_step():
         simulate_fixed_chains(omega=W, noise=D0, avalanches=2, dt=5.0)
 
 
+def test_one_chain_is_one_trajectory():
+    """``chains=1``: every row is chain 0, every loading starts from the previous row's stop."""
+    run = df.simulate(omega=W, noise=D0, avalanches=300, seed=3, chains=1)
+    a = run.avalanches
+    assert run.metadata["method"] == "fast" and (a["chain"] == 0).all()
+    assert a["tau_A"].isna().sum() == 1 and np.isnan(a["tau_A"].iloc[0])
+    stop = (a["t_B"] + a["tau_B"] + a["tau_C"] + a["tau_D"]).to_numpy()
+    assert np.allclose(a["t_B"].to_numpy()[1:] - a["tau_A"].to_numpy()[1:], stop[:-1], rtol=1e-12)
+    many = df.simulate(omega=W, noise=D0, avalanches=300, seed=3, chains=6).avalanches
+    assert sorted(set(many["chain"])) == list(range(6)) and many["tau_A"].isna().sum() == 1
+
+
+@pytest.mark.parametrize(
+    ("kw", "word"),
+    [
+        (dict(noise=D0, dt=0.05), "dt"),  # auto -> fast: the fast path has no fixed step
+        (dict(noise=D0, rtol=1e-8), "rtol"),
+        (dict(noise=D0, method="heun", rtol=1e-8), "rtol"),
+        (dict(noise=D0, method="heun", atol=1e-9), "atol"),
+        (dict(noise=D0, method="heun", steps=FastSteps()), "steps"),
+        (dict(noise=0.0, dt=0.05), "dt"),
+        (dict(noise=0.0, chains=4), "chains"),
+        (dict(noise=0.0, threads=1), "threads"),
+        (dict(noise=D0, chains=4, sample_every=1.0), "chains"),
+        (dict(omega=0.0, noise=D0), "omega"),
+        (dict(omega=-1e-4), "omega"),
+    ],
+)
+def test_an_option_the_method_does_not_use_is_refused(kw, word):
+    base = dict(omega=W, avalanches=10, seed=1)
+    base.update(kw)
+    with pytest.raises(ParameterError, match=word):
+        df.simulate(**base)
+
+
 # ---------------------------------------------------------------- simulate(method="fast")
 def test_simulate_dispatches_to_the_fast_path():
     a = df.simulate(omega=W, noise=D0, avalanches=50, seed=4, method="fast")
     b = simulate_fast(omega=W, noise=D0, avalanches=50, seed=4)
     assert a.avalanches.equals(b.avalanches) and a.metadata["method"] == "fast"
+    auto = df.simulate(omega=W, noise=D0, avalanches=50, seed=4)  # the default for noisy statistics
+    assert auto.avalanches.equals(b.avalanches) and auto.metadata["method"] == "fast"
+    assert "dt" not in auto.metadata and "rtol" not in auto.metadata and auto.metadata["chains"] == 50
     c = df.simulate(protocol=df.constant(W), noise=D0, avalanches=50, seed=4, method="fast")
     assert c.avalanches.equals(b.avalanches)
 

@@ -96,4 +96,4 @@ def test_frozen():
     m = DrumModel()
     with pytest.raises(dataclasses.FrozenInstanceError):
         m.alpha = 2.0  # type: ignore[misc]
-    assert np.all(np.isfinite(m.as_array()))
+    assert np.all(np.isfinite(np.array(m.kernel_params(), dtype=float)))

@@ -6,10 +6,10 @@ import pytest
 import drumflow as df
 from drumflow import DrumModel
 from drumflow import _kernels as K
-from drumflow.simulate import DEFAULT_DT
+from drumflow.defaults import DEFAULT_DT
 
 M = DrumModel()
-P = M.as_array()
+P = M.kernel_params()
 PT = np.array([0.0])
 PW = np.array([3e-4])
 
@@ -62,8 +62,8 @@ def test_zero_noise_heun_converges_to_dopri():
 def test_default_dt_converged():
     """Phase statistics at the default dt agree with dt/4 within their statistical errors."""
     n = 600
-    a = df.simulate(omega=3e-4, noise=1e-8, avalanches=n, seed=11, dt=DEFAULT_DT).avalanches
-    b = df.simulate(omega=3e-4, noise=1e-8, avalanches=n, seed=12, dt=DEFAULT_DT / 4).avalanches
+    a = df.simulate(omega=3e-4, noise=1e-8, avalanches=n, seed=11, method="heun", dt=DEFAULT_DT).avalanches
+    b = df.simulate(omega=3e-4, noise=1e-8, avalanches=n, seed=12, method="heun", dt=DEFAULT_DT / 4).avalanches
     for k in df.PHASES:
         x, y = a[k].dropna(), b[k].dropna()
         se = np.hypot(x.std() / np.sqrt(x.size), y.std() / np.sqrt(y.size))
@@ -75,7 +75,7 @@ def test_loading_time_statistics():
     """Loading is Brownian motion with drift omega and variance D0 per unit time from theta_A to theta_m:
     its first-passage time is inverse Gaussian with mean L / omega and variance L D0 / omega^3."""
     w, d0 = 3e-4, 1e-8
-    run = df.simulate(omega=w, noise=d0, avalanches=800, seed=3)
+    run = df.simulate(omega=w, noise=d0, avalanches=800, seed=3, method="heun")
     a = run.avalanches
     L = M.theta_m - a["theta_A"].to_numpy()[:-1]  # each loading starts at the previous stop
     tau = a["tau_A"].to_numpy()[1:]
@@ -101,7 +101,7 @@ def test_noise_invariants():
 
 def test_microslips_counted_and_merged():
     # strong noise at slow drive: theta jitters across theta_m before the avalanche
-    run = df.simulate(omega=5e-5, noise=1e-6, avalanches=30, seed=2)
+    run = df.simulate(omega=5e-5, noise=1e-6, avalanches=30, seed=2, method="heun")
     assert run.n_microslips > 0
     assert (run.avalanches["v_peak"] > 0.1).all()
     a = run.avalanches
@@ -109,8 +109,9 @@ def test_microslips_counted_and_merged():
     assert (a["tau_A"].iloc[1:] > 0).all()
 
 
-def test_reproducible():
-    kw = dict(omega=3e-4, noise=1e-8, avalanches=50)
+@pytest.mark.parametrize("method", ["heun", "fast"])
+def test_reproducible(method):
+    kw = dict(omega=3e-4, noise=1e-8, avalanches=50, method=method)
     a = df.simulate(**kw, seed=42).avalanches
     b = df.simulate(**kw, seed=42).avalanches
     c = df.simulate(**kw, seed=43).avalanches
@@ -124,5 +125,5 @@ def test_reproducible():
 def test_chunking_does_not_change_results():
     """The t_end mode returns to Python every 1% of the time span; the numbers are the same."""
     a = df.simulate(omega=3e-4, noise=1e-8, t_end=20000.0, seed=9).avalanches
-    b = df.simulate(omega=3e-4, noise=1e-8, avalanches=len(a), seed=9).avalanches
+    b = df.simulate(omega=3e-4, noise=1e-8, avalanches=len(a), seed=9, method="heun").avalanches
     assert a.equals(b)

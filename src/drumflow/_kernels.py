@@ -1,24 +1,19 @@
-"""Compiled kernels: the only hot loops of drumflow.
+"""Compiled kernels of :func:`drumflow.simulate` and the avalanche bookkeeping all kernels share.
 
-Two integrators share one piece of stick-slip and avalanche bookkeeping:
+* :func:`run_det`: noise-free, adaptive Dormand-Prince 5(4) with dense output; the events
+  B (onset), C (peak), D (fold), A (stop) are roots located inside the step.
+* :func:`run_sde`: additive noise on ``theta``, stochastic Heun at a fixed step, events by
+  linear interpolation inside the step.
+* The episode logic (:func:`ep_begin`, :func:`ep_peak`, :func:`ep_fold`, :func:`ep_stop`)
+  and the location of C and D inside a step (:func:`dense_events`, :func:`linear_events`)
+  are written once here and used by these kernels and the fast path
+  (:mod:`drumflow._fastkernel`). One onset rule: slip starts when ``theta`` passes
+  ``theta_m`` (``theta > theta_m``) while ``v = 0``.
 
-* :func:`run_det` -- noise-free, adaptive Dormand-Prince 5(4) with its quartic
-  dense output (Shampine 1986, the coefficients of ``scipy.integrate.RK45``).
-  Every event (B: stick->slip, C: peak, D: fold crossing, A: stop) is a root of
-  a smooth function of the dense output, found by the Illinois method inside the
-  step in which its sign changes. During stick ``v = 0`` exactly and
-  ``dtheta/dt = omega(t)`` is a polynomial in ``t`` that the 5th-order scheme
-  integrates exactly, so the loading phase costs a handful of steps.
-* :func:`run_sde` -- additive noise on ``theta``, fixed step ``dt``, stochastic
-  Heun (trapezoidal predictor-corrector). For additive noise its strong order is
-  1 (Kloeden & Platen; Ruemelin 1982); during stick ``theta`` is
-  ``theta + int omega dt + sqrt(D0 dt) xi`` -- exact for constant and linear
-  ``omega``. Events are located by linear interpolation inside the step (error
-  ``O(dt^2)``).
-
-Both kernels are resumable: the whole run state lives in the float64 vector
-``S`` (indices below) so Python can call them in chunks (progress bars, growing
-output buffers) without changing a single number.
+The equations come from :mod:`drumflow._equations`, the tableau from :mod:`drumflow._dopri`.
+Both kernels are resumable: the run state lives in the float64 vector ``S`` (layout below),
+whose first :data:`NEP` entries are the episode record, so Python can call them in chunks
+without changing a number. Schemes and their measured orders: ``docs/theory/integrators.md``.
 """
 
 from __future__ import annotations
@@ -28,18 +23,27 @@ import math
 import numba as nb
 import numpy as np
 
-# ---------------------------------------------------------------- state layout
-T, V, TH, STUCK, PHASE, T_LASTA, T_B, T_C, T_D, TH_B, V_PEAK, OM_B = range(12)
-H, N_MICRO, N_TOTAL, NEXT_SAMPLE, N_ROWS, N_SAMP, EP_KNOWN, SLIP_START = range(12, 20)
-V_C, N_STEPS = 20, 21
-NSTATE = 22
+from . import _dopri as DP
+from ._equations import accel, fold_gap, slip_drift
+from .avalanches import KERNEL_COLUMNS
+
+# ---------------------------------------------------------------- the episode record (first NEP entries of S)
+E_PHASE, E_T_B, E_TH_B, E_OM_B, E_T_C, E_T_D, E_V_PEAK = range(7)
+E_KNOWN, E_T_LASTA, E_N_MICRO, E_N_AV, E_N_ROWS, E_BURN = range(7, 13)
+NEP = 13
+
+# ---------------------------------------------------------------- state layout of the resumable kernels
+T, V, TH, H, NEXT_SAMPLE, N_SAMP, N_STEPS = range(NEP, NEP + 7)
+NSTATE = NEP + 7
+# names the driver reads
+N_TOTAL, N_ROWS, N_MICRO, T_LASTA, T_B = E_N_AV, E_N_ROWS, E_N_MICRO, E_T_LASTA, E_T_B
 
 # ---------------------------------------------------------------- controls
 C_RTOL, C_ATOL, C_HMAX, C_TSTOP, C_MAXSLIP, C_THR, C_FLOOR, C_SAMPLE, C_NTARGET, C_DT, C_D0, C_TPAUSE = range(12)
 NCTRL = 12
 
 # ---------------------------------------------------------------- outputs
-ROW_COLUMNS = ("t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B")
+ROW_COLUMNS = KERNEL_COLUMNS
 NROW = len(ROW_COLUMNS)
 SAMPLE_COLUMNS = ("t", "v", "theta", "omega")
 
@@ -48,36 +52,13 @@ STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_ROWS_FULL, STATUS_SAMPLES
 # phases of a slip episode
 PH_STICK, PH_BC, PH_CD, PH_DA = 0, 1, 2, 3
 
-# ---------------------------------------------------------------- Dormand-Prince 5(4)
-_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
-_A = np.array(
-    [
-        [0.0, 0.0, 0.0, 0.0, 0.0],
-        [1 / 5, 0.0, 0.0, 0.0, 0.0],
-        [3 / 40, 9 / 40, 0.0, 0.0, 0.0],
-        [44 / 45, -56 / 15, 32 / 9, 0.0, 0.0],
-        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0],
-        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
-    ]
-)
-_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
-_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
-_P = np.array(
-    [
-        [1.0, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
-        [0.0, 0.0, 0.0, 0.0],
-        [0.0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
-        [0.0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
-        [0.0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
-        [0.0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
-        [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
-    ]
-)
+_C, _A, _B, _E, _P = DP.C, DP.A, DP.B, DP.E, DP.P
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = DP.SAFETY, DP.MIN_FACTOR, DP.MAX_FACTOR, DP.ERROR_EXPONENT
 
 _jit = nb.njit(cache=True, fastmath=False, nogil=True)
 
 
-# ---------------------------------------------------------------- model pieces
+# ---------------------------------------------------------------- drive and drift
 @_jit
 def omega_at(t, pt, pw):
     """Piecewise-linear ``omega(t)``, constant outside the breakpoints."""
@@ -101,120 +82,116 @@ def next_break(t, pt):
 
 
 @_jit
-def accel(v, th, P):
-    """``dv/dt = sin(theta) - F(theta, v)`` during slip."""
-    c = math.cos(th)
-    return math.sin(th) - P[2] * v * v - P[0] * c / (1.0 + P[1] * v * v / c)
-
-
-@_jit
-def rhs(t, v, th, stuck, P, pt, pw):
-    """Drift ``(dv/dt, dtheta/dt)``; during stick ``v`` is frozen at 0."""
+def rhs(t, v, th, stuck, p, pt, pw):
+    """Drift ``(dv/dt, dtheta/dt)`` at time ``t``; during stick ``v`` is frozen at 0."""
     w = omega_at(t, pt, pw)
     if stuck:
         return 0.0, w
-    c = math.cos(th)
-    s = math.sin(th)
-    fv = s - P[2] * v * v - P[0] * c / (1.0 + P[1] * v * v / c)
-    return fv, -P[3] * v * s / c + w
+    return slip_drift(v, math.sin(th), math.cos(th), w, p)
 
 
 @_jit
-def fold_gap(v, th, P):
-    """``v - v_r(theta)``: positive above the fold of ``F(theta, .)``."""
-    return v - math.sqrt(P[5] * math.cos(th))
+def drift_w(v, th, stuck, w, p):
+    """Drift ``(dv/dt, dtheta/dt)`` with the drive ``w`` already known; during stick ``v`` is frozen at 0."""
+    if stuck:
+        return 0.0, w
+    return slip_drift(v, math.sin(th), math.cos(th), w, p)
 
 
 @_jit
-def event_fn(kind, v, th, P):
+def event_fn(kind, v, th, p):
     """The functions whose roots are the events.
 
-    0: ``v`` (A, stop), 1: ``theta_m - theta`` (B, onset; positive during
-    loading), 2: ``dv/dt`` (C, peak), 3: ``v - v_r(theta)`` (D, fold).
+    0: ``v`` (A, stop), 1: ``theta_m - theta`` (B, onset; positive during loading),
+    2: ``dv/dt`` (C, peak), 3: ``v - v_r(theta)`` (D, fold).
     """
     if kind == 0:
         return v
     if kind == 1:
-        return P[4] - th
+        return p.theta_m - th
     if kind == 2:
-        return accel(v, th, P)
-    return fold_gap(v, th, P)
+        return accel(v, math.sin(th), math.cos(th), p)
+    return fold_gap(v, math.cos(th), p)
 
 
-# ---------------------------------------------------------------- bookkeeping
+# ---------------------------------------------------------------- the episode logic (all kernels)
 @_jit
-def begin_slip(S, t, th, w, known):
-    """Stick -> slip at time ``t`` (event B when ``known``)."""
-    S[STUCK] = 0.0
-    S[PHASE] = PH_BC
-    S[SLIP_START] = t
-    S[T_B] = t
-    S[TH_B] = th
-    S[OM_B] = w
-    S[V_PEAK] = 0.0
-    S[EP_KNOWN] = 1.0 if known else 0.0
-    S[T_C] = np.nan
-    S[T_D] = np.nan
+def ep_begin(E, t, th, w, known):
+    """B: stick -> slip at time ``t``, angle ``th``, drive ``w``; ``known = False`` for a run started sliding."""
+    E[E_PHASE] = PH_BC
+    E[E_T_B] = t
+    E[E_TH_B] = th
+    E[E_OM_B] = w
+    E[E_V_PEAK] = 0.0
+    E[E_KNOWN] = 1.0 if known else 0.0
+    E[E_T_C] = np.nan
+    E[E_T_D] = np.nan
 
 
 @_jit
-def end_micro_or_row(S, t, th, rows, floor):
-    """Slip -> stick at time ``t`` (event A): commit an avalanche or count a micro-slip.
+def ep_peak(E, t_c, v_c, thr):
+    """A maximum ``v_c`` of ``v`` at ``t_c``: it is C when it reaches the micro-slip threshold ``thr``."""
+    E[E_V_PEAK] = max(E[E_V_PEAK], v_c)
+    if v_c >= thr:
+        E[E_T_C] = t_c
+        E[E_PHASE] = PH_CD
 
-    A slip episode whose peak reached the micro-slip threshold (so that C was
-    found) is an avalanche and becomes a row; one that started before the run
-    (``EP_KNOWN = 0``) only marks the previous stop; the rest are micro-slips:
-    they belong to the loading phase (the previous stop is kept) and are counted
-    when their peak reaches ``floor``.
+
+@_jit
+def ep_fold(E, t_d):
+    """D: the first downward crossing of the fold after C."""
+    E[E_T_D] = t_d
+    E[E_PHASE] = PH_DA
+
+
+@_jit
+def write_row(rows, i, E, t_a, th_a):
+    """Row ``i`` of the avalanche table (columns :data:`ROW_COLUMNS`) for the episode ending at ``t_a``."""
+    rows[i, 0] = E[E_T_B]
+    rows[i, 1] = E[E_T_B] - E[E_T_LASTA]  # NaN for the first avalanche (no previous stop)
+    rows[i, 2] = E[E_T_C] - E[E_T_B]
+    if E[E_PHASE] == PH_DA:
+        rows[i, 3] = E[E_T_D] - E[E_T_C]
+        rows[i, 4] = t_a - E[E_T_D]
+    else:  # stopped without crossing the fold: no D, the split C/D/A is undefined
+        rows[i, 3] = np.nan
+        rows[i, 4] = np.nan
+    rows[i, 5] = E[E_TH_B]
+    rows[i, 6] = th_a
+    rows[i, 7] = E[E_V_PEAK]
+    rows[i, 8] = E[E_OM_B]
+
+
+@_jit
+def ep_stop(E, t_a, th_a, rows, floor):
+    """A: slip -> stick at ``t_a``, angle ``th_a``: commit an avalanche or count a micro-slip.
+
+    An episode whose peak reached the threshold (C was found) is an avalanche: it becomes
+    row ``E[E_N_ROWS]`` unless it is one of the first ``E[E_BURN]`` (discarded); one that
+    started before the run (``E_KNOWN = 0``) only marks the previous stop; the rest are
+    micro-slips, part of the loading (the previous stop is kept), counted when their peak
+    reaches ``floor``.
     """
-    S[STUCK] = 1.0
-    ph = S[PHASE]
-    S[PHASE] = PH_STICK
-    if S[EP_KNOWN] == 0.0:
-        S[T_LASTA] = t
+    ph = E[E_PHASE]
+    if E[E_KNOWN] == 0.0:
+        E[E_PHASE] = PH_STICK
+        E[E_T_LASTA] = t_a
         return
     if ph >= PH_CD:
-        i = int(S[N_ROWS])
-        rows[i, 0] = S[T_B]
-        rows[i, 1] = S[T_B] - S[T_LASTA]  # NaN for the first avalanche
-        rows[i, 2] = S[T_C] - S[T_B]
-        if ph == PH_DA:
-            rows[i, 3] = S[T_D] - S[T_C]
-            rows[i, 4] = t - S[T_D]
-        else:  # stopped without crossing the fold: no D, the split C/D/A is undefined
-            rows[i, 3] = np.nan
-            rows[i, 4] = np.nan
-        rows[i, 5] = S[TH_B]
-        rows[i, 6] = th
-        rows[i, 7] = S[V_PEAK]
-        rows[i, 8] = S[OM_B]
-        S[N_ROWS] = i + 1
-        S[N_TOTAL] += 1
-        S[T_LASTA] = t
-    elif S[V_PEAK] >= floor:
-        S[N_MICRO] += 1
+        if E[E_N_AV] >= E[E_BURN]:
+            i = int(E[E_N_ROWS])
+            write_row(rows, i, E, t_a, th_a)
+            E[E_N_ROWS] = i + 1
+        elif E[E_N_AV] == E[E_BURN] - 1:
+            E[E_N_MICRO] = 0.0  # micro-slips are counted for the kept avalanches only
+        E[E_N_AV] += 1
+        E[E_T_LASTA] = t_a
+    elif E[E_V_PEAK] >= floor:
+        E[E_N_MICRO] += 1
+    E[E_PHASE] = PH_STICK
 
 
-@_jit
-def check_limits(S, Cc, rows, samples):
-    """Status code if the run must return to Python now, else -1."""
-    if S[N_TOTAL] >= Cc[C_NTARGET]:
-        return STATUS_TARGET
-    if S[T] >= Cc[C_TSTOP]:
-        return STATUS_TSTOP
-    if S[STUCK] == 0.0 and S[T] - S[SLIP_START] > Cc[C_MAXSLIP]:
-        return STATUS_CONTINUOUS
-    if S[N_ROWS] >= rows.shape[0]:
-        return STATUS_ROWS_FULL
-    if Cc[C_SAMPLE] > 0.0 and S[N_SAMP] >= samples.shape[0]:
-        return STATUS_SAMPLES_FULL
-    if S[T] >= Cc[C_TPAUSE]:
-        # back to Python (progress bar) between two steps: the steps themselves do not change
-        return STATUS_PAUSE
-    return -1
-
-
-# ---------------------------------------------------------------- dense output
+# ---------------------------------------------------------------- events inside a step
 @_jit
 def dense(Q, y0v, y0t, h, s):
     """Quartic Dormand-Prince interpolant at fraction ``s`` of the step."""
@@ -227,11 +204,22 @@ def dense(Q, y0v, y0t, h, s):
 
 
 @_jit
-def dense_root(kind, Q, y0v, y0t, h, s_lo, s_hi, g_lo, g_hi, P):
+def dense_coeffs(K7, Q):
+    """Coefficients ``Q`` of the dense output from the seven stages ``K7`` of a step."""
+    for d in range(2):
+        for j in range(4):
+            acc = 0.0
+            for i in range(7):
+                acc += K7[i, d] * _P[i, j]
+            Q[d, j] = acc
+
+
+@_jit
+def dense_root(kind, Q, y0v, y0t, h, s_lo, s_hi, g_lo, g_hi, p):
     """Root of ``event_fn(kind)`` on the interpolant between ``s_lo`` and ``s_hi``.
 
-    Illinois (modified regula falsi) with a bisection safeguard; ``g_lo`` and
-    ``g_hi`` have opposite signs (or ``g_hi == 0``). Converges to round-off.
+    Illinois (modified regula falsi) with a bisection safeguard; ``g_lo`` and ``g_hi``
+    have opposite signs (or ``g_hi == 0``). Converges to round-off.
     """
     a, b, ga, gb = s_lo, s_hi, g_lo, g_hi
     side = 0
@@ -244,7 +232,7 @@ def dense_root(kind, Q, y0v, y0t, h, s_lo, s_hi, g_lo, g_hi, P):
         if not (a < s < b):
             s = 0.5 * (a + b)
         vs, ths = dense(Q, y0v, y0t, h, s)
-        gs = event_fn(kind, vs, ths, P)
+        gs = event_fn(kind, vs, ths, p)
         if (gs > 0.0) == (ga > 0.0):
             a, ga = s, gs
             if side == -1:
@@ -256,6 +244,61 @@ def dense_root(kind, Q, y0v, y0t, h, s_lo, s_hi, g_lo, g_hi, P):
                 ga *= 0.5
             side = 1
     return b
+
+
+@_jit
+def dense_events(E, Q, K7, have_q, t, v, th, h, s_end, f0, f_end, g0, g_end, thr, p):
+    """C and D inside a Dormand-Prince step, on ``[0, s_end]`` of its dense output.
+
+    ``f0, f_end`` are ``dv/dt`` and ``g0, g_end`` the fold gap at the two ends (the caller
+    has them, or evaluates them on the dense output); ``Q`` is built from the stages ``K7``
+    only when a root is needed (``have_q`` says whether it is already). Returns ``have_q``.
+    """
+    s0 = 0.0
+    if E[E_PHASE] == PH_BC and f0 > 0.0 and f_end <= 0.0:
+        if not have_q:
+            dense_coeffs(K7, Q)
+            have_q = True
+        s_c = dense_root(2, Q, v, th, h, 0.0, s_end, f0, f_end, p)
+        vc, _ = dense(Q, v, th, h, s_c)
+        ep_peak(E, t + s_c * h, vc, thr)
+        if E[E_PHASE] == PH_CD:
+            s0 = s_c
+    if E[E_PHASE] == PH_CD:
+        if s0 > 0.0:
+            v0_, t0_ = dense(Q, v, th, h, s0)
+            g0 = fold_gap(v0_, math.cos(t0_), p)
+        if g0 > 0.0 and g_end <= 0.0:
+            if not have_q:
+                dense_coeffs(K7, Q)
+                have_q = True
+            s_d = dense_root(3, Q, v, th, h, s0, s_end, g0, g_end, p)
+            ep_fold(E, t + s_d * h)
+    return have_q
+
+
+@_jit
+def linear_events(E, t, v, th, v1, th1, h, s_end, f0, thr, p):
+    """C and D inside a fixed step, on the straight line between its ends up to ``s_end``.
+
+    ``f0`` is ``dv/dt`` at the start. Returns the state ``(v, theta)`` at ``s_end``.
+    """
+    ve = v + s_end * (v1 - v)
+    the = th + s_end * (th1 - th)
+    s0 = 0.0
+    if E[E_PHASE] == PH_BC and f0 > 0.0:
+        ge = accel(ve, math.sin(the), math.cos(the), p)
+        if ge <= 0.0:
+            s_c = f0 / (f0 - ge)
+            ep_peak(E, t + s_c * s_end * h, v + s_c * (ve - v), thr)
+            if E[E_PHASE] == PH_CD:
+                s0 = s_c * s_end
+    if E[E_PHASE] == PH_CD:
+        g0 = fold_gap(v + s0 * (v1 - v), math.cos(th + s0 * (th1 - th)), p)
+        ge = fold_gap(ve, math.cos(the), p)
+        if g0 > 0.0 and ge <= 0.0:
+            ep_fold(E, t + (s0 + (s_end - s0) * g0 / (g0 - ge)) * h)
+    return ve, the
 
 
 @_jit
@@ -278,9 +321,28 @@ def record_samples(S, samples, t0, t1, Q, y0v, y0t, h, pt, pw, every, linear, v1
         S[NEXT_SAMPLE] = ts + every
 
 
+@_jit
+def check_limits(S, Cc, t, stuck, rows, samples):
+    """Status code if the run must return to Python now, else -1."""
+    if S[N_TOTAL] >= Cc[C_NTARGET]:
+        return STATUS_TARGET
+    if t >= Cc[C_TSTOP]:
+        return STATUS_TSTOP
+    if not stuck and t - S[E_T_B] > Cc[C_MAXSLIP]:
+        return STATUS_CONTINUOUS
+    if S[N_ROWS] >= rows.shape[0]:
+        return STATUS_ROWS_FULL
+    if Cc[C_SAMPLE] > 0.0 and S[N_SAMP] >= samples.shape[0]:
+        return STATUS_SAMPLES_FULL
+    if t >= Cc[C_TPAUSE]:
+        # back to Python (progress bar) between two steps: the steps themselves do not change
+        return STATUS_PAUSE
+    return -1
+
+
 # ---------------------------------------------------------------- deterministic kernel
 @_jit
-def run_det(P, pt, pw, S, Cc, rows, samples):
+def run_det(p, pt, pw, S, Cc, rows, samples):
     """Integrate the noise-free model from state ``S`` until a limit is met.
 
     Returns a ``STATUS_*`` code; ``S`` holds the state to resume from.
@@ -292,7 +354,8 @@ def run_det(P, pt, pw, S, Cc, rows, samples):
     thr = Cc[C_THR]
     floor = Cc[C_FLOOR]
     every = Cc[C_SAMPLE]
-    thm = P[4]
+    thm = p.theta_m
+    E = S[:NEP]
     K = np.empty((7, 2))
     Q = np.empty((2, 4))
     t = S[T]
@@ -300,24 +363,20 @@ def run_det(P, pt, pw, S, Cc, rows, samples):
     th = S[TH]
     h = S[H]
     status = -1
-    fv, ft = rhs(t, v, th, S[STUCK] != 0.0, P, pt, pw)
+    fv, ft = rhs(t, v, th, E[E_PHASE] == PH_STICK, p, pt, pw)
     while True:
-        S[T] = t
-        S[V] = v
-        S[TH] = th
-        S[H] = h
-        if S[STUCK] != 0.0 and th >= thm:
-            # loading already complete (e.g. an initial angle above theta_m): slip now
-            begin_slip(S, t, th, omega_at(t, pt, pw), True)
+        if E[E_PHASE] == PH_STICK and th > thm:
+            # loading already complete (an initial angle above theta_m): slip now
+            ep_begin(E, t, th, omega_at(t, pt, pw), True)
             h = min(h, 1.0)
-            fv, ft = rhs(t, v, th, False, P, pt, pw)
-        status = check_limits(S, Cc, rows, samples)
+            fv, ft = rhs(t, v, th, False, p, pt, pw)
+        stuck = E[E_PHASE] == PH_STICK
+        status = check_limits(S, Cc, t, stuck, rows, samples)
         if status >= 0:
             break
-        stuck = S[STUCK] != 0.0
         hh = min(h, hmax, tstop - t, next_break(t, pt) - t)
-        if S[STUCK] == 0.0:
-            hh = min(hh, S[SLIP_START] + Cc[C_MAXSLIP] - t + 1e-9)
+        if not stuck:
+            hh = min(hh, E[E_T_B] + Cc[C_MAXSLIP] - t + 1e-9)
         if every > 0.0:
             room = samples.shape[0] - S[N_SAMP]
             hh = min(hh, S[NEXT_SAMPLE] + (room - 1.0) * every - t)
@@ -331,7 +390,7 @@ def run_det(P, pt, pw, S, Cc, rows, samples):
             for j in range(i):
                 sv += hh * _A[i, j] * K[j, 0]
                 st += hh * _A[i, j] * K[j, 1]
-            a_, b_ = rhs(t + _C[i] * hh, sv, st, stuck, P, pt, pw)
+            a_, b_ = rhs(t + _C[i] * hh, sv, st, stuck, p, pt, pw)
             K[i, 0] = a_
             K[i, 1] = b_
         v1 = v
@@ -339,7 +398,7 @@ def run_det(P, pt, pw, S, Cc, rows, samples):
         for j in range(6):
             v1 += hh * _B[j] * K[j, 0]
             th1 += hh * _B[j] * K[j, 1]
-        a_, b_ = rhs(t + hh, v1, th1, stuck, P, pt, pw)
+        a_, b_ = rhs(t + hh, v1, th1, stuck, p, pt, pw)
         K[6, 0] = a_
         K[6, 1] = b_
         ev = 0.0
@@ -351,31 +410,26 @@ def run_det(P, pt, pw, S, Cc, rows, samples):
         sc_t = atol + rtol * max(abs(th), abs(th1))
         norm = math.sqrt(0.5 * ((ev / sc_v) ** 2 + (et / sc_t) ** 2))
         if norm > 1.0:
-            h = hh * max(0.2, 0.9 * norm**-0.2)
+            h = hh * max(_MIN_FACTOR, _SAFETY * norm**_EXPONENT)
             continue
-        fac = 10.0 if norm == 0.0 else min(10.0, 0.9 * norm**-0.2)
+        fac = _MAX_FACTOR if norm == 0.0 else min(_MAX_FACTOR, _SAFETY * norm**_EXPONENT)
         h = max(hh * fac, h) if hh < h else hh * fac
         S[N_STEPS] += 1
-        for d in range(2):
-            for j in range(4):
-                acc = 0.0
-                for i in range(7):
-                    acc += K[i, d] * _P[i, j]
-                Q[d, j] = acc
+        dense_coeffs(K, Q)
         t1 = t + hh
         # --- events inside the step
         if stuck:
-            if th1 >= thm:
-                s_b = dense_root(1, Q, v, th, hh, 0.0, 1.0, thm - th, thm - th1, P)
+            if th1 > thm:
+                s_b = dense_root(1, Q, v, th, hh, 0.0, 1.0, thm - th, thm - th1, p)
                 tb = t + s_b * hh
                 if every > 0.0:
                     record_samples(S, samples, t, tb, Q, v, th, hh, pt, pw, every, False, v1, th1)
                 t = tb
                 v = 0.0
                 th = thm
-                begin_slip(S, t, th, omega_at(t, pt, pw), True)
+                ep_begin(E, t, th, omega_at(t, pt, pw), True)
                 h = min(h, 1.0)
-                fv, ft = rhs(t, v, th, False, P, pt, pw)
+                fv, ft = rhs(t, v, th, False, p, pt, pw)
                 continue
             if every > 0.0:
                 record_samples(S, samples, t, t1, Q, v, th, hh, pt, pw, every, False, v1, th1)
@@ -388,43 +442,25 @@ def run_det(P, pt, pw, S, Cc, rows, samples):
         if v1 < 0.0:
             stop = True
             if v > 0.0:
-                s_end = dense_root(0, Q, v, th, hh, 0.0, 1.0, v, v1, P)
+                s_end = dense_root(0, Q, v, th, hh, 0.0, 1.0, v, v1, p)
             else:
                 s_end = 0.0
-        s0 = 0.0
-        if S[PHASE] == PH_BC and fv > 0.0:
-            ve, the = dense(Q, v, th, hh, s_end)
-            ge = accel(ve, the, P)
-            if ge <= 0.0:
-                s_c = dense_root(2, Q, v, th, hh, 0.0, s_end, fv, ge, P)
-                vc, thc = dense(Q, v, th, hh, s_c)
-                S[V_PEAK] = max(S[V_PEAK], vc)
-                if vc >= thr:
-                    S[T_C] = t + s_c * hh
-                    S[V_C] = vc
-                    S[PHASE] = PH_CD
-                    s0 = s_c
-        if S[PHASE] == PH_CD:
-            v0_, t0_ = dense(Q, v, th, hh, s0)
-            g0 = fold_gap(v0_, t0_, P)
-            ve, the = dense(Q, v, th, hh, s_end)
-            ge = fold_gap(ve, the, P)
-            if g0 > 0.0 and ge <= 0.0:
-                s_d = dense_root(3, Q, v, th, hh, s0, s_end, g0, ge, P)
-                S[T_D] = t + s_d * hh
-                S[PHASE] = PH_DA
+        ve, the = dense(Q, v, th, hh, s_end)
+        dense_events(
+            E, Q, K, True, t, v, th, hh, s_end, fv, accel(ve, math.sin(the), math.cos(the), p),
+            fold_gap(v, math.cos(th), p), fold_gap(ve, math.cos(the), p), thr, p,
+        )  # fmt: skip
         if stop:
             ta = t + s_end * hh
-            va, tha = dense(Q, v, th, hh, s_end)
             if every > 0.0:
                 record_samples(S, samples, t, ta, Q, v, th, hh, pt, pw, every, False, v1, th1)
-            end_micro_or_row(S, ta, tha, rows, floor)
+            ep_stop(E, ta, the, rows, floor)
             t = ta
             v = 0.0
-            th = tha
-            fv, ft = rhs(t, v, th, True, P, pt, pw)
+            th = the
+            fv, ft = rhs(t, v, th, True, p, pt, pw)
             continue
-        S[V_PEAK] = max(S[V_PEAK], v1)
+        E[E_V_PEAK] = max(E[E_V_PEAK], v1)
         if every > 0.0:
             record_samples(S, samples, t, t1, Q, v, th, hh, pt, pw, every, False, v1, th1)
         t = t1
@@ -440,37 +476,40 @@ def run_det(P, pt, pw, S, Cc, rows, samples):
 
 # ---------------------------------------------------------------- stochastic kernel
 @_jit
-def heun_step(t, v, th, fv, ft, h, dw, P, pt, pw):
-    """One stochastic Heun step in slip; ``(fv, ft)`` is the drift at ``(t, v, th)``, ``dw`` the noise on theta."""
+def heun_step(v, th, fv, ft, h, dw, w1, p):
+    """One stochastic Heun step in slip.
+
+    ``(fv, ft)`` is the drift at the start, ``dw`` the noise on theta, ``w1`` the drive at the end.
+    """
     vp = v + fv * h
     tp = th + ft * h + dw
-    gv, gt = rhs(t + h, vp, tp, False, P, pt, pw)
+    gv, gt = drift_w(vp, tp, False, w1, p)
     return v + 0.5 * (fv + gv) * h, th + 0.5 * (ft + gt) * h + dw
 
 
 @_jit
-def heun_path(P, pt, pw, t0, v0, th0, h, dws):
+def heun_path(p, pt, pw, t0, v0, th0, h, dws):
     """Stochastic Heun in slip along given noise increments ``dws`` (no stick, no events).
 
-    The same step as :func:`run_sde`; used to measure the strong order on shared
-    Brownian paths. Returns the final ``(v, theta)``.
+    The step of :func:`run_sde`; used to measure the strong order on shared Brownian
+    paths. Returns the final ``(v, theta)``.
     """
     t = t0
     v = v0
     th = th0
     for i in range(dws.size):
-        fv, ft = rhs(t, v, th, False, P, pt, pw)
-        v, th = heun_step(t, v, th, fv, ft, h, dws[i], P, pt, pw)
+        fv, ft = rhs(t, v, th, False, p, pt, pw)
+        v, th = heun_step(v, th, fv, ft, h, dws[i], omega_at(t + h, pt, pw), p)
         t += h
     return v, th
 
 
 @_jit
-def run_sde(P, pt, pw, S, Cc, rows, samples, rng):
+def run_sde(p, pt, pw, S, Cc, rows, samples, rng):
     """Integrate the noisy model with stochastic Heun at fixed step ``dt``.
 
-    ``theta`` receives ``sqrt(D0 h) xi`` per step (``xi ~ N(0, 1)`` from ``rng``)
-    in stick and in slip alike. In slip the scheme is
+    ``theta`` receives ``sqrt(D0 h) xi`` per step (``xi ~ N(0, 1)`` from ``rng``) in stick
+    and in slip alike. In slip
 
     .. math::
 
@@ -478,7 +517,9 @@ def run_sde(P, pt, pw, S, Cc, rows, samples, rng):
         y_{n+1} = y_n + \\tfrac12 [f(t_n, y_n) + f(t_{n+1}, \\tilde y)] h + g \\Delta W,
 
     with ``g = (0, 1)``; in stick ``theta_{n+1} = theta_n + (omega_n + omega_{n+1}) h / 2 + Delta W``.
-    Events are the roots of the linear interpolant between step ends.
+    Events are the roots of the linear interpolant between step ends. The loop keeps the
+    state in local variables and touches ``S`` only at events and on return; a constant
+    drive is read once (``omega_at`` in the loop keeps the compiler from optimising it).
     """
     dt = Cc[C_DT]
     d0 = Cc[C_D0]
@@ -486,86 +527,97 @@ def run_sde(P, pt, pw, S, Cc, rows, samples, rng):
     thr = Cc[C_THR]
     floor = Cc[C_FLOOR]
     every = Cc[C_SAMPLE]
-    thm = P[4]
+    maxslip = Cc[C_MAXSLIP]
+    n_target = Cc[C_NTARGET]
+    tpause = Cc[C_TPAUSE]
+    rows_cap = rows.shape[0]
+    samples_cap = samples.shape[0] if every > 0.0 else 0
+    sampling = every > 0.0
+    thm = p.theta_m
+    sq_dt = math.sqrt(d0 * dt)
+    const = pt.size == 1
+    w_c = pw[0]
+    E = S[:NEP]
     Q = np.empty((2, 4))  # unused by linear sampling, kept for the shared signature
     t = S[T]
     v = S[V]
     th = S[TH]
+    n_steps = 0
+    stuck = E[E_PHASE] == PH_STICK
     status = -1
-    fv, ft = rhs(t, v, th, S[STUCK] != 0.0, P, pt, pw)
+    w = w_c if const else omega_at(t, pt, pw)
+    fv, ft = drift_w(v, th, stuck, w, p)
     while True:
-        S[T] = t
-        S[V] = v
-        S[TH] = th
-        if S[STUCK] != 0.0 and th > thm:
-            begin_slip(S, t, th, omega_at(t, pt, pw), True)
-            fv, ft = rhs(t, v, th, False, P, pt, pw)
-        status = check_limits(S, Cc, rows, samples)
-        if status >= 0:
+        if stuck and th > thm:
+            ep_begin(E, t, th, w, True)
+            stuck = False
+            fv, ft = drift_w(v, th, False, w, p)
+        # the limits of check_limits, on local variables
+        if E[E_N_AV] >= n_target:
+            status = STATUS_TARGET
+            break
+        if t >= tstop:
+            status = STATUS_TSTOP
+            break
+        if not stuck and t - E[E_T_B] > maxslip:
+            status = STATUS_CONTINUOUS
+            break
+        if E[E_N_ROWS] >= rows_cap:
+            status = STATUS_ROWS_FULL
+            break
+        if sampling and S[N_SAMP] >= samples_cap:
+            status = STATUS_SAMPLES_FULL
+            break
+        if t >= tpause:
+            status = STATUS_PAUSE
             break
         hh = min(dt, tstop - t)
-        dw = math.sqrt(d0 * hh) * rng.standard_normal()
+        dw = (sq_dt if hh == dt else math.sqrt(d0 * hh)) * rng.standard_normal()
         t1 = t + hh
-        S[N_STEPS] += 1
-        if S[STUCK] != 0.0:
-            w1 = omega_at(t1, pt, pw)
+        n_steps += 1
+        w1 = w_c if const else omega_at(t1, pt, pw)
+        if stuck:
             th1 = th + 0.5 * (ft + w1) * hh + dw
             if th1 > thm:
-                s_b = (thm - th) / (th1 - th)
-                tb = t + s_b * hh
-                if every > 0.0:
+                tb = t + (thm - th) / (th1 - th) * hh
+                if sampling:
                     record_samples(S, samples, t, tb, Q, 0.0, th, hh, pt, pw, every, True, 0.0, th1)
-                begin_slip(S, tb, thm, omega_at(tb, pt, pw), True)
-            elif every > 0.0:
+                ep_begin(E, tb, thm, w_c if const else omega_at(tb, pt, pw), True)
+                stuck = False
+            elif sampling:
                 record_samples(S, samples, t, t1, Q, 0.0, th, hh, pt, pw, every, True, 0.0, th1)
             t = t1
             th = th1
-            fv, ft = rhs(t, 0.0, th, S[STUCK] != 0.0, P, pt, pw)
+            w = w1
+            fv, ft = drift_w(0.0, th, stuck, w, p)
             continue
-        v1, th1 = heun_step(t, v, th, fv, ft, hh, dw, P, pt, pw)
+        v1, th1 = heun_step(v, th, fv, ft, hh, dw, w1, p)
         s_end = 1.0
         stop = v1 < 0.0
         if stop:
             s_end = v / (v - v1) if v > 0.0 else 0.0
-        ve = v + s_end * (v1 - v)
-        the = th + s_end * (th1 - th)
-        s0 = 0.0
-        if S[PHASE] == PH_BC and fv > 0.0:
-            ge = accel(ve, the, P)
-            if ge <= 0.0:
-                s_c = fv / (fv - ge)
-                vc = v + s_c * (ve - v)
-                S[V_PEAK] = max(S[V_PEAK], vc, v)
-                if vc >= thr:
-                    S[T_C] = t + s_c * s_end * hh
-                    S[PHASE] = PH_CD
-                    s0 = s_c * s_end
-        if S[PHASE] == PH_CD:
-            v0_ = v + s0 * (v1 - v)
-            t0_ = th + s0 * (th1 - th)
-            g0 = fold_gap(v0_, t0_, P)
-            ge = fold_gap(ve, the, P)
-            if g0 > 0.0 and ge <= 0.0:
-                s_d = s0 + (s_end - s0) * g0 / (g0 - ge)
-                S[T_D] = t + s_d * hh
-                S[PHASE] = PH_DA
-        if every > 0.0:
+        _, the = linear_events(E, t, v, th, v1, th1, hh, s_end, fv, thr, p)
+        if sampling:
             record_samples(S, samples, t, t1, Q, v, th, hh, pt, pw, every, True, max(v1, 0.0), th1)
         if stop:
             # the pile sticks at the root of v; the rest of the step is loading,
             # whose theta increment (drift and the same noise) the step already holds
-            end_micro_or_row(S, t + s_end * hh, the, rows, floor)
+            ep_stop(E, t + s_end * hh, the, rows, floor)
+            stuck = True
             t = t1
             v = 0.0
             th = th1
-            fv, ft = rhs(t, 0.0, th, True, P, pt, pw)
+            w = w1
+            fv, ft = drift_w(0.0, th, True, w, p)
             continue
-        S[V_PEAK] = max(S[V_PEAK], v1)
+        E[E_V_PEAK] = max(E[E_V_PEAK], v1)
         t = t1
         v = v1
         th = th1
-        fv, ft = rhs(t, v, th, False, P, pt, pw)
+        w = w1
+        fv, ft = drift_w(v, th, False, w, p)
     S[T] = t
     S[V] = v
     S[TH] = th
+    S[N_STEPS] += n_steps
     return status

@@ -1,6 +1,6 @@
 """The avalanche table: one row per avalanche, its four phase durations.
 
-Columns (DESIGN.md section 2):
+Columns:
 
 ``t_B``
     time of the stick-to-slip transition that starts the avalanche (B);
@@ -19,25 +19,44 @@ Columns (DESIGN.md section 2):
 ``v_peak``
     the largest ``v`` of the avalanche;
 ``omega_B``
-    ``omega`` at B (useful under ramps).
+    ``omega`` at B (useful under ramps);
+``chain``
+    the independent trajectory the avalanche belongs to (0 for a single trajectory).
+    Rows are ordered by chain, then by time; ``t_B`` is the time within the chain.
+
+The definitions of the phases, micro-slips and the first row are in ``docs/model.md``.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 
-from ._kernels import ROW_COLUMNS
+if TYPE_CHECKING:
+    import pandas as pd
 
-__all__ = ["COLUMNS", "PHASES", "to_frame", "summary"]
+__all__ = ["COLUMNS", "KERNEL_COLUMNS", "PHASES", "to_frame", "summary"]
 
-COLUMNS: tuple[str, ...] = ROW_COLUMNS
+#: The columns the compiled kernels write, in their order.
+KERNEL_COLUMNS: tuple[str, ...] = ("t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B")
+#: The columns of the avalanche table.
+COLUMNS: tuple[str, ...] = KERNEL_COLUMNS + ("chain",)
 PHASES: tuple[str, ...] = ("tau_A", "tau_B", "tau_C", "tau_D")
 
 
-def to_frame(rows: np.ndarray) -> pd.DataFrame:
-    """Wrap an ``(n, 9)`` array of kernel rows as the avalanche table."""
-    return pd.DataFrame(np.asarray(rows, dtype=np.float64).reshape(-1, len(COLUMNS)), columns=list(COLUMNS))
+def to_frame(rows: np.ndarray, chain=None) -> pd.DataFrame:
+    """Wrap an ``(n, 9)`` array of kernel rows as the avalanche table.
+
+    ``chain`` gives each row's chain (an integer array of length ``n``); all rows are
+    chain 0 when it is omitted.
+    """
+    import pandas as pd
+
+    rows = np.asarray(rows, dtype=np.float64).reshape(-1, len(KERNEL_COLUMNS))
+    frame = pd.DataFrame(rows, columns=list(KERNEL_COLUMNS))
+    frame["chain"] = np.zeros(len(rows), dtype=np.int64) if chain is None else np.asarray(chain, dtype=np.int64)
+    return frame
 
 
 def summary(table: pd.DataFrame) -> dict[str, dict[str, float | None]]:

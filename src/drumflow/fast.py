@@ -1,35 +1,14 @@
-"""The fast path for noisy avalanche statistics at constant drive.
+"""The fast path for noisy avalanche statistics at constant drive (``simulate(..., method="fast")``).
 
-:func:`simulate_fast` returns the same :class:`~drumflow.simulate.Run` as
-:func:`drumflow.simulate`, with the same avalanche table (columns, phase
-definitions, micro-slip rule), from many independent trajectories ("chains") run
-in parallel. Two ideas make it fast (the compiled kernel is
-:mod:`drumflow._fastkernel`, whose docstring holds the design note):
-
-* the loading phase A -> B, about half of every avalanche, is not stepped at all:
-  its duration is an exact inverse-Gaussian first-passage time;
-* the slip B -> A is integrated by a Strang splitting of the noise-free flow (an
-  error-controlled Dormand-Prince 5(4) step with dense output for the events or, on
-  the slow branch C -> D, an exponential Rosenbrock step free of the explicit
-  stability limit) and of the noise (exact Gaussian kicks on ``theta``, kept on one
-  Brownian path by a Brownian bridge when a step is retried), with short steps only
-  where the noise decides an event (the onset and micro-slips near ``v = 0``, the
-  peak C, the fold D and the bottleneck after it).
-
-:func:`simulate_fixed_chains` runs the plain fixed-step stochastic Heun of
-:func:`drumflow.simulate` (``method="heun"``), every step simulated, on the same
-chains: the yardstick the fast path is measured against.
-
-Chains and seeds
-----------------
-Chain ``i`` draws its random numbers from its own xoshiro256** stream seeded by the
-``i``-th child of ``SeedSequence(seed)`` (``SeedSequence.spawn``), so a result depends
-on ``seed``, ``chains`` and ``avalanches`` but not on ``threads``. Each chain starts at
-rest at ``theta0``. Chain 0 keeps its first avalanche, whose ``tau_A`` is missing as in
-:func:`drumflow.simulate` (its loading did not start from a stop); every other chain
-first runs ``burn_in`` avalanches that are discarded, so all other rows have a real
-``tau_A``. Rows are ordered by chain, then by time; ``t_B`` is the time within its
-chain and ``metadata["chain_rows"]`` gives the number of rows of each chain.
+:func:`simulate_fast` returns the :class:`~drumflow.run.Run` of :func:`drumflow.simulate`,
+with the same avalanche table (columns, phase definitions, micro-slip rule), from many
+independent chains run in parallel by :mod:`drumflow._fastkernel`: the loading A -> B is
+an exact inverse-Gaussian first-passage time, and the slip B -> A is integrated with
+error-controlled steps, short only where the noise decides an event. Chain ``i`` draws
+from its own xoshiro256** stream seeded by the ``i``-th child of ``SeedSequence(seed)``, so
+a result depends on ``seed``, ``chains`` and ``avalanches`` but not on ``threads``. Every
+chain but the first discards ``burn_in`` avalanches. The scheme, why it is exact where it
+is, and its step control: ``docs/theory/fast-path.md``.
 """
 
 from __future__ import annotations
@@ -37,37 +16,24 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
-import numba
 import numpy as np
 
-from . import _fastkernel as FK
 from ._version import __version__
 from .avalanches import to_frame
+from .defaults import DEFAULT_CHAINS, DEFAULT_MAX_SLIP, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
 from .model import DrumModel, ParameterError, check_finite
-from .simulate import DEFAULT_DT, DEFAULT_MAX_SLIP, MICROSLIP_FLOOR, Run, _seed_repr, _seed_sequence, stability_limit
+from .run import Run, chain_seed, seed_repr, seed_sequence
 
-__all__ = [
-    "FastSteps",
-    "simulate_fast",
-    "simulate_fixed_chains",
-    "DEFAULT_CHAINS",
-    "chain_seeds",
-    "from_simulate_arguments",
-]
-
-#: Default number of chains: enough for 64 threads, few enough that the discarded
-#: burn-in avalanches (one per chain) cost nothing at the sizes statistics need.
-DEFAULT_CHAINS = 64
+__all__ = ["FastSteps", "simulate_fast", "chain_seeds", "check_threads", "DEFAULT_CHAINS"]
 
 
 @dataclass(frozen=True)
 class FastSteps:
     """Step control of the fast path's slip integrator (:mod:`drumflow._fastkernel`).
 
-    The defaults are the converged settings of ``benchmarks/README.md``: halving any of the
-    step limits, or dividing the tolerances by 10, changes no statistic of the avalanche
-    table beyond its sampling error at 6e4 avalanches (``omega = 3e-4`` and ``4.6e-4``,
-    ``D0 = 1e-8``).
+    The defaults are converged: ``benchmarks/README.md`` shows that halving any of the step
+    limits, or dividing the tolerances by 10, changes no statistic of the avalanche table
+    beyond its sampling error.
 
     Parameters
     ----------
@@ -152,18 +118,29 @@ def chain_seeds(seed, chains: int) -> np.ndarray:
     ``i``-th child that ``SeedSequence.spawn`` would give, without changing ``seed``
     when it is a ``SeedSequence`` (so the same object always gives the same run).
     """
-    ss = _seed_sequence(seed)
+    ss = seed_sequence(seed)
     out = np.empty((chains, 4), dtype=np.uint64)
     for i in range(chains):
-        child = np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + (i,), pool_size=ss.pool_size)
-        st = child.generate_state(4, np.uint64)
+        st = chain_seed(ss, i).generate_state(4, np.uint64)
         if not st.any():  # xoshiro's one forbidden state (probability 2**-256)
             st[0] = np.uint64(0x9E3779B97F4A7C15)
         out[i] = st
     return out
 
 
-def _check_common(model, omega, noise, avalanches, chains, threads, theta0, microslip_threshold, max_slip, burn_in):
+def check_threads(threads) -> int:
+    """``threads`` (``None``: all numba may use) as a valid thread count."""
+    import numba
+
+    n_max = numba.config.NUMBA_NUM_THREADS
+    if threads is None:
+        return n_max
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= n_max:
+        raise ParameterError(f"threads = {threads!r} must be an integer in [1, {n_max}] (the cores numba may use)")
+    return int(threads)
+
+
+def _check(model, omega, noise, avalanches, chains, threads, theta0, microslip_threshold, max_slip, burn_in):
     model = DrumModel() if model is None else model
     if not isinstance(model, DrumModel):
         raise ParameterError("model must be a DrumModel")
@@ -185,11 +162,7 @@ def _check_common(model, omega, noise, avalanches, chains, threads, theta0, micr
     if isinstance(chains, bool) or not isinstance(chains, (int, np.integer)) or chains < 1:
         raise ParameterError(f"chains = {chains!r} must be an integer >= 1")
     chains = min(int(chains), avalanches)
-    n_max = numba.config.NUMBA_NUM_THREADS
-    if threads is None:
-        threads = n_max
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= n_max:
-        raise ParameterError(f"threads = {threads!r} must be an integer in [1, {n_max}] (the cores numba may use)")
+    threads = check_threads(threads)
     theta0 = model.theta_r if theta0 is None else check_finite("theta0", theta0)
     if not (0.0 < theta0 < math.pi / 2):
         raise ParameterError(f"theta0 = {theta0:g} must lie in (0, pi/2)")
@@ -200,13 +173,16 @@ def _check_common(model, omega, noise, avalanches, chains, threads, theta0, micr
         max_slip = check_finite("max_slip", max_slip, positive=True)
     if isinstance(burn_in, bool) or not isinstance(burn_in, (int, np.integer)) or burn_in < 0:
         raise ParameterError(f"burn_in = {burn_in!r} must be an integer >= 0")
-    return model, omega, noise, avalanches, chains, int(threads), theta0, thr, max_slip, int(burn_in)
+    return model, omega, noise, avalanches, chains, threads, theta0, thr, max_slip, int(burn_in)
 
 
-def _run_chains(
-    kind, model, omega, noise, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc
-):
+def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc,
+                progress):  # fmt: skip
     """Split ``avalanches`` over the chains, run the compiled kernel, wrap the rows in a :class:`Run`."""
+    import numba
+
+    from . import _fastkernel as FK
+
     per = np.full(chains, avalanches // chains, dtype=np.int64)
     per[: avalanches % chains] += 1
     offsets = np.zeros(chains + 1, dtype=np.int64)
@@ -224,16 +200,29 @@ def _run_chains(
     states = chain_seeds(seed, chains)
     rows = np.full((avalanches, FK.NROW), np.nan)
     outs = np.zeros((chains, FK.NOUT))
-    P = model.as_array()
-    kernel = FK.run_fast if kind == "fast" else FK.run_fixed
+    p = model.kernel_params()
+    # with a progress bar, the chains run in batches (each chain whole: the batching changes no number)
+    batch = chains if not progress else max(threads, -(-chains // 20))
+    bar = _bar(progress, avalanches)
     old = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
-        kernel(P, float(omega), float(noise), Fc, states, rows, offsets, n_burn, float(theta0), outs)
+        for a in range(0, chains, batch):
+            b = min(chains, a + batch)
+            sub = offsets[a : b + 1] - offsets[a]
+            FK.run_fast(
+                p, float(omega), float(noise), Fc, states[a:b], rows[offsets[a] : offsets[b]], sub, n_burn[a:b],
+                float(theta0), outs[a:b],
+            )  # fmt: skip
+            if bar is not None:
+                bar.update(int(outs[a:b, FK.O_NROWS].sum()))
     finally:
         numba.set_num_threads(old)
+        if bar is not None:
+            bar.close()
     got = outs[:, FK.O_NROWS].astype(np.int64)
     keep = np.concatenate([np.arange(offsets[i], offsets[i] + got[i]) for i in range(chains)])
+    chain = np.repeat(np.arange(chains, dtype=np.int64), got)
     status = outs[:, FK.O_STATUS].astype(np.int64)
     regime = "continuous" if np.any(status == FK.STATUS_CONTINUOUS) else "intermittent"
     meta = {
@@ -241,30 +230,28 @@ def _run_chains(
         "model": model.params(),
         "protocol": {"times": [0.0], "omegas": [float(omega)]},
         "noise": noise,
-        "method": kind,
-        "seed": _seed_repr(_seed_sequence(seed)),
+        "method": "fast",
+        "seed": seed_repr(seed_sequence(seed)),
+        "chains": chains,
         "initial": {"t0": 0.0, "v0": 0.0, "theta0": theta0},
         "microslip_threshold": thr,
         "max_slip": max_slip,
         "t_max": t_max,
         "avalanches_requested": avalanches,
-        "chains": chains,
         "burn_in": burn_in,
-        "threads": threads,
         "chain_rows": got.tolist(),
         "chains_continuous": int(np.sum(status == FK.STATUS_CONTINUOUS)),
         "n_loading_draws": int(outs[:, FK.O_NDRAWS].sum()),
-    }
-    if kind == "fast":
-        meta["steps"] = {
+        "steps_taken": {
             "B-C": int(outs[:, FK.O_STEPS_BC].sum()),
             "C-D": int(outs[:, FK.O_STEPS_CD].sum()),
             "D-A": int(outs[:, FK.O_STEPS_DA].sum()),
             "retried": int(outs[:, FK.O_NREJ].sum()),
             "exponential": int(outs[:, FK.O_STEPS_EXP].sum()),
-        }
+        },
+    }
     return Run(
-        avalanches=to_frame(rows[keep]),
+        avalanches=to_frame(rows[keep], chain),
         regime=regime,
         n_microslips=int(outs[:, FK.O_NMICRO].sum()),
         samples=None,
@@ -276,8 +263,22 @@ def _run_chains(
     )
 
 
+def _bar(enabled: bool, total: int):
+    if not enabled:
+        return None
+    import sys
+
+    from tqdm.auto import tqdm
+
+    if not sys.stderr.isatty():
+        return None
+    return tqdm(total=total, unit="aval", leave=False, dynamic_ncols=True)
+
+
 def _fast_controls(steps: FastSteps) -> np.ndarray:
     """The kernel's control vector for a :class:`FastSteps` (limits are filled in by :func:`_run_chains`)."""
+    from . import _fastkernel as FK
+
     Fc = np.zeros(FK.NFCTRL)
     Fc[FK.F_RTOL] = steps.rtol
     Fc[FK.F_ATOL] = steps.atol
@@ -306,11 +307,12 @@ def simulate_fast(
     chains: int = DEFAULT_CHAINS,
     threads: int | None = None,
     theta0: float | None = None,
-    microslip_threshold: float = 0.1,
+    microslip_threshold: float = MICROSLIP_THRESHOLD,
     max_slip: float | None = None,
     t_max: float | None = None,
     burn_in: int = 1,
     steps: FastSteps | None = None,
+    progress: bool = False,
 ) -> Run:
     """Avalanche statistics at constant ``omega`` and noise ``D0 > 0``, fast.
 
@@ -345,6 +347,8 @@ def simulate_fast(
         Avalanches discarded at the start of every chain but the first.
     steps : FastSteps, optional
         Step control of the slip integrator.
+    progress : bool
+        Show a progress bar (on a terminal); the chains then run in batches.
 
     Returns
     -------
@@ -352,7 +356,8 @@ def simulate_fast(
         ``avalanches`` (the table of :func:`drumflow.simulate`), ``regime``,
         ``n_microslips``, ``n_steps`` (slip steps of all chains), ``t_final`` (the
         simulated time of all chains together, so that ``n_avalanches / t_final`` is a
-        rate), ``metadata`` (with ``chains``, ``chain_rows``, ``steps`` per phase).
+        rate), ``metadata`` (with ``chains``, ``chain_rows``, ``step_control``, and the
+        steps taken per phase in ``steps_taken``).
 
     Examples
     --------
@@ -363,128 +368,12 @@ def simulate_fast(
     steps = FastSteps() if steps is None else steps
     if not isinstance(steps, FastSteps):
         raise ParameterError("steps must be a FastSteps")
-    model, omega, noise, avalanches, chains, threads, theta0, thr, max_slip, burn_in = _check_common(
+    model, omega, noise, avalanches, chains, threads, theta0, thr, max_slip, burn_in = _check(
         model, omega, noise, avalanches, chains, threads, theta0, microslip_threshold, max_slip, burn_in
     )
     Fc = _fast_controls(steps)
     run = _run_chains(
-        "fast", model, omega, noise, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc
+        model, omega, noise, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc, progress
     )
     run.metadata["step_control"] = asdict(steps)
     return run
-
-
-def simulate_fixed_chains(
-    model: DrumModel | None = None,
-    omega: float | None = None,
-    noise: float | None = None,
-    avalanches: int | None = None,
-    seed: int | np.random.SeedSequence | None = None,
-    *,
-    dt: float = DEFAULT_DT,
-    chains: int = DEFAULT_CHAINS,
-    threads: int | None = None,
-    theta0: float | None = None,
-    microslip_threshold: float = 0.1,
-    max_slip: float | None = None,
-    t_max: float | None = None,
-    burn_in: int = 1,
-) -> Run:
-    """The fixed-step stochastic Heun of :func:`drumflow.simulate` on parallel chains.
-
-    The scheme, the event location (linear interpolation inside the step) and the
-    definitions are those of ``simulate(..., method="heun", dt=dt)`` -- with
-    ``noise = 0`` and one chain the table is the same to the last bit -- and every
-    step is simulated, loading included. Chains, seeds and burn-in as in
-    :func:`simulate_fast`, so that the two are compared on equal terms.
-
-    Parameters
-    ----------
-    dt : float
-        The fixed step.
-
-    Other parameters are those of :func:`simulate_fast`; ``noise = 0`` is allowed here.
-
-    Returns
-    -------
-    Run
-    """
-    model = DrumModel() if model is None else model
-    if not isinstance(model, DrumModel):
-        raise ParameterError("model must be a DrumModel")
-    dt = check_finite("dt", dt, positive=True)
-    if dt > stability_limit(model):
-        raise ParameterError(
-            f"dt = {dt:g} is too large: stochastic Heun is stable only for dt <= {stability_limit(model):.4g}"
-        )
-    nz = check_finite("noise", 0.0 if noise is None else noise, nonneg=True)
-    # the common checks refuse noise = 0 (the fast path needs it); the fixed step does not
-    model, omega, _, avalanches, chains, threads, theta0, thr, max_slip, burn_in = _check_common(
-        model, omega, nz if nz > 0 else 1.0, avalanches, chains, threads, theta0, microslip_threshold, max_slip, burn_in
-    )
-    Fc = np.zeros(FK.NFCTRL)
-    Fc[FK.F_DT] = dt
-    run = _run_chains(
-        "heun-chains", model, omega, nz, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc
-    )
-    run.metadata["dt"] = dt
-    return run
-
-
-def from_simulate_arguments(
-    model: DrumModel | None,
-    *,
-    omega: float | None,
-    protocol,
-    noise: float,
-    avalanches: int | None,
-    t_end: float | None,
-    seed,
-    dt: float | None,
-    v0: float,
-    theta0: float | None,
-    t0: float,
-    microslip_threshold: float,
-    sample_every: float | None,
-    t_max: float | None,
-    max_slip: float | None,
-    stop_on_continuous: bool | None,
-) -> Run:
-    """``simulate(..., method="fast")``: the arguments of :func:`drumflow.simulate` that the fast path supports.
-
-    It needs a constant drive ``omega > 0``, ``noise > 0`` and a number of ``avalanches``;
-    everything else (a varying protocol, ``t_end``, ``sample_every``, a start in motion or
-    at ``t0 != 0``, running on after continuous flow) is refused with a
-    :class:`ParameterError` naming it. ``dt`` (like ``rtol`` and ``atol``) is not used: the
-    fast path's steps are adaptive (:class:`FastSteps`); the command line passes a ``dt``
-    always. Chains, threads and step control take their defaults.
-    """
-    if protocol is not None:
-        if not protocol.is_constant:
-            raise ParameterError("method = 'fast' needs a constant drive: give omega, not a varying protocol")
-        omega = float(protocol.omegas[0])
-    refused = {
-        "t_end": t_end is not None,
-        "sample_every": sample_every is not None,
-        "v0": v0 != 0,
-        "t0": t0 != 0,
-        "stop_on_continuous": stop_on_continuous is False,
-    }
-    for name, bad in refused.items():
-        if bad:
-            raise ParameterError(
-                f"method = 'fast' does not support {name}: it returns avalanche statistics from rest at t0 = 0"
-            )
-    if avalanches is None:
-        raise ParameterError("method = 'fast' needs avalanches (a count)")
-    return simulate_fast(
-        model,
-        omega,
-        noise,
-        avalanches,
-        seed,
-        theta0=theta0,
-        microslip_threshold=microslip_threshold,
-        max_slip=max_slip,
-        t_max=t_max,
-    )

@@ -11,7 +11,11 @@ velocity ``v >= 0`` and the mean surface angle ``theta``:
     F(\\theta, v) = \\beta v^2 + \\frac{\\alpha\\cos\\theta}{1 + \\alpha_1 v^2/\\cos\\theta}.
 
 With ``c = alpha alpha1 / beta > 1`` the friction first falls and then rises
-with ``v``; that is what makes avalanches.
+with ``v``; that is what makes avalanches. The friction law can be replaced by
+another of :data:`drumflow.friction.LAWS` (``DrumModel(law="exponential")``).
+
+This module imports numpy only: the constants of a model cost no compilation and no
+scipy import.
 """
 
 from __future__ import annotations
@@ -20,7 +24,9 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
-from scipy.optimize import brentq
+
+from . import friction as _friction
+from .friction import DEFAULT_LAW, LAWS, Params
 
 __all__ = ["DrumModel", "ParameterError"]
 
@@ -63,6 +69,8 @@ class DrumModel:
     rho : float
         Mass-transport rate ``2 sqrt(d g) / L`` coupling ``v`` to ``theta``.
         Default 1e-3.
+    law : {"paper", "exponential"}
+        The dry part of the friction (:mod:`drumflow.friction`). Default the paper's.
 
     Raises
     ------
@@ -81,9 +89,14 @@ class DrumModel:
     alpha1: float = 2.0
     beta: float = 0.5
     rho: float = 1e-3
+    law: str = DEFAULT_LAW
 
     def __post_init__(self) -> None:
         for f in fields(self):
+            if f.name == "law":
+                if self.law not in LAWS:
+                    raise ParameterError(f"law = {self.law!r} must be one of {', '.join(LAWS)}")
+                continue
             object.__setattr__(self, f.name, check_finite(f.name, getattr(self, f.name), positive=True))
         if self.c <= 1.0:
             raise ParameterError(
@@ -93,11 +106,10 @@ class DrumModel:
 
     # ------------------------------------------------------------------ friction
     def friction(self, theta, v):
-        """Friction force ``F(theta, v) = beta v^2 + alpha cos(theta)/(1 + alpha1 v^2/cos(theta))``."""
+        """Friction force ``F(theta, v) = beta v^2 + D(v, cos theta)`` (``D`` of :attr:`law`)."""
         theta = np.asarray(theta, dtype=float)
         v = np.asarray(v, dtype=float)
-        ct = np.cos(theta)
-        return self.beta * v * v + self.alpha * ct / (1.0 + self.alpha1 * v * v / ct)
+        return self.beta * v * v + _friction.dry(v, np.cos(theta), self.kernel_params())
 
     def drift(self, theta, v, omega):
         """Deterministic right-hand side ``(dv/dt, dtheta/dt)`` during slip (Eqs. 3-4)."""
@@ -119,22 +131,28 @@ class DrumModel:
         return math.atan(self.alpha)
 
     @property
-    def theta_r(self) -> float:
-        """Angle of repose ``theta_r = arctan(alpha (2 sqrt(c) - 1) / c)``.
+    def law_code(self) -> int:
+        """The compiled code of :attr:`law`."""
+        return LAWS[self.law]
 
-        It is the angle at which ``sin(theta)`` touches the minimum of ``F(theta, .)``:
-        below it no sliding state exists.
+    @property
+    def theta_r(self) -> float:
+        """Angle of repose: ``sin(theta)`` touches the minimum of ``F(theta, .)``; no sliding state below it.
+
+        Paper's law: ``theta_r = arctan(alpha (2 sqrt(c) - 1) / c)``
+        (:func:`drumflow.friction.tan_theta_r` for every law).
         """
-        sc = math.sqrt(self.c)
-        return math.atan(self.alpha * (2.0 * sc - 1.0) / self.c)
+        return math.atan(_friction.tan_theta_r(self.alpha, self.alpha1, self.beta, self.law_code))
+
+    @property
+    def fold_k(self) -> float:
+        """``k`` with ``v_r(theta)^2 = k cos(theta)`` (paper's law: ``(sqrt(c) - 1) / alpha1``)."""
+        return _friction.fold_k(self.alpha, self.alpha1, self.beta, self.law_code)
 
     def v_r_of(self, theta):
-        """Fold velocity ``v_r(theta)``, the minimiser of ``F(theta, .)``.
-
-        ``v_r(theta)^2 = cos(theta) (sqrt(c) - 1) / alpha1``.
-        """
+        """Fold velocity ``v_r(theta)``, the minimiser of ``F(theta, .)``: ``v_r(theta)^2 = k cos(theta)``."""
         theta = np.asarray(theta, dtype=float)
-        return np.sqrt(np.cos(theta) * (math.sqrt(self.c) - 1.0) / self.alpha1)
+        return np.sqrt(np.cos(theta) * self.fold_k)
 
     @property
     def v_r(self) -> float:
@@ -145,17 +163,10 @@ class DrumModel:
     def v_m(self) -> float:
         """Velocity on the rising branch (``v > v_r``) with ``sin(theta_m) = F(theta_m, v_m)``.
 
-        Found by Brent's method between ``v_r(theta_m)`` (where ``F < sin``) and a
-        velocity where the collisional term alone exceeds ``sin(theta_m)``.
+        In closed form (:func:`drumflow.friction.v_m_squared`); paper's law:
+        ``v_m^2 = cos(theta_m) (c - 1) / alpha1``.
         """
-        th = self.theta_m
-        lo = float(self.v_r_of(th))
-        hi = max(2.0 * lo, math.sqrt(2.0 * math.sin(th) / self.beta) + 1.0)
-
-        def g(v: float) -> float:
-            return math.sin(th) - float(self.friction(th, v))
-
-        return brentq(g, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
+        return math.sqrt(_friction.v_m_squared(self.alpha, self.alpha1, self.beta, self.law_code))
 
     @property
     def omega_r(self) -> float:
@@ -179,17 +190,16 @@ class DrumModel:
             "omega_m": self.omega_m,
         }
 
-    def params(self) -> dict[str, float]:
-        """The four parameters as a dictionary."""
+    def params(self) -> dict:
+        """The parameters as a dictionary (``DrumModel(**m.params()) == m``)."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
-    def as_array(self) -> np.ndarray:
-        """Parameters packed for the compiled kernels: ``alpha, alpha1, beta, rho, theta_m, k``.
-
-        ``k = (sqrt(c) - 1) / alpha1`` so that ``v_r(theta)^2 = k cos(theta)``.
-        """
-        k = (math.sqrt(self.c) - 1.0) / self.alpha1
-        return np.array([self.alpha, self.alpha1, self.beta, self.rho, self.theta_m, k], dtype=np.float64)
+    def kernel_params(self) -> Params:
+        """The parameters as the equations receive them (:class:`drumflow.friction.Params`)."""
+        return Params(
+            float(self.alpha), float(self.alpha1), float(self.beta), float(self.rho),
+            float(self.theta_m), float(self.fold_k), int(self.law_code),
+        )  # fmt: skip
 
     def fast_jacobian_bound(self, v_max: float = 2.0) -> float:
         """Largest ``|d(dv/dt)/dv|`` over ``0 <= v <= v_max`` and ``theta`` in ``[theta_r - 0.2, theta_m + 0.1]``.
@@ -199,7 +209,5 @@ class DrumModel:
         """
         th = np.linspace(self.theta_r - 0.2, self.theta_m + 0.1, 61)[:, None]
         v = np.linspace(0.0, v_max, 401)[None, :]
-        ct = np.cos(th)
-        q = 1.0 + self.alpha1 * v * v / ct
-        dfdv = -2.0 * self.beta * v + 2.0 * self.alpha * self.alpha1 * v / (q * q)
-        return float(np.max(np.abs(dfdv)))
+        d_dv, _ = _friction.dry_derivatives(v, np.cos(th), self.kernel_params())
+        return float(np.max(np.abs(2.0 * self.beta * v + d_dv)))

@@ -1,118 +1,104 @@
 """Run the model: ``simulate(model, omega=..., noise=..., avalanches=N)``.
 
-Python only orchestrates here: it validates, packs the model and protocol into
-arrays, calls a compiled kernel from :mod:`drumflow._kernels` in chunks (for the
-progress bar and to empty the output buffers) and wraps the result in a
-:class:`Run`. Memory is ``O(avalanches + samples)``, never ``O(steps)``.
+One way in for every method (scipy's ``solve_ivp`` habit): ``method="auto"`` takes the
+fastest correct one, and an option that the chosen method does not use is refused rather
+than ignored.
+
+=========  ==========================================================================
+method     what it is
+=========  ==========================================================================
+dopri5     ``noise = 0``: adaptive Dormand-Prince 5(4), events located on the dense output
+fast       ``noise > 0``, constant ``omega``, a count of avalanches: exact loading, adaptive
+           slip steps, parallel chains (:mod:`drumflow.fast`)
+heun       ``noise > 0``, anything else (protocols, samples, a time span, a start in
+           motion): stochastic Heun at a fixed step ``dt``
+=========  ==========================================================================
+
+Python only orchestrates: it validates, packs the model and protocol, calls a compiled
+kernel (:mod:`drumflow._kernels`, :mod:`drumflow._fastkernel`) in chunks for the progress
+bar, and wraps the rows in a :class:`~drumflow.run.Run`. Memory is ``O(avalanches + samples)``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from concurrent.futures import ThreadPoolExecutor
 from typing import Literal
 
 import numpy as np
-import pandas as pd
 
 from . import _kernels as K
 from ._version import __version__
-from .avalanches import summary, to_frame
+from .avalanches import to_frame
+from .defaults import (
+    DEFAULT_ATOL,
+    DEFAULT_CHAINS,
+    DEFAULT_DT,
+    DEFAULT_MAX_SLIP,
+    DEFAULT_RTOL,
+    MICROSLIP_FLOOR,
+    MICROSLIP_THRESHOLD,
+)
+from .fast import FastSteps, check_threads, simulate_fast
 from .model import DrumModel, ParameterError, check_finite
 from .protocol import Protocol, constant
+from .run import Regime, Run, chain_seed, seed_repr, seed_sequence
 
-__all__ = ["Run", "simulate", "DEFAULT_DT", "DEFAULT_RTOL", "DEFAULT_ATOL", "DEFAULT_MAX_SLIP"]
+__all__ = ["Run", "simulate", "METHODS", "stability_limit"]
 
-#: Default stochastic step. ``tests/test_stochastic.py::test_default_dt_converged``
-#: shows the phase statistics at this step agree with ``dt/4`` within their error bars.
-DEFAULT_DT = 0.05
-#: Default tolerances of the adaptive deterministic solver.
-DEFAULT_RTOL = 1e-10
-DEFAULT_ATOL = 1e-12
-#: A slip lasting longer than this (time units) is continuous flow: avalanches of
-#: the default model last at most about 1e3 near the end of the intermittent regime.
-DEFAULT_MAX_SLIP = 2e4
-#: Peaks at or above this count as micro-slips in ``n_microslips`` (DESIGN.md section 2).
-MICROSLIP_FLOOR = 1e-3
+#: The methods of :func:`simulate`.
+METHODS = ("auto", "dopri5", "heun", "fast")
 
 _BUF_ROWS = 1 << 16
 _BUF_SAMPLES = 1 << 16
 
-Regime = Literal["intermittent", "continuous"]
-
-
-@dataclass
-class Run:
-    """The result of :func:`simulate`.
-
-    Attributes
-    ----------
-    avalanches : pandas.DataFrame
-        The avalanche table (columns in :data:`drumflow.avalanches.COLUMNS`).
-    regime : {"intermittent", "continuous"}
-        ``"continuous"`` when the run ended in a slip longer than ``max_slip``.
-    n_microslips : int
-        Slip episodes with a peak in ``[1e-3, microslip_threshold)``, merged into loading.
-    samples : pandas.DataFrame or None
-        Trajectory samples ``t, v, theta, omega`` every ``sample_every``, if asked.
-    t_final, v_final, theta_final : float
-        Where the run stopped.
-    n_steps : int
-        Accepted integrator steps.
-    metadata : dict
-        Package version, parameters, protocol, seed, step, tolerances.
-    """
-
-    avalanches: pd.DataFrame
-    regime: Regime
-    n_microslips: int
-    samples: pd.DataFrame | None
-    t_final: float
-    v_final: float
-    theta_final: float
-    n_steps: int
-    metadata: dict = field(default_factory=dict)
-
-    @property
-    def n_avalanches(self) -> int:
-        """Number of rows of the avalanche table."""
-        return len(self.avalanches)
-
-    def summary(self) -> dict:
-        """Mean and standard deviation of each ``tau_*``."""
-        return summary(self.avalanches)
-
-    def to_dict(self, include_rows: bool = True) -> dict:
-        """JSON-ready dictionary (the ``drumflow simulate --json`` contract)."""
-        out = {
-            "regime": self.regime,
-            "n_avalanches": self.n_avalanches,
-            "n_microslips": self.n_microslips,
-            "t_final": self.t_final,
-            "summary": self.summary(),
-            "metadata": self.metadata,
-        }
-        if include_rows:
-            recs = self.avalanches.to_dict(orient="records")
-            out["avalanches"] = [
-                {k: (None if isinstance(x, float) and not math.isfinite(x) else x) for k, x in r.items()} for r in recs
-            ]
-        return out
-
-
-def _seed_sequence(seed) -> np.random.SeedSequence:
-    if isinstance(seed, np.random.SeedSequence):
-        return seed
-    if seed is None:
-        return np.random.SeedSequence()
-    if isinstance(seed, (bool, float)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ParameterError(f"seed = {seed!r} must be a non-negative integer")
-    return np.random.SeedSequence(int(seed))
+# what each method does not use, and why (for the refusal message)
+_UNUSED = {
+    "dopri5": {
+        "dt": "its steps are error-controlled (rtol, atol); dt is the step of method 'heun'",
+        "steps": "steps is the step control of method 'fast'",
+        "threads": "a deterministic run is one trajectory",
+    },
+    "heun": {
+        "rtol": "its step is fixed (dt); rtol is the tolerance of method 'dopri5'",
+        "atol": "its step is fixed (dt); atol is the tolerance of method 'dopri5'",
+        "steps": "steps is the step control of method 'fast'",
+    },
+    "fast": {
+        "dt": "its slip steps are error-controlled (steps=FastSteps(...)); dt is the step of method 'heun'",
+        "rtol": "its tolerances are steps=FastSteps(rtol=...); rtol is the tolerance of method 'dopri5'",
+        "atol": "its tolerances are steps=FastSteps(atol=...); atol is the tolerance of method 'dopri5'",
+    },
+}
 
 
 def stability_limit(model: DrumModel) -> float:
     """Largest stable stochastic-Heun step: ``2 / max |d(dv/dt)/dv|`` (real-axis RK2 limit)."""
     return 2.0 / model.fast_jacobian_bound()
+
+
+def _count(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ParameterError(f"{name} = {value!r} must be an integer >= 1")
+    return int(value)
+
+
+def _fast_unsupported(protocol, avalanches, t_end, sample_every, v0, t0, stop_on_continuous) -> str | None:
+    """Why the fast path cannot run these arguments (``None`` if it can)."""
+    if protocol is not None and not protocol.is_constant:
+        return "a varying protocol (it needs a constant omega)"
+    if avalanches is None:
+        return "a run without a count of avalanches"
+    for name, bad in (
+        ("t_end", t_end is not None),
+        ("sample_every", sample_every is not None),
+        ("v0", v0 != 0),
+        ("t0", t0 != 0),
+        ("stop_on_continuous=False", stop_on_continuous is False),
+    ):
+        if bad:
+            return f"{name} (it returns avalanche statistics from rest at t0 = 0)"
+    return None
 
 
 def simulate(
@@ -124,14 +110,17 @@ def simulate(
     avalanches: int | None = None,
     t_end: float | None = None,
     seed: int | np.random.SeedSequence | None = None,
-    dt: float | None = None,
     method: Literal["auto", "dopri5", "heun", "fast"] = "auto",
-    rtol: float = DEFAULT_RTOL,
-    atol: float = DEFAULT_ATOL,
+    chains: int | None = None,
+    dt: float | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    steps: FastSteps | None = None,
+    threads: int | None = None,
     v0: float = 0.0,
     theta0: float | None = None,
     t0: float = 0.0,
-    microslip_threshold: float = 0.1,
+    microslip_threshold: float = MICROSLIP_THRESHOLD,
     sample_every: float | None = None,
     t_max: float | None = None,
     max_slip: float | None = None,
@@ -145,7 +134,7 @@ def simulate(
     model : DrumModel, optional
         Parameters (the paper's defaults if omitted).
     omega : float, optional
-        Constant drive. Exactly one of ``omega`` and ``protocol``.
+        Constant drive, ``> 0``. Exactly one of ``omega`` and ``protocol``.
     protocol : Protocol, optional
         A piecewise-linear drive ``omega(t)`` (see :mod:`drumflow.protocol`).
     noise : float
@@ -153,31 +142,40 @@ def simulate(
     avalanches : int, optional
         Stop after this many avalanches (the first, without ``tau_A``, counts).
     t_end : float, optional
-        Stop at this time instead. With a protocol and neither given, the
-        protocol's last breakpoint.
+        Stop at this time instead. With a protocol and neither given, the protocol's last
+        breakpoint.
     seed : int or SeedSequence, optional
-        Seed of the noise (``PCG64``); the same seed gives identical results.
-    dt : float, optional
-        Fixed step of the stochastic scheme (default :data:`DEFAULT_DT`).
+        Seed of the noise; the same seed gives identical results. Chain ``i`` of a run
+        with several chains uses the ``i``-th child of ``SeedSequence(seed)``.
     method : {"auto", "dopri5", "heun", "fast"}
-        ``auto``: adaptive Dormand-Prince when ``noise == 0``, stochastic Heun otherwise.
-        ``fast``: :func:`drumflow.fast.simulate_fast` (parallel chains, exact loading;
-        constant ``omega > 0``, ``noise > 0`` and ``avalanches`` only).
-    rtol, atol : float
-        Tolerances of the adaptive solver.
+        ``auto``: ``dopri5`` for ``noise = 0``; ``fast`` for ``noise > 0`` at constant
+        ``omega`` with a count of avalanches from rest (and no samples); ``heun`` otherwise.
+    chains : int, optional
+        Independent trajectories, each from rest at ``theta0``; the table's ``chain``
+        column says which row belongs to which. Default 64 for ``fast`` (at most
+        ``avalanches``), 1 for ``heun``; ``chains=1`` is one continuous trajectory. Every
+        chain but the first discards its first avalanche, so that every row but the very
+        first has a real ``tau_A``.
+    dt : float, optional
+        Fixed step of ``heun`` (default 0.05).
+    rtol, atol : float, optional
+        Tolerances of ``dopri5`` (defaults 1e-10, 1e-12).
+    steps : FastSteps, optional
+        Step control of ``fast``.
+    threads : int, optional
+        Threads for several chains (default: all cores numba may use). Results do not
+        depend on it.
     v0, theta0, t0 : float
-        Initial state (default: at rest at ``theta_r``, ``t0 = 0``). A run that
-        starts sliding (``v0 > 0``) does not count that first slip as an avalanche.
+        Initial state (default: at rest at ``theta_r``, ``t0 = 0``). A run that starts
+        sliding (``v0 > 0``) does not count that first slip as an avalanche.
     microslip_threshold : float
         Slip episodes whose peak stays below it are micro-slips (part of loading).
     sample_every : float, optional
-        Store ``t, v, theta, omega`` at this interval.
+        Store ``t, v, theta, omega`` at this interval (one trajectory).
     t_max : float, optional
         Hard time limit (default generous, scaled with ``avalanches``).
     max_slip : float, optional
-        A slip longer than this is continuous flow. Default ``max(2e4, 20 / rho)``:
-        avalanches of the default model last at most ~1e3 even next to the end of
-        the intermittent regime, and their slow phase scales like ``1 / rho``.
+        A slip longer than this is continuous flow. Default ``max(2e4, 20 / rho)``.
     stop_on_continuous : bool, optional
         Stop as soon as the flow is continuous (default: for constant drive only).
     progress : bool
@@ -186,61 +184,111 @@ def simulate(
     Returns
     -------
     Run
+        ``metadata["method"]`` and the settings that method used (``dt`` for ``heun``,
+        ``rtol``/``atol`` for ``dopri5``, ``step_control`` for ``fast``, ``chains``).
+
+    Raises
+    ------
+    ParameterError
+        For a value out of range, or an option the chosen method does not use.
 
     Examples
     --------
     >>> run = simulate(omega=3e-4, avalanches=3)
-    >>> run.regime, len(run.avalanches)
-    ('intermittent', 3)
+    >>> run.regime, len(run.avalanches), run.metadata["method"]
+    ('intermittent', 3, 'dopri5')
+    >>> simulate(omega=3e-4, noise=1e-8, avalanches=100, seed=1).metadata["method"]
+    'fast'
     """
     model = DrumModel() if model is None else model
     if not isinstance(model, DrumModel):
         raise ParameterError("model must be a DrumModel")
     if (omega is None) == (protocol is None):
         raise ParameterError("give exactly one of omega (constant drive) and protocol")
-    proto = constant(omega) if protocol is None else protocol
+    if protocol is None:
+        omega = check_finite("omega", omega)
+        if not omega > 0:
+            raise ParameterError(
+                f"omega = {omega:g} must be > 0: at a constant drive omega <= 0 the pile never reaches "
+                "theta_m and no avalanche can start (a protocol may pass through 0)"
+            )
+    elif not isinstance(protocol, Protocol):
+        raise ParameterError("protocol must be a drumflow Protocol")
     noise = check_finite("noise", noise, nonneg=True)
-    if method not in ("auto", "dopri5", "heun", "fast"):
-        raise ParameterError(f"method = {method!r} must be one of auto, dopri5, heun, fast")
-    if method == "fast":
-        from .fast import from_simulate_arguments  # here: fast imports this module
-
-        return from_simulate_arguments(
-            model, omega=omega, protocol=protocol, noise=noise, avalanches=avalanches, t_end=t_end, seed=seed,
-            dt=dt, v0=v0, theta0=theta0, t0=t0, microslip_threshold=microslip_threshold,
-            sample_every=sample_every, t_max=t_max, max_slip=max_slip, stop_on_continuous=stop_on_continuous,
-        )  # fmt: skip
-    use_sde = method == "heun" or (method == "auto" and noise > 0)
-    if method == "dopri5" and noise > 0:
-        raise ParameterError("method = 'dopri5' is deterministic: it needs noise = 0")
+    if method not in METHODS:
+        raise ParameterError(f"method = {method!r} must be one of {', '.join(METHODS)}")
     if avalanches is not None and t_end is not None:
         raise ParameterError("give only one of avalanches and t_end")
+    if avalanches is not None:
+        avalanches = _count("avalanches", avalanches)
+    if chains is not None:
+        chains = _count("chains", chains)
+    v0 = check_finite("v0", v0, nonneg=True)
+    t0 = check_finite("t0", t0)
+    why_not_fast = _fast_unsupported(protocol, avalanches, t_end, sample_every, v0, t0, stop_on_continuous)
+
+    chosen = method
+    if method == "auto":
+        chosen = "dopri5" if noise == 0 else ("fast" if why_not_fast is None else "heun")
+    how = f"method '{chosen}'" + (" (chosen by method='auto')" if method == "auto" else "")
+    if chosen == "dopri5" and noise > 0:
+        raise ParameterError("method = 'dopri5' is deterministic: it needs noise = 0")
+    if chosen == "fast":
+        if noise == 0:
+            raise ParameterError("method = 'fast' is for noisy runs: it needs noise > 0 (use method 'dopri5')")
+        if why_not_fast is not None:
+            raise ParameterError(f"method = 'fast' does not support {why_not_fast}")
+    given = {"dt": dt, "rtol": rtol, "atol": atol, "steps": steps, "threads": threads}
+    for name, why in _UNUSED[chosen].items():
+        if given[name] is not None:
+            raise ParameterError(f"{name} = {given[name]!r} is not used by {how}: {why}")
+    if chosen == "dopri5" and chains not in (None, 1):
+        raise ParameterError(f"chains = {chains} needs noise > 0: a noise-free run is one trajectory")
+
+    if chosen == "fast":
+        return simulate_fast(
+            model, omega if protocol is None else float(protocol.omegas[0]), noise, avalanches, seed,
+            chains=DEFAULT_CHAINS if chains is None else chains, threads=threads, theta0=theta0,
+            microslip_threshold=microslip_threshold, max_slip=max_slip, t_max=t_max, steps=steps, progress=progress,
+        )  # fmt: skip
+    if chains not in (None, 1):
+        reason = _fast_unsupported(protocol, avalanches, t_end, sample_every, v0, t0, stop_on_continuous)
+        if reason is not None:
+            raise ParameterError(f"chains = {chains} does not support {reason}; use chains=1")
+    return _simulate_trajectories(
+        model, protocol if protocol is not None else constant(omega), chosen, noise=noise, avalanches=avalanches,
+        t_end=t_end, seed=seed, chains=chains or 1, dt=dt, rtol=rtol, atol=atol, threads=threads, v0=v0,
+        theta0=theta0, t0=t0, microslip_threshold=microslip_threshold, sample_every=sample_every, t_max=t_max,
+        max_slip=max_slip, stop_on_continuous=stop_on_continuous, progress=progress,
+    )  # fmt: skip
+
+
+def _simulate_trajectories(
+    model, proto, method, *, noise, avalanches, t_end, seed, chains, dt, rtol, atol, threads, v0, theta0, t0,
+    microslip_threshold, sample_every, t_max, max_slip, stop_on_continuous, progress,
+) -> Run:  # fmt: skip
+    """``dopri5`` and ``heun``: one trajectory, or independent ``heun`` chains on threads."""
+    use_sde = method == "heun"
     if avalanches is None and t_end is None:
         if proto.is_constant:
             raise ParameterError("give avalanches (a count) or t_end (a time)")
         t_end = proto.t_end
-    if avalanches is not None:
-        if isinstance(avalanches, bool) or not isinstance(avalanches, (int, np.integer)) or avalanches < 1:
-            raise ParameterError(f"avalanches = {avalanches!r} must be an integer >= 1")
-        avalanches = int(avalanches)
-    t0 = check_finite("t0", t0)
     if t_end is not None:
         t_end = check_finite("t_end", t_end)
         if not t_end > t0:
             raise ParameterError(f"t_end = {t_end:g} must be > t0 = {t0:g}")
-    if dt is None:
-        dt = DEFAULT_DT
-    dt = check_finite("dt", dt, positive=True)
-    if use_sde and dt > stability_limit(model):
-        raise ParameterError(
-            f"dt = {dt:g} is too large: stochastic Heun is stable only for dt <= {stability_limit(model):.4g} "
-            "(2 / the fastest rate of the model)"
-        )
-    rtol = check_finite("rtol", rtol, positive=True)
-    atol = check_finite("atol", atol, positive=True)
-    if not use_sde and not (1e-14 <= rtol <= 1e-2):
-        raise ParameterError(f"rtol = {rtol:g} must lie in [1e-14, 1e-2]")
-    v0 = check_finite("v0", v0, nonneg=True)
+    if use_sde:
+        dt = check_finite("dt", DEFAULT_DT if dt is None else dt, positive=True)
+        if dt > stability_limit(model):
+            raise ParameterError(
+                f"dt = {dt:g} is too large: stochastic Heun is stable only for dt <= {stability_limit(model):.4g} "
+                "(2 / the fastest rate of the model)"
+            )
+    else:
+        rtol = check_finite("rtol", DEFAULT_RTOL if rtol is None else rtol, positive=True)
+        atol = check_finite("atol", DEFAULT_ATOL if atol is None else atol, positive=True)
+        if not (1e-14 <= rtol <= 1e-2):
+            raise ParameterError(f"rtol = {rtol:g} must lie in [1e-14, 1e-2]")
     theta0 = model.theta_r if theta0 is None else check_finite("theta0", theta0)
     if not (0.0 < theta0 < math.pi / 2):
         raise ParameterError(f"theta0 = {theta0:g} must lie in (0, pi/2)")
@@ -253,102 +301,63 @@ def simulate(
         max_slip = check_finite("max_slip", max_slip, positive=True)
     if stop_on_continuous is None:
         stop_on_continuous = proto.is_constant
+    per = _split(avalanches, chains) if avalanches is not None else np.array([0])
     if t_max is None and t_end is not None:
         t_max = t_end  # a time-limited run (a ramp, say) runs to its end
     elif t_max is None:
         w = float(np.mean(proto.omegas))
         period = (model.theta_m - model.theta_r) / w + 2e3 if w > 0 else 1e6
-        t_max = t0 + min(1e12, 1e6 + 10.0 * (avalanches or 1) * period)
+        t_max = t0 + min(1e12, 1e6 + 10.0 * (int(per.max()) + 1) * period)
     t_max = check_finite("t_max", t_max)
     tstop = min(t_max, t_end) if t_end is not None else t_max
-    ss = _seed_sequence(seed) if use_sde else (_seed_sequence(seed) if seed is not None else None)
-
-    P = model.as_array()
-    pt = np.ascontiguousarray(proto.times, dtype=np.float64)
-    pw = np.ascontiguousarray(proto.omegas, dtype=np.float64)
-    S = np.zeros(K.NSTATE)
-    S[K.T] = t0
-    S[K.V] = v0
-    S[K.TH] = theta0
-    S[K.T_LASTA] = np.nan
-    S[K.T_B] = S[K.T_C] = S[K.T_D] = np.nan
-    S[K.H] = 1e-3
-    S[K.NEXT_SAMPLE] = t0 if sample_every is not None else np.inf
-    if v0 > 0:
-        K.begin_slip(S, t0, theta0, float(proto(t0)), False)
-    else:
-        S[K.STUCK] = 1.0
+    ss = seed_sequence(seed) if use_sde else (seed_sequence(seed) if seed is not None else None)
+    threads = check_threads(threads) if chains > 1 else 1
 
     Cc = np.zeros(K.NCTRL)
-    Cc[K.C_RTOL] = rtol
-    Cc[K.C_ATOL] = atol
+    Cc[K.C_RTOL] = rtol or 0.0
+    Cc[K.C_ATOL] = atol or 0.0
     Cc[K.C_HMAX] = 1e3
     Cc[K.C_MAXSLIP] = max_slip if stop_on_continuous else math.inf
     Cc[K.C_THR] = thr
     Cc[K.C_FLOOR] = MICROSLIP_FLOOR
     Cc[K.C_SAMPLE] = sample_every or 0.0
-    Cc[K.C_DT] = dt
+    Cc[K.C_DT] = dt or 0.0
     Cc[K.C_D0] = noise
+    Cc[K.C_TSTOP] = tstop
+    job = _Trajectory(model, proto, use_sde, Cc, t0, v0, theta0, sample_every)
 
-    n_target = avalanches if avalanches is not None else np.inf
-    rows_buf = np.empty((min(_BUF_ROWS, avalanches or _BUF_ROWS), K.NROW))
-    samp_buf = np.empty((_BUF_SAMPLES if sample_every else 1, 4))
-    rng = np.random.Generator(np.random.PCG64(ss)) if use_sde else None
-
-    row_chunks: list[np.ndarray] = []
-    samp_chunks: list[np.ndarray] = []
     bar = _progress(progress, avalanches, t0, tstop)
-    # chunks of ~1% of the job so that the bar moves; the chunking changes no number
-    n_chunk = max(1, (avalanches or 0) // 100)
-    t_chunk = (tstop - t0) / 100.0
     try:
-        while True:
-            Cc[K.C_TSTOP] = tstop
-            if avalanches is not None:
-                Cc[K.C_NTARGET] = min(n_target, S[K.N_TOTAL] + n_chunk)
-                Cc[K.C_TPAUSE] = np.inf
-            else:
-                Cc[K.C_NTARGET] = np.inf
-                Cc[K.C_TPAUSE] = S[K.T] + t_chunk
-            if use_sde:
-                status = K.run_sde(P, pt, pw, S, Cc, rows_buf, samp_buf, rng)
-            else:
-                status = K.run_det(P, pt, pw, S, Cc, rows_buf, samp_buf)
-            if S[K.N_ROWS] > 0:
-                row_chunks.append(rows_buf[: int(S[K.N_ROWS])].copy())
-                S[K.N_ROWS] = 0
-            if S[K.N_SAMP] > 0:
-                samp_chunks.append(samp_buf[: int(S[K.N_SAMP])].copy())
-                S[K.N_SAMP] = 0
-            if bar is not None:
-                bar.update_to(S[K.N_TOTAL] if avalanches is not None else S[K.T] - t0)
-            if status == K.STATUS_CONTINUOUS:
-                break
-            if status == K.STATUS_TARGET and S[K.N_TOTAL] >= n_target:
-                break
-            if status == K.STATUS_TSTOP and S[K.T] >= tstop:
-                break
+        if chains == 1:
+            rng = np.random.Generator(np.random.PCG64(ss)) if use_sde else None
+            results = [job.run(avalanches, 0, rng, bar)]
+        else:
+            # one generator per chain from its own child seed: results do not depend on the threads
+            rngs = [np.random.Generator(np.random.PCG64(chain_seed(ss, i))) for i in range(chains)]
+            with ThreadPoolExecutor(max_workers=threads) as pool:
+                results = list(pool.map(lambda i: job.run(int(per[i]), 1 if i else 0, rngs[i], None), range(chains)))
     finally:
         if bar is not None:
             bar.close()
 
-    rows = np.concatenate(row_chunks) if row_chunks else np.empty((0, K.NROW))
-    sliding = S[K.STUCK] == 0.0
-    regime: Regime = "continuous" if sliding and S[K.T] - S[K.SLIP_START] > max_slip else "intermittent"
+    rows = np.concatenate([r[0] for r in results]) if results else np.empty((0, K.NROW))
+    chain_col = np.concatenate([np.full(len(r[0]), i, dtype=np.int64) for i, r in enumerate(results)])
+    S0 = results[0][2]
+    continuous = [r[2][K.E_PHASE] != K.PH_STICK and r[2][K.T] - r[2][K.E_T_B] > max_slip for r in results]
+    regime: Regime = "continuous" if any(continuous) else "intermittent"
     samples = None
     if sample_every is not None:
-        arr = np.concatenate(samp_chunks) if samp_chunks else np.empty((0, 4))
-        samples = pd.DataFrame(arr, columns=list(K.SAMPLE_COLUMNS))
+        import pandas as pd
+
+        samples = pd.DataFrame(results[0][1], columns=list(K.SAMPLE_COLUMNS))
     meta = {
         "drumflow_version": __version__,
         "model": model.params(),
         "protocol": proto.describe(),
         "noise": noise,
-        "method": "heun" if use_sde else "dopri5",
-        "dt": dt if use_sde else None,
-        "rtol": None if use_sde else rtol,
-        "atol": None if use_sde else atol,
-        "seed": _seed_repr(ss),
+        "method": method,
+        "seed": seed_repr(ss),
+        "chains": chains,
         "initial": {"t0": t0, "v0": v0, "theta0": theta0},
         "microslip_threshold": thr,
         "max_slip": max_slip,
@@ -356,27 +365,100 @@ def simulate(
         "avalanches_requested": avalanches,
         "t_end": t_end,
     }
+    if use_sde:
+        meta["dt"] = dt
+    else:
+        meta["rtol"] = rtol
+        meta["atol"] = atol
+    if chains > 1:
+        meta["burn_in"] = 1
+        meta["chain_rows"] = [len(r[0]) for r in results]
+        meta["chains_continuous"] = int(sum(continuous))
     return Run(
-        avalanches=to_frame(rows),
+        avalanches=to_frame(rows, chain_col),
         regime=regime,
-        n_microslips=int(S[K.N_MICRO]),
+        n_microslips=int(sum(r[2][K.N_MICRO] for r in results)),
         samples=samples,
-        t_final=float(S[K.T]),
-        v_final=float(S[K.V]),
-        theta_final=float(S[K.TH]),
-        n_steps=int(S[K.N_STEPS]),
+        t_final=float(sum(r[2][K.T] - t0 for r in results) + t0) if chains > 1 else float(S0[K.T]),
+        v_final=float(S0[K.V]),
+        theta_final=float(S0[K.TH]),
+        n_steps=int(sum(r[2][K.N_STEPS] for r in results)),
         metadata=meta,
     )
 
 
-def _seed_repr(ss: np.random.SeedSequence | None):
-    if ss is None:
-        return None
-    ent = ss.entropy
-    return {
-        "entropy": int(ent) if not isinstance(ent, (list, tuple)) else [int(e) for e in ent],
-        "spawn_key": list(ss.spawn_key),
-    }
+def _split(n: int, chains: int) -> np.ndarray:
+    """``n`` avalanches over ``chains`` chains, the first ``n % chains`` one more."""
+    per = np.full(chains, n // chains, dtype=np.int64)
+    per[: n % chains] += 1
+    return per
+
+
+class _Trajectory:
+    """One trajectory of the resumable kernels, run in chunks (progress bar, output buffers)."""
+
+    def __init__(self, model, proto, use_sde, Cc, t0, v0, theta0, sample_every):
+        self.p = model.kernel_params()
+        self.pt = np.ascontiguousarray(proto.times, dtype=np.float64)
+        self.pw = np.ascontiguousarray(proto.omegas, dtype=np.float64)
+        self.proto = proto
+        self.use_sde = use_sde
+        self.Cc = Cc
+        self.t0, self.v0, self.theta0 = t0, v0, theta0
+        self.sample_every = sample_every
+
+    def run(self, avalanches, burn_in, rng, bar):
+        """Rows, samples and the final state ``S`` of one trajectory (``burn_in`` avalanches discarded)."""
+        Cc = self.Cc.copy()
+        tstop = Cc[K.C_TSTOP]
+        S = np.zeros(K.NSTATE)
+        S[K.T] = self.t0
+        S[K.V] = self.v0
+        S[K.TH] = self.theta0
+        S[K.E_T_LASTA] = np.nan
+        S[K.E_T_B] = S[K.E_T_C] = S[K.E_T_D] = np.nan
+        S[K.E_BURN] = burn_in
+        S[K.H] = 1e-3
+        S[K.NEXT_SAMPLE] = self.t0 if self.sample_every is not None else np.inf
+        S[K.E_PHASE] = K.PH_STICK
+        if self.v0 > 0:
+            K.ep_begin(S[: K.NEP], self.t0, self.theta0, float(self.proto(self.t0)), False)
+        n_target = avalanches + burn_in if avalanches is not None else np.inf
+        rows_buf = np.empty((min(_BUF_ROWS, avalanches or _BUF_ROWS), K.NROW))
+        samp_buf = np.empty((_BUF_SAMPLES if self.sample_every else 1, 4))
+        row_chunks: list[np.ndarray] = []
+        samp_chunks: list[np.ndarray] = []
+        # chunks of ~1% of the job so that the bar moves; the chunking changes no number
+        n_chunk = max(1, (avalanches or 0) // 100)
+        t_chunk = (tstop - self.t0) / 100.0
+        while True:
+            if avalanches is not None:
+                Cc[K.C_NTARGET] = min(n_target, S[K.N_TOTAL] + n_chunk)
+                Cc[K.C_TPAUSE] = np.inf
+            else:
+                Cc[K.C_NTARGET] = np.inf
+                Cc[K.C_TPAUSE] = S[K.T] + t_chunk
+            if self.use_sde:
+                status = K.run_sde(self.p, self.pt, self.pw, S, Cc, rows_buf, samp_buf, rng)
+            else:
+                status = K.run_det(self.p, self.pt, self.pw, S, Cc, rows_buf, samp_buf)
+            if S[K.N_ROWS] > 0:
+                row_chunks.append(rows_buf[: int(S[K.N_ROWS])].copy())
+                S[K.N_ROWS] = 0
+            if S[K.N_SAMP] > 0:
+                samp_chunks.append(samp_buf[: int(S[K.N_SAMP])].copy())
+                S[K.N_SAMP] = 0
+            if bar is not None:
+                bar.update_to(S[K.N_TOTAL] if avalanches is not None else S[K.T] - self.t0)
+            if status == K.STATUS_CONTINUOUS:
+                break
+            if status == K.STATUS_TARGET and S[K.N_TOTAL] >= n_target:
+                break
+            if status == K.STATUS_TSTOP and S[K.T] >= tstop:
+                break
+        rows = np.concatenate(row_chunks) if row_chunks else np.empty((0, K.NROW))
+        samples = np.concatenate(samp_chunks) if samp_chunks else np.empty((0, 4))
+        return rows, samples, S
 
 
 def _progress(enabled: bool, avalanches: int | None, t0: float, tstop: float):

@@ -1,0 +1,32 @@
+"""Simulation defaults, in a module that imports nothing.
+
+The command line reads them for its help texts without importing the compiled
+kernels (``drumflow --help`` must not import numba).
+"""
+
+__all__ = [
+    "DEFAULT_DT",
+    "DEFAULT_RTOL",
+    "DEFAULT_ATOL",
+    "DEFAULT_MAX_SLIP",
+    "MICROSLIP_FLOOR",
+    "MICROSLIP_THRESHOLD",
+    "DEFAULT_CHAINS",
+]
+
+#: Default stochastic step. ``tests/test_stochastic.py::test_default_dt_converged``
+#: shows the phase statistics at this step agree with ``dt/4`` within their error bars.
+DEFAULT_DT = 0.05
+#: Default tolerances of the adaptive deterministic solver.
+DEFAULT_RTOL = 1e-10
+DEFAULT_ATOL = 1e-12
+#: A slip lasting longer than this (time units) is continuous flow: avalanches of
+#: the default model last at most about 1e3 near the end of the intermittent regime.
+DEFAULT_MAX_SLIP = 2e4
+#: Peaks at or above this count as micro-slips in ``n_microslips`` (``docs/model.md``).
+MICROSLIP_FLOOR = 1e-3
+#: A slip episode whose peak stays below this is a micro-slip, part of the loading.
+MICROSLIP_THRESHOLD = 0.1
+#: Chains of the fast path: enough for 64 threads, few enough that the discarded
+#: burn-in avalanches (one per chain but the first) cost nothing at the sizes statistics need.
+DEFAULT_CHAINS = 64
