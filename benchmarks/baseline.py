@@ -28,7 +28,10 @@ import numba as nb
 import numpy as np
 
 from drumflow._equations import accel, fold_gap, slip_drift
-from drumflow.avalanches import KERNEL_COLUMNS as COLUMNS
+from drumflow.avalanches import KERNEL_COLUMNS
+
+#: The columns of the table :func:`heun_avalanches` returns.
+COLUMNS = KERNEL_COLUMNS
 
 
 @nb.njit(cache=True)

@@ -17,7 +17,7 @@ Everything is measured in this one run, side by side:
   is an upper bound on its throughput;
 * the statistical comparison at ``2e4`` avalanches of the fast path against the
   fixed-step Heun at ``dt = 0.005`` (every step simulated; run on parallel chains with
-  :func:`drumflow.fast.simulate_fixed_chains`): for each of ``tau_A .. tau_D`` at
+  ``drumflow.simulate(..., method="heun", chains=64)``): for each of ``tau_A .. tau_D`` at
   ``omega = 3e-4`` the relative difference of the means, the difference of the means in
   reference standard deviations, the relative difference of the standard deviations and
   the two-sample KS distance; at ``omega = 4.6e-4`` the median and the 99th percentile
@@ -49,7 +49,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import baseline  # noqa: E402
 
 import drumflow as df  # noqa: E402
-from drumflow.fast import FastSteps, simulate_fast, simulate_fixed_chains  # noqa: E402
+from drumflow.fast import FastSteps, simulate_fast  # noqa: E402
+from drumflow.simulate import simulate  # noqa: E402
+
+
+def simulate_fixed_chains(**kw):
+    """The fixed-step reference on 64 parallel chains (every step simulated)."""
+    return simulate(method="heun", chains=64, **kw)
+
 
 W0, D0 = 3e-4, 1e-8
 W_TAIL = 4.6e-4
@@ -94,7 +101,7 @@ def throughput(n_base: int, n_fast: int, rounds: int) -> dict:
         "simulate_heun_avalanches_per_s": len(heun.avalanches) / th,
         "baseline_steps_per_avalanche": steps / n_base,
         "fast_steps_per_avalanche": run.n_steps / n_fast,
-        "fast_steps_by_phase_per_avalanche": {k: v / n_fast for k, v in run.metadata["steps"].items()},
+        "fast_steps_by_phase_per_avalanche": {k: v / n_fast for k, v in run.metadata["steps_taken"].items()},
         "fast_loading_draws_per_avalanche": run.metadata["n_loading_draws"] / n_fast,
         "period": float(run.avalanches[PHASES].sum(axis=1).mean()),
     }
@@ -226,7 +233,7 @@ def scaling(ns: list[int], omegas: list[float], n_omega: int, n_base: int) -> di
                 "baseline_us_per_avalanche": 1e6 * tb / n_base,
                 "speedup_vs_baseline": (tb / n_base) / (el / n),
                 "steps_per_avalanche": run.n_steps / n,
-                "steps_by_phase_per_avalanche": {k: v / n for k, v in run.metadata["steps"].items()},
+                "steps_by_phase_per_avalanche": {k: v / n for k, v in run.metadata["steps_taken"].items()},
                 "period": float(a[PHASES].sum(axis=1).mean()),
                 "tau_C_mean": float(a["tau_C"].mean()),
                 "tau_D_mean": float(a["tau_D"].mean()),

@@ -9,7 +9,9 @@ import pandas as pd
 import pytest
 
 import drumflow as df
-from drumflow.cli import main
+from drumflow.cli import cli, main
+from drumflow.cli._common import translate
+from drumflow.cli.simulate import settings_line
 from drumflow.io import read_table
 
 
@@ -64,7 +66,22 @@ def test_simulate_json_contract(capsys, tmp_path):
 def test_simulate_noise_parquet(capsys, tmp_path):
     p = tmp_path / "t.parquet"
     code, out, err = run_cli(
-        capsys, "simulate", "--omega", "3e-4", "--noise", "1e-8", "-n", "5", "--seed", "4", "--dt", "0.05", "--out", p
+        capsys,
+        "simulate",
+        "--omega",
+        "3e-4",
+        "--noise",
+        "1e-8",
+        "-n",
+        "5",
+        "--seed",
+        "4",
+        "--method",
+        "heun",
+        "--dt",
+        "0.05",
+        "--out",
+        p,
     )
     assert code == 0, err
     assert "tau_A" in out and "heun" in out
@@ -105,15 +122,24 @@ def test_continuous_regime(capsys):
 @pytest.mark.parametrize(
     "args, words",
     [
-        (["simulate", "--omega", "-1e-4", "-n", "3"], ["omega", ">= 0"]),
+        (["simulate", "--omega", "-1e-4", "-n", "3"], ["--omega", "> 0"]),
+        (["simulate", "--omega", "0", "-n", "3"], ["--omega", "> 0", "constant drive"]),
+        (["simulate", "--omega", "3e-4", "-n", "3", "--t-end", "100"], ["only one of --avalanches/-n and --t-end"]),
         (["simulate", "--omega", "nan", "-n", "3"], ["omega", "finite"]),
         (["simulate", "--omega", "3e-4", "-n", "3", "--alpha", "-1"], ["alpha", "> 0"]),
         (["simulate", "--omega", "3e-4", "-n", "3", "--rho", "inf"], ["rho", "finite"]),
         (["constants", "--beta", "4"], ["c = ", "no intermittent regime"]),
         (["simulate", "--omega", "3e-4", "-n", "3", "--noise", "-1e-8"], ["noise", ">= 0"]),
-        (["simulate", "--omega", "3e-4", "-n", "3", "--noise", "1e-8", "--dt", "0"], ["dt", "> 0"]),
-        (["simulate", "--omega", "3e-4", "-n", "3", "--noise", "1e-8", "--dt", "3"], ["dt", "stable"]),
-        (["simulate", "--omega", "3e-4", "-n", "0"], ["avalanches", ">= 1"]),
+        (
+            ["simulate", "--omega", "3e-4", "-n", "3", "--noise", "1e-8", "--method", "heun", "--dt", "0"],
+            ["--dt", "> 0"],
+        ),
+        (
+            ["simulate", "--omega", "3e-4", "-n", "3", "--noise", "1e-8", "--method", "heun", "--dt", "3"],
+            ["--dt", "stable"],
+        ),
+        (["simulate", "--omega", "3e-4", "-n", "3", "--dt", "0.01"], ["--dt", "not used by --method"]),
+        (["simulate", "--omega", "3e-4", "-n", "0"], ["--avalanches/-n = 0", ">= 1"]),
         (["simulate", "--omega", "3e-4", "-n", "3", "--out", "table.xlsx"], ["format", ".csv or .parquet"]),
         (["simulate", "--omega", "3e-4", "-n", "3", "--out", "/no/such/dir/t.csv"], ["does not exist"]),
         (["simulate", "--omega", "3e-4"], ["--avalanches"]),
@@ -159,3 +185,163 @@ def test_entry_point_subprocess():
         [sys.executable, "-m", "drumflow", "simulate", "--omega", "-1", "-n", "1"], capture_output=True, text=True
     )
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+
+
+# ----------------------------------------------------------------------------- every command, start-up, options
+
+
+def all_commands(group=cli, path=()):
+    for name, cmd in group.commands.items():
+        yield (*path, name)
+        if hasattr(cmd, "commands"):
+            yield from all_commands(cmd, (*path, name))
+
+
+def test_help_of_every_command(capsys):
+    names = list(all_commands())
+    assert {("constants",), ("simulate",), ("steady",), ("slowdown",), ("ramp",), ("stats",), ("reproduce",),
+            ("sweep",), ("sweep", "run"), ("sweep", "plot")} <= set(names)  # fmt: skip
+    for path in names:
+        code, out, err = run_cli(capsys, *path, "--help")
+        assert code == 0 and "Usage" in out and err == "", path
+
+
+def test_model_options_default_to_the_model():
+    from dataclasses import fields
+
+    defaults = {f.name: f.default for f in fields(df.DrumModel)}
+    for name in ("constants", "simulate", "steady", "slowdown", "ramp", "stats"):
+        opts = {p.name: p for p in cli.commands[name].params}
+        for key in ("alpha", "alpha1", "beta", "rho", "law"):
+            assert opts[key].default == defaults[key], (name, key)
+        assert list(opts["law"].type.choices) == ["paper", "exponential"]
+
+
+def test_law_exponential_reaches_the_model(capsys):
+    code, out, _ = run_cli(capsys, "constants", "--law", "exponential", "--json")
+    d = json.loads(out)
+    c = 1.0 * 2.0 / 0.5
+    assert code == 0 and d["c"] == c
+    assert d["theta_r"] == pytest.approx(math.atan(1.0 * (1.0 + math.log(c)) / c), rel=1e-12)
+    _, out, _ = run_cli(capsys, "constants", "--json")
+    assert json.loads(out)["theta_r"] == pytest.approx(math.atan((2 * math.sqrt(c) - 1) / c), rel=1e-12)
+    code, _, err = run_cli(capsys, "constants", "--law", "nonsense")
+    assert code == 2 and "nonsense" in err and len(err.strip().splitlines()) == 1
+
+
+HEAVY = ("numba", "pandas", "pyarrow", "matplotlib", "xarray", "dask", "scipy", "tqdm", "drumflow.simulate")
+
+
+@pytest.mark.parametrize(
+    "code",
+    [
+        "import contextlib, io; from drumflow.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()): main(['--help'])",
+        "import contextlib, io; from drumflow.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()): main(['constants', '--json'])",
+        "import drumflow; drumflow.DrumModel(); drumflow.constant(3e-4); drumflow.paper.P",
+    ],
+)
+def test_startup_imports_nothing_heavy(code):
+    check = f"{code}\nimport sys; print(sorted(m for m in {HEAVY!r} if m in sys.modules))"
+    r = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_lazy_package_keeps_simulate_the_function():
+    code = (
+        "import drumflow, drumflow.simulate, drumflow.fast; import sys\n"
+        "assert callable(drumflow.simulate) and drumflow.simulate is sys.modules['drumflow.simulate'].simulate\n"
+        "assert set(drumflow.__all__) <= set(dir(drumflow)) and 'paper' in drumflow.__all__\n"
+        "from drumflow import *; assert callable(simulate) and paper.P == 0.34; print('ok')"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
+
+
+def test_simulate_sends_only_the_options_given(capsys, monkeypatch):
+    """Options not given go to the API as "not given", so that it can refuse those the method does not use."""
+    seen = []
+
+    def fake(model, **kw):
+        seen.append((model, kw))
+        raise df.ParameterError("rtol is not used by method 'heun'; chains = 3 needs method 'fast'")
+
+    monkeypatch.setattr(sys.modules["drumflow.simulate"], "simulate", fake)
+    code, out, err = run_cli(capsys, "simulate", "--omega", "3e-4", "-n", "3", "--law", "exponential")
+    model, kw = seen[-1]
+    assert code == 2 and out == "" and model.law == "exponential"
+    assert not {"dt", "rtol", "atol", "method", "chains"} & set(kw)
+    assert err.strip() == "drumflow: error: --rtol is not used by --method 'heun'; --chains = 3 needs --method 'fast'"
+    code, _, _ = run_cli(capsys, "simulate", "--omega", "3e-4", "-n", "3", "--method", "fast", "--chains", "4",
+                         "--dt", "0.01", "--rtol", "1e-8", "--atol", "1e-9")  # fmt: skip
+    _, kw = seen[-1]
+    assert {k: kw[k] for k in ("method", "chains", "dt", "rtol", "atol")} == {
+        "method": "fast", "chains": 4, "dt": 0.01, "rtol": 1e-8, "atol": 1e-9,
+    }  # fmt: skip
+
+
+def test_settings_line_shows_what_was_used():
+    assert settings_line({"method": "heun", "dt": 0.05, "rtol": None, "atol": None}) == "method: heun   dt: 0.05"
+    assert settings_line({"method": "dopri5", "dt": None, "rtol": 1e-10, "atol": 1e-12}) == (
+        "method: dopri5   rtol: 1e-10   atol: 1e-12"
+    )
+    assert settings_line({"method": "fast", "dt": None, "chains": 64}) == "method: fast   chains: 64"
+
+
+def test_translate_whole_words_only():
+    names = {"t_end": "--t-end", "dt": "--dt", "avalanches": "--avalanches/-n"}
+    assert translate("give only one of avalanches and t_end", names) == "give only one of --avalanches/-n and --t-end"
+    assert (
+        translate("dt = 3: dt_max, t_end0, --dt and sub-dt stay", names)
+        == "--dt = 3: dt_max, t_end0, --dt and sub-dt stay"
+    )
+    assert translate("dt = 3", {}) == "dt = 3"
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["simulate", "--omega", "0", "-n", "3"], ["--omega", "> 0"]),
+        (["simulate", "--omega", "3e-4", "-n", "3", "--t-end", "10"], ["only one of --avalanches/-n and --t-end"]),
+        (["stats", "--from", "table.csv"], ["--from", "--out do not apply"]),
+    ],
+)
+def test_bad_input_writes_nothing(capsys, tmp_path, monkeypatch, args, words):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(capsys, *args, "--out", tmp_path / "t.csv")
+    assert code == 2 and out == "" and "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and all(w in lines[0] for w in words), err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("name, words", [("x.nc", ["input file", "x.nc", ".csv or .parquet"]),
+                                         ("missing.csv", ["input file", "does not exist"])])  # fmt: skip
+def test_stats_from_names_the_input_file(capsys, tmp_path, name, words):
+    path = tmp_path / name
+    if name.endswith(".nc"):
+        path.write_text("not a table")
+    code, out, err = run_cli(capsys, "stats", "--from", path)
+    lines = err.strip().splitlines()
+    assert code == 2 and out == "" and len(lines) == 1 and all(w in lines[0] for w in words), err
+    assert "output" not in lines[0]
+
+
+def test_sweep_law_goes_into_the_configuration():
+    from drumflow.cli.sweep import build_config
+    from drumflow.sweep.grid import BASE_DEFAULTS
+    from drumflow.sweep.measurements import model_of
+
+    kw = {p.name: p.default for p in cli.commands["sweep"].params}
+    kw.update(measure="stats", omega="3e-4")
+    paper_cfg = build_config(kw)
+    assert "law" not in paper_cfg.options_dict  # the paper's law: configurations as before
+    cfg = build_config({**kw, "law": "exponential"})
+    assert cfg.options_dict["law"] == "exponential" and cfg.identity != paper_cfg.identity
+    assert model_of(cfg.grid.coords((0,)), cfg.options_dict).law == "exponential"
+    m = df.DrumModel()
+    assert {k: BASE_DEFAULTS[k] for k in ("alpha", "alpha1", "beta", "rho")} == {
+        "alpha": m.alpha, "alpha1": m.alpha1, "beta": m.beta, "rho": m.rho,
+    }  # fmt: skip

@@ -222,7 +222,9 @@ def test_stats_merge_equals_statistics_of_the_concatenated_tables(method):
         ]
     else:
         runs = [
-            simulate(DrumModel(), omega=3.5e-4, noise=1e-8, avalanches=30, seed=chunk_seed(11, coords, k))
+            simulate(
+                DrumModel(), omega=3.5e-4, noise=1e-8, avalanches=30, seed=chunk_seed(11, coords, k), method="heun"
+            )
             for k in range(3)
         ]
     tab = np.concatenate([r.avalanches[list(QUANTITIES)].to_numpy() for r in runs])
@@ -393,8 +395,12 @@ def test_workers_load_the_compiled_kernels_from_the_shared_cache(cluster2):
         from drumflow import simulate as sim
 
         sim(omega=3e-4, avalanches=1)
-        sim(omega=3e-4, avalanches=1, noise=1e-9, seed=0)
-        return [(sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())) for f in (K.run_det, K.run_sde)]
+        sim(omega=3e-4, avalanches=1, noise=1e-9, seed=0, method="heun")
+        sim(omega=3e-4, avalanches=1, noise=1e-9, seed=0)  # the fast path
+        from drumflow import _fastkernel as FK
+
+        kernels = (K.run_det, K.run_sde, FK.run_fast)
+        return [(sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())) for f in kernels]
 
     from drumflow.sweep.engine import _warm_kernels
 
@@ -502,7 +508,7 @@ def main():
     """``drumflow.cli.main`` with the sweep group attached (as the package's CLI does once integrated)."""
     from drumflow.cli import cli
     from drumflow.cli import main as entry
-    from drumflow.cli_sweep import sweep
+    from drumflow.cli.sweep import sweep
 
     if "sweep" not in cli.commands:
         cli.add_command(sweep)
@@ -579,7 +585,7 @@ def test_cli_ctrl_c_then_killed_process_then_resume(main, tmp_path, capsys):
     args = ["sweep", "--omega", "3e-4,3.5e-4,4e-4", "--noise", "1e-9,1e-8", "--chunk-size", "100", "--chunks", "2",
             "--seed", "3", "--workers", "1", "-q", "-o", str(out)]  # fmt: skip
     code = (
-        "import sys; from drumflow.cli import cli, main; from drumflow.cli_sweep import sweep; "
+        "import sys; from drumflow.cli import cli, main; from drumflow.cli.sweep import sweep; "
         "cli.add_command(sweep); sys.exit(main(sys.argv[1:]))"
     )
     parts = Path(str(out) + ".parts")

@@ -11,13 +11,22 @@ Protocol, constant, ramp, up_down, piecewise
     Driving protocols ``omega(t)``.
 simulate, Run
     Run the model; the result holds the avalanche table.
+paper
+    The numbers the paper reports.
+
+The names are loaded on first use (PEP 562): ``import drumflow`` imports nothing
+heavy, ``drumflow.DrumModel()`` imports numpy only, and the compiled kernels
+(numba) load with the first ``drumflow.simulate``.
 """
 
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import sys
+import types
+
 from ._version import __version__
-from .avalanches import COLUMNS, PHASES
-from .model import DrumModel, ParameterError
-from .protocol import Protocol, constant, piecewise, ramp, up_down
-from .simulate import Run, simulate
 
 __all__ = [
     "__version__",
@@ -32,4 +41,56 @@ __all__ = [
     "up_down",
     "Run",
     "simulate",
+    "paper",
 ]
+
+#: public name -> the submodule that defines it
+_LAZY = {
+    "COLUMNS": "avalanches",
+    "PHASES": "avalanches",
+    "DrumModel": "model",
+    "ParameterError": "model",
+    "Protocol": "protocol",
+    "constant": "protocol",
+    "piecewise": "protocol",
+    "ramp": "protocol",
+    "up_down": "protocol",
+    "Run": "simulate",
+    "simulate": "simulate",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    elif not name.startswith("_") and importlib.util.find_spec(f".{name}", __name__) is not None:
+        value = importlib.import_module(f".{name}", __name__)  # a submodule: drumflow.paper, drumflow.friction, ...
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Package(types.ModuleType):
+    """Keeps ``drumflow.simulate`` the function.
+
+    Importing the submodule ``drumflow.simulate`` (which any module that needs the
+    kernels does) makes the import system bind it as an attribute of the package;
+    the eager ``from .simulate import simulate`` used to rebind the function over
+    it, and this does the same for the lazy package.
+    """
+
+    def __setattr__(self, name: str, value) -> None:
+        if name in _LAZY and isinstance(value, types.ModuleType):
+            if not hasattr(value, name):  # a partly initialised module: load the name later
+                self.__dict__.pop(name, None)
+                return
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package

@@ -25,8 +25,8 @@ from . import _kernels as K
 from ._equations import accel, fold_gap, jacobian, slip_drift
 
 # numpy error model: a division by zero gives inf (guarded where it matters), no Python exception check per division
-_jit = nb.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
-_pjit = nb.njit(cache=True, fastmath=False, nogil=True, error_model="numpy", parallel=True)
+_jit = nb.njit(cache=True, fastmath={"contract"}, nogil=True, error_model="numpy")
+_pjit = nb.njit(cache=True, fastmath={"contract"}, nogil=True, error_model="numpy", parallel=True)
 
 NROW = K.NROW
 

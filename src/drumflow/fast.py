@@ -202,8 +202,8 @@ def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, 
     outs = np.zeros((chains, FK.NOUT))
     p = model.kernel_params()
     # with a progress bar, the chains run in batches (each chain whole: the batching changes no number)
-    batch = chains if not progress else max(threads, -(-chains // 20))
     bar = _bar(progress, avalanches)
+    batch = chains if bar is None else max(threads, -(-chains // 20))
     old = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:

@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import tempfile
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from .model import ParameterError
+
+if TYPE_CHECKING:  # pandas is imported where a table is read or written, not on import
+    import pandas as pd
 
 __all__ = [
     "FORMATS",
@@ -120,6 +123,8 @@ def read_table(path: str | os.PathLike) -> tuple[pd.DataFrame, dict]:
     fmt = table_format(p)
     if not p.is_file():
         raise ParameterError(f"input file {str(p)!r} does not exist")
+    import pandas as pd
+
     try:
         if fmt == "csv":
             table = pd.read_csv(p)
@@ -151,7 +156,8 @@ def to_jsonable(obj):
         return [to_jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
         return [to_jsonable(v) for v in obj.tolist()]
-    if isinstance(obj, pd.DataFrame):
+    pd = sys.modules.get("pandas")  # not imported: obj cannot be a DataFrame
+    if pd is not None and isinstance(obj, pd.DataFrame):
         return [to_jsonable(r) for r in obj.to_dict(orient="records")]
     if isinstance(obj, (np.bool_, bool)):
         return bool(obj)

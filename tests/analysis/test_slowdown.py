@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 from scipy.integrate import solve_ivp
 
 import drumflow as df
-from drumflow import DrumModel, ParameterError
+from drumflow import DrumModel, ParameterError, paper
 from drumflow.analysis import slowdown as sd
 
 RTOL = sd.SLOWDOWN_RTOL
@@ -148,18 +148,18 @@ def test_power_fit_recovers_exponent_and_end(rng):
     [
         # nested in power_law_fitted: AIC keeps the smaller model when the likelihood ratio
         # chi2(1 dof) < 2, i.e. in 84% of realisations; choosing by RSS would give 0 of 16
-        ("power_law_paper", lambda w: (sd.PAPER_OMEGA_PLUS - w) ** -0.35, 10),
+        ("power_law_paper", lambda w: (paper.OMEGA_PLUS - w) ** -0.35, 10),
         ("power_law_fitted", lambda w: (4.745e-4 - w) ** -0.3, 15),
         ("logarithmic", lambda w: -40.0 - 8.0 * np.log(4.7412e-4 - w), 15),
     ],
 )
 def test_aic_selects_the_true_law(kind, law, min_hits):
-    w = np.linspace(*sd.PAPER_WINDOW, 20)
+    w = np.linspace(*paper.WINDOW, 20)
     hits = 0
     for seed in range(16):  # several noise realisations, not one lucky draw
         rng = np.random.default_rng(seed)
         tau = law(w) * np.exp(0.005 * rng.standard_normal(w.size))
-        fits = sd.compare_laws(w, tau, 4.7412e-4, sd.PAPER_OMEGA_PLUS)
+        fits = sd.compare_laws(w, tau, 4.7412e-4, paper.OMEGA_PLUS)
         hits += sd.select_law(fits) == kind
     assert hits >= min_hits
 
@@ -187,7 +187,7 @@ def test_analyse_quick_contract(quick):
         assert k in d, k
     lo, hi = d["omega_c_bracket"]
     assert lo < d["omega_c"] < hi
-    assert len(d["omega"]) == len(d["tau_D"]) == sd.PAPER_WINDOW_POINTS
+    assert len(d["omega"]) == len(d["tau_D"]) == paper.WINDOW_POINTS
     assert len(d["distance"]) == len(d["tau_D_near"])
     assert d["best_law"] == min(sd.LAWS, key=lambda k: d["aic"][k])
     assert all(x < hi for x in d["omega"])

@@ -19,23 +19,21 @@ from scipy.optimize import root
 
 from drumflow import DrumModel, ParameterError, simulate
 from drumflow.analysis.steady import (
-    Jet,
     SteadyResult,
     analyse_steady,
     bifurcation_diagram,
     cycle_extent,
-    derivative_tensors,
     find_cycle_end,
-    first_lyapunov_coefficient,
-    fit_power_law,
     flow_exponent,
-    hopf_basis,
     hopf_point,
     jacobian,
     steady_branch,
     unstable_cycle,
     vector_field,
 )
+from drumflow.numerics.fits import fit_power_law
+from drumflow.numerics.hopf import first_lyapunov_coefficient, hopf_basis
+from drumflow.numerics.jets import Jet, derivative_tensors
 from drumflow.plotting.steady import plot_bifurcation, plot_flow_curve, plot_friction_loop
 
 MODEL = DrumModel()
@@ -400,9 +398,13 @@ def test_analyse_steady_quick(quick_result):
     assert lo == d["omega_hopf"] < hi == d["omega_cycle_end"]
     assert isinstance(d["flow_exponent"], float)
     assert len(d["branch_omega"]) == len(d["branch_stable"]) == len(d["branch_v"])
-    # the stable part of the branch is exactly omega > omega_hopf
+    # the stable part of the branch is exactly omega > omega_hopf; at omega_hopf itself the
+    # trace is zero to rounding and its sign (hence "stable") is round-off
     w, st = np.array(d["branch_omega"]), np.array(d["branch_stable"])
-    assert np.array_equal(st, w > d["omega_hopf"])
+    off = w != d["omega_hopf"]
+    assert np.array_equal(st[off], w[off] > d["omega_hopf"])
+    at = np.flatnonzero(~off)
+    assert np.all(np.abs(np.array(d["branch_trace"])[at]) < 1e-12)
     # in the window the diagram has both a stable flow and a stopping cycle
     dg = r.diagram
     inside = (dg.omega > lo) & (dg.omega < hi)

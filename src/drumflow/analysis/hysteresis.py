@@ -1,32 +1,12 @@
 """Hysteresis between intermittent and continuous flow under up-down ramps of ``omega`` (Fig. 1).
 
-The drum is started at rest at ``theta_r``; ``omega`` is held at ``omega_low`` for a
-start offset, ramped up to ``omega_high`` and back down at a constant rate
-``|d omega / dt|`` (:func:`drumflow.protocol.up_down`). Two numbers describe the loop
-(DESIGN.md section 3):
-
-* ``omega_plus``: ``omega`` at B of the first avalanche that does not stop on the
-  way up (its slip lasts past the turn of the ramp at ``t_turn``);
-* ``omega_minus``: ``omega`` at the first stop on the way down.
-
-Under the definitions they are read off the avalanche table: the continuous episode
-is one row whose stop ``t_A = t_B + tau_B + tau_C + tau_D`` falls after ``t_turn``,
-so ``omega_plus = omega(t_B)`` and ``omega_minus = omega(t_A)``.
-
-What sets them. With ``D0 = 0`` the state at B is always ``(v, theta) = (0, theta_m)``
-and the drive after B is ``omega_B + rate (t - t_B)``, so whether an avalanche
-continues is a function of ``omega_B`` alone: a threshold ``omega_*(rate)``, below
-the fixed-``omega`` end of the intermittent regime ``omega_c`` (the ramp raises
-``omega`` while the avalanche slides). The ``omega_B`` of successive avalanches are
-spaced by ``rate x T`` (``T`` the B-to-B interval), hence
-``omega_* <= omega_plus < omega_* + rate T`` and the spread of ``omega_plus`` over
-start offsets is at most ``rate x T``. On the way down the steady flow
-``sin(theta) = F(theta, v)``, ``v = omega / (rho tan theta)`` (Eq. 5) loses stability at
-a subcritical Hopf point ``omega_H < omega_c``; a slow passage through it delays the
-loss, the oscillation grows from the smallest perturbation ``epsilon`` present as
-``exp(integral Re lambda dt)`` with ``Re lambda ~ s (omega_H - omega)``, so that
-``omega_H - omega_minus ~ sqrt(2 rate ln(1/epsilon) / s)``: ``epsilon`` is the
-integrator error when ``D0 = 0`` (hence a dependence on ``rtol``), the noise otherwise.
+From rest at ``theta_r``, ``omega`` is held at ``omega_low`` for a start offset, ramped up to
+``omega_high`` and back at a constant ``|d omega/dt|``. ``omega_plus`` is ``omega`` at B of the
+first avalanche that does not stop on the way up, ``omega_minus`` ``omega`` at the first stop
+on the way down, both read off the avalanche table (:func:`read_transitions`). At ``D0 = 0``
+``omega_plus`` lies within ``rate x period`` above a threshold below ``omega_c``; ``omega_minus``
+is set by the delayed loss of stability past the subcritical Hopf point,
+``omega_H - omega_minus ~ sqrt(2 rate ln(1/epsilon) / s)``. See ``docs/theory/hysteresis.md``.
 """
 
 from __future__ import annotations
@@ -40,14 +20,15 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import curve_fit
 
+from .. import paper
 from ..io import to_jsonable as _json
 from ..model import DrumModel, ParameterError, check_finite
+from ..numerics.roots import bisect_predicate
 from ..protocol import Protocol, up_down
 from ..simulate import DEFAULT_DT, DEFAULT_RTOL, simulate
+from ._checks import check_model as _check_model
 
 __all__ = [
-    "PAPER_OMEGA_PLUS",
-    "PAPER_OMEGA_MINUS",
     "Transitions",
     "RampResult",
     "OffsetSpread",
@@ -66,20 +47,8 @@ __all__ = [
     "analyse_hysteresis",
 ]
 
-#: The paper's values (Fig. 1 caption, ``D0 = 0``, ramp rate not given).
-PAPER_OMEGA_PLUS = 4.76e-4
-PAPER_OMEGA_MINUS = 4.66e-4
-
 
 # ----------------------------------------------------------------------------- helpers
-def _check_model(model: DrumModel | None) -> DrumModel:
-    if model is None:
-        return DrumModel()
-    if not isinstance(model, DrumModel):
-        raise ParameterError(f"model = {model!r} must be a DrumModel")
-    return model
-
-
 def _check_ramp(rate: float, noise: float, omega_low: float, omega_high: float, offset: float) -> tuple:
     rate = check_finite("rate", rate, positive=True)
     noise = check_finite("noise", noise, nonneg=True)
@@ -443,8 +412,8 @@ def ramp_hysteresis(
     rate: float = 1e-9,
     noise: float = 0.0,
     seed: int | np.random.SeedSequence | None = 0,
-    omega_low: float = 4.5e-4,
-    omega_high: float = 4.9e-4,
+    omega_low: float = paper.RAMP_LOW,
+    omega_high: float = paper.RAMP_HIGH,
     offset: float = 0.0,
     dt: float | None = None,
     rtol: float | None = None,
@@ -589,7 +558,7 @@ def avalanche_period(model: DrumModel | None, omega: float) -> float:
 
 
 def fixed_omega_limit(
-    model: DrumModel | None = None, lo: float = 4.5e-4, hi: float = 4.9e-4, xtol: float = 1e-10
+    model: DrumModel | None = None, lo: float = paper.RAMP_LOW, hi: float = paper.RAMP_HIGH, xtol: float = 1e-10
 ) -> tuple[float, float]:
     """Bracket ``(w_lo, w_hi)`` of the end of the intermittent regime at fixed ``omega``, ``D0 = 0``.
 
@@ -611,13 +580,7 @@ def fixed_omega_limit(
 
     if not (hi > lo and intermittent(lo) and not intermittent(hi)):
         raise ParameterError(f"[lo, hi] = [{lo:g}, {hi:g}] does not bracket the end of the intermittent regime")
-    while hi - lo > xtol:
-        mid = 0.5 * (lo + hi)
-        if intermittent(mid):
-            lo = mid
-        else:
-            hi = mid
-    return lo, hi
+    return bisect_predicate(intermittent, lo, hi, atol=xtol)
 
 
 def _hopf(model: DrumModel) -> tuple[float, float]:
@@ -673,8 +636,8 @@ def offset_spread(
     n_offsets: int = 5,
     noise: float = 0.0,
     seed: int = 0,
-    omega_low: float = 4.5e-4,
-    omega_high: float = 4.9e-4,
+    omega_low: float = paper.RAMP_LOW,
+    omega_high: float = paper.RAMP_HIGH,
     rtol: float | None = None,
     dt: float | None = None,
 ) -> OffsetSpread:
@@ -731,8 +694,8 @@ def ramp_sweep(
     n_offsets: int = 3,
     n_seeds: int = 2,
     seed: int = 0,
-    omega_low: float = 4.5e-4,
-    omega_high: float = 4.9e-4,
+    omega_low: float = paper.RAMP_LOW,
+    omega_high: float = paper.RAMP_HIGH,
     rtol: float | None = None,
     dt: float | None = None,
 ) -> pd.DataFrame:
@@ -906,8 +869,8 @@ def tolerance_sensitivity(
     noises: Any = (0.0, 1e-9),
     n_seeds: int = 2,
     seed: int = 0,
-    omega_low: float = 4.5e-4,
-    omega_high: float = 4.9e-4,
+    omega_low: float = paper.RAMP_LOW,
+    omega_high: float = paper.RAMP_HIGH,
 ) -> pd.DataFrame:
     """``omega_plus`` and ``omega_minus`` against the solver's accuracy.
 
@@ -962,7 +925,7 @@ def tolerance_sensitivity(
 # ----------------------------------------------------------------------------- the paper's numbers
 @dataclass(frozen=True)
 class PaperMatch:
-    """How well some ramp rate reproduces the paper's ``omega_+ = 4.76e-4``, ``omega_- = 4.66e-4`` at ``D0 = 0``.
+    """How well some ramp rate reproduces the paper's ``omega_+`` and ``omega_-`` (:mod:`drumflow.paper`) at ``D0 = 0``.
 
     Two readings of ``omega_+`` are scored against the paper: the project's
     definition (``omega`` at B of the continuous episode) and ``omega_plus_seen``
@@ -1010,14 +973,14 @@ class PaperMatch:
     def to_dict(self) -> dict:
         """JSON-safe dictionary (the per-rate table as a list of records)."""
         d = dict(self.__dict__)
-        d["paper_omega_plus"] = PAPER_OMEGA_PLUS
-        d["paper_omega_minus"] = PAPER_OMEGA_MINUS
+        d["paper_omega_plus"] = paper.OMEGA_PLUS
+        d["paper_omega_minus"] = paper.OMEGA_MINUS
         return _json(d)
 
 
 def _best(rates: np.ndarray, plus: np.ndarray, minus: np.ndarray) -> tuple[float, float, float, float, float]:
     """Grid point minimising the squared residuals to the paper: ``(rate, plus, minus, d_plus, d_minus)``."""
-    dp, dm = plus - PAPER_OMEGA_PLUS, minus - PAPER_OMEGA_MINUS
+    dp, dm = plus - paper.OMEGA_PLUS, minus - paper.OMEGA_MINUS
     cost = np.where(np.isfinite(dp + dm), dp**2 + dm**2, np.inf)
     if not np.any(np.isfinite(cost)):
         return (math.nan,) * 5
@@ -1029,8 +992,8 @@ def paper_match(
     model: DrumModel | None = None,
     rates: Any = None,
     n_offsets: int = 3,
-    omega_low: float = 4.5e-4,
-    omega_high: float = 4.9e-4,
+    omega_low: float = paper.RAMP_LOW,
+    omega_high: float = paper.RAMP_HIGH,
     sweep: pd.DataFrame | None = None,
 ) -> PaperMatch:
     """Scan the ramp rate at ``D0 = 0`` for the paper's ``omega_+`` and ``omega_-``.
@@ -1071,7 +1034,7 @@ def paper_match(
     seen = _best(r, ws, wm)
     # omega_minus falls with the rate: bracket the paper's value and interpolate in log rate
     rm = wpm = wsm = math.nan
-    dm = wm - PAPER_OMEGA_MINUS
+    dm = wm - paper.OMEGA_MINUS
     lr = np.log(r)
     for j in range(len(tab) - 1):
         a, b = dm[j], dm[j + 1]
@@ -1191,8 +1154,8 @@ class HysteresisResult:
                 "limits": {str(k): {b: f.to_dict() for b, f in v.items()} for k, v in self.limits.items()},
                 "tolerance": self.tolerance,
                 "paper": self.paper.to_dict(),
-                "paper_omega_plus": PAPER_OMEGA_PLUS,
-                "paper_omega_minus": PAPER_OMEGA_MINUS,
+                "paper_omega_plus": paper.OMEGA_PLUS,
+                "paper_omega_minus": paper.OMEGA_MINUS,
                 "quick": self.quick,
                 "elapsed_s": self.elapsed,
                 "model": self.model.params(),
@@ -1224,10 +1187,10 @@ def _spreads(sweep: pd.DataFrame, period: float) -> pd.DataFrame:
 def analyse_hysteresis(model: DrumModel | None = None, quick: bool = False) -> HysteresisResult:
     """The whole hysteresis study: Fig. 1, ``omega_+-`` against rate and noise, limits, the paper's values.
 
-    ``quick=False`` (about a minute): deterministic rates ``1e-11 ... 3e-8`` (11 rates,
+    ``quick=False``: deterministic rates ``1e-11 ... 3e-8`` (11 rates,
     5 offsets each), noises ``1e-10, 1e-9, 1e-8`` at rates ``3e-10 ... 1e-8`` (3 seeds),
     solver sensitivity (``rtol`` at rates ``1e-10`` and ``1e-9``, Heun's ``dt`` with and
-    without noise). ``quick=True`` (a few seconds): rates ``1e-10 ... 1e-8``, 3 offsets,
+    without noise). ``quick=True``: rates ``1e-10 ... 1e-8``, 3 offsets,
     noises ``1e-9, 1e-8`` at ``1e-9, 1e-8`` with 2 seeds, sensitivity at ``1e-9``.
     The Fig. 1 ramp is run at the rate that best matches the paper (:func:`paper_match`).
 
@@ -1237,7 +1200,7 @@ def analyse_hysteresis(model: DrumModel | None = None, quick: bool = False) -> H
     """
     model = _check_model(model)
     t_start = time.perf_counter()
-    lo, hi = 4.5e-4, 4.9e-4
+    lo, hi = paper.RAMP_LOW, paper.RAMP_HIGH
     omega_c = fixed_omega_limit(model, lo, hi, xtol=1e-9 if quick else 1e-10)
     wh, s = _hopf(model)
     period = avalanche_period(model, lo)
@@ -1281,8 +1244,8 @@ def analyse_hysteresis(model: DrumModel | None = None, quick: bool = False) -> H
             except ParameterError:
                 pass
         limits[float(d)] = entry
-    paper = paper_match(model, sweep=sweep)
-    fig1 = ramp_hysteresis(model, rate=paper.rate if math.isfinite(paper.rate) else 2e-9, omega_low=lo, omega_high=hi)
+    match = paper_match(model, sweep=sweep)
+    fig1 = ramp_hysteresis(model, rate=match.rate if math.isfinite(match.rate) else 2e-9, omega_low=lo, omega_high=hi)
     return HysteresisResult(
         model=model,
         quick=bool(quick),
@@ -1295,6 +1258,6 @@ def analyse_hysteresis(model: DrumModel | None = None, quick: bool = False) -> H
         spreads=_spreads(sweep, period),
         limits=limits,
         tolerance=tol,
-        paper=paper,
+        paper=match,
         elapsed=time.perf_counter() - t_start,
     )

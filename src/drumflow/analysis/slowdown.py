@@ -1,63 +1,14 @@
 """Critical slowing down (the paper's Fig. 4(a)) and the exact end of the intermittent regime.
 
-At fixed ``omega`` and ``D0 = 0`` every avalanche starts from stick at ``theta_m``
-(``v = 0``), so one avalanche started there, :func:`avalanche_from_stick`, is the
-whole periodic sequence. It stops (the pile sticks again) for ``omega`` below a
-sharp value ``omega_c`` and runs into continuous flow above it;
-:func:`omega_c` brackets that value by bisection to round-off.
-
-**The paper's law.** Near the end the last phase ``tau_D`` (from the fold crossing
-D to the stop A) grows, and the paper fits
-
-.. math::
-
-    \\tau_D = A\\,(\\omega_+ - \\omega)^{-p}, \\qquad \\omega_+ = 4.76\\times10^{-4},\\; p \\simeq 0.34,
-
-on an unstated window. :func:`analyse_slowdown` refits it on the window of
-DESIGN.md section 3 (20 evenly spaced ``omega`` in ``[3e-4, 4.73e-4]``), fits the same
-law with ``omega_+`` free, and the logarithmic law
-
-.. math::
-
-    \\tau_D = -a \\ln(\\omega_c - \\omega) + b
-
-on distances ``delta = omega_c - omega`` from ``1e-12 omega_c`` to ``1e-1 omega_c``,
-and ranks the three by AIC on the same data close to the end.
-
-**Why a logarithm, and why its coefficient drifts.** Past D the trajectory follows
-the *repelling* branch ``v < v_r(theta)`` of the slow manifold ``sin(theta) = F(theta, v)``
-(a canard), at a distance proportional to ``delta``, until the separation, growing
-at the local normal rate ``lambda_n``, becomes of order one; then it falls to
-``v = 0``. With the log-growth ``Lambda(s) = int_0^s lambda_n`` along the canard
-(``s`` = time since the fold crossing) the exit time solves
-``Lambda(s_x) = ln(1/delta) + C``, so
-
-.. math::
-
-    \\tau_D(\\delta) \\simeq \\Lambda^{-1}\\big(\\ln(1/\\delta) + C\\big) + T_0, \\qquad
-    a_\\text{local}(\\delta) = -\\frac{d\\tau_D}{d\\ln\\delta} = \\frac{1}{\\lambda_n(s_x)} .
-
-This is a logarithmic law whose coefficient is ``1/lambda`` of the saddle-type
-invariant set being passed (the repelling slow manifold, not the steady state,
-which is a stable focus at ``omega_c``), but ``lambda_n`` grows along the branch
-(it vanishes at the fold), so ``a`` falls as ``delta -> 0``. :func:`canard_profile`
-computes ``lambda_n`` and ``Lambda`` independently of the simulation kernel (the
-canard is integrated backward in time with :func:`scipy.integrate.solve_ivp`, in
-which direction it attracts), and :func:`canard_omega_c` finds ``omega_c`` as the
-parameter at which the forward trajectory from ``(0, theta_m)`` meets the canard
-on the fold line ``v = v_r(theta)``.
-
-What double precision can see: ``delta >= ~1e-16 omega_c`` puts ``ln(1/delta)`` at
-37 at most, while the canard for the paper's parameters runs from the fold to
-``v = v_r / 20`` (near ``theta_m``) in about 920 time units with a total growth
-``Lambda ~ 290``. Within the linear picture an orbit would need ``delta ~ e^-290``
-to follow it to its end, where it reaches ``v = 0`` and sticks near ``theta_m``: the
-growth of ``tau_D`` seen in any computation is the start of a slow passage along a
-canard of finite length, not a divergence at a saddle point.
-
-In the planar slip field ``f = (sin(theta) - F, omega - rho v tan(theta))`` the normal
-separation from an orbit grows at ``lambda_n = tr J - f.J f / |f|^2`` (area growth
-``exp(int tr J)`` over the tangential length ``|f|``).
+At fixed ``omega`` and ``D0 = 0`` every avalanche starts from stick at ``theta_m``, so one
+avalanche from there (:func:`avalanche_from_stick`) is the whole periodic sequence; it
+stops below a sharp ``omega_c`` (:func:`omega_c`, bisection to round-off) and flows on
+above it. Near the end ``tau_D`` grows; the paper's law ``tau_D = A (omega_+ - omega)^-p``,
+the same law with ``omega_+`` fitted, and the logarithm ``tau_D = -a ln(omega_c - omega) + b``
+are fitted and ranked by AIC (:func:`analyse_slowdown`). The logarithm is the passage
+along the repelling slow manifold (a canard, :func:`canard_profile`), whose normal
+repulsion rate ``lambda_n = tr J - f.J f / |f|^2`` sets ``a = 1 / lambda_n`` at the exit.
+See ``docs/theory/slowdown.md``.
 """
 
 from __future__ import annotations
@@ -72,14 +23,18 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, least_squares
 
+from .. import _equations as _eq
+from .. import paper
 from ..io import to_jsonable as _json
 from ..model import DrumModel, ParameterError, check_finite
+from ..numerics.fits import aic as _aic
+from ..numerics.fits import bootstrap_std as _bootstrap
+from ..numerics.fits import least_squares_cov as _lsq
+from ..numerics.roots import RTOL, XTOL, bisect_predicate, roots_on_grid
 from ..simulate import simulate
+from ._checks import check_model as _check_model
 
 __all__ = [
-    "PAPER_OMEGA_PLUS",
-    "PAPER_P",
-    "PAPER_WINDOW",
     "PAPER_MODEL_OMEGA_C",
     "LAWS",
     "StickAvalanche",
@@ -99,13 +54,6 @@ __all__ = [
     "analyse_slowdown",
 ]
 
-#: The paper's ``omega_+`` (Fig. 1 caption; from a ramp of unstated rate).
-PAPER_OMEGA_PLUS = 4.76e-4
-#: The paper's exponent of ``tau_D ~ (omega_+ - omega)^-p`` (Fig. 4(a) caption).
-PAPER_P = 0.34
-#: The paper's fit window as DESIGN.md section 3 fixes it: 20 evenly spaced ``omega`` in it.
-PAPER_WINDOW = (3e-4, 4.73e-4)
-PAPER_WINDOW_POINTS = 20
 #: ``omega_c`` of the paper's parameters as :func:`omega_c` measures it (rounded; the
 #: tests check it): maps the paper's ``omega_+`` to other parameters by its offset.
 PAPER_MODEL_OMEGA_C = 4.7412265965e-4
@@ -123,20 +71,10 @@ SELECT_MAX_DISTANCE = 1e-4
 #: Cut-offs at which the ranking is repeated to show it does not hinge on one choice.
 CUTOFFS = (1e-1, 1e-2, 1e-4, 1e-6, 1e-8)
 
-_FloatArray = np.ndarray
-
 
 # =====================================================================================
 # Small helpers
 # =====================================================================================
-def _check_model(model: DrumModel | None) -> DrumModel:
-    if model is None:
-        return DrumModel()
-    if not isinstance(model, DrumModel):
-        raise ParameterError(f"model = {model!r} must be a DrumModel")
-    return model
-
-
 def _check_rtol(rtol: float) -> float:
     rtol = check_finite("rtol", rtol, positive=True)
     if not 1e-14 <= rtol <= 1e-6:
@@ -162,7 +100,7 @@ class StickAvalanche:
     omega : float
         The drive.
     tau_B, tau_C, tau_D : float
-        Phase durations (DESIGN.md section 2): B -> C (peak), C -> D (fold crossing),
+        Phase durations (``docs/model.md``): B -> C (peak), C -> D (fold crossing),
         D -> A (stop). ``NaN`` for ``tau_C, tau_D`` if the slip stopped without
         crossing the fold.
     theta_A : float
@@ -339,7 +277,7 @@ def omega_c(
     from the paper's bounds: ``hi = omega_m`` (doubled until the flow there is
     continuous) and ``lo = omega_r`` (halved until the avalanche there stops; for
     the paper's parameters it does *not* stop at ``omega_r``: the end lies below
-    the bound). Each run costs about a millisecond, so the default goes to a
+    the bound). Runs are cheap, so the default goes to a
     relative ``1e-14`` (near-end distances reach ``1e-12 omega_c``); the loop also
     ends when ``lo`` and ``hi`` are adjacent floats.
 
@@ -420,14 +358,7 @@ def omega_c(
         if run(hi) is not None:
             raise ParameterError(f"bracket hi = {hi:g}: the avalanche from theta_m still stops there")
     start = (lo, hi)
-    while hi - lo > rel_tol * hi:
-        mid = 0.5 * (lo + hi)
-        if not lo < mid < hi:  # adjacent floats: the bracket cannot shrink further
-            break
-        if run(mid) is not None:
-            lo = mid
-        else:
-            hi = mid
+    lo, hi = bisect_predicate(lambda w: run(w) is not None, lo, hi, rtol=rel_tol)
     at_lo = run(lo)
     assert at_lo is not None
     confirm = 10.0 * max_slip
@@ -539,11 +470,6 @@ class LawFit:
         )
 
 
-def _aic(rss: float, n: int, k: int) -> float:
-    # floor: an exact fit (rss = 0) would give -inf and break the ranking
-    return float(n * math.log(max(rss, 1e-300) / n) + 2 * k)
-
-
 def _check_xy(x: Any, y: Any, xname: str, min_points: int) -> tuple[np.ndarray, np.ndarray]:
     try:
         xa = np.asarray(x, dtype=float).ravel()
@@ -564,43 +490,6 @@ def _check_xy(x: Any, y: Any, xname: str, min_points: int) -> tuple[np.ndarray, 
 def _check_space(space: str) -> None:
     if space not in ("log", "linear"):
         raise ParameterError(f"space = {space!r} must be 'log' or 'linear'")
-
-
-def _lsq(fun, x0: np.ndarray, bounds=(-np.inf, np.inf)) -> tuple[np.ndarray, np.ndarray, float]:
-    """Least squares; returns ``(x, cov, rss)`` with ``cov = s^2 (J^T J)^-1``, ``s^2 = RSS / (n - k)``.
-
-    The inverse goes through the SVD of ``J`` with singular values floored at
-    round-off, so that a direction the data do not constrain gets a huge variance
-    rather than the zero a pseudo-inverse would report.
-    """
-    finite = np.isfinite(np.asarray(bounds, dtype=float)).any()
-    sol = least_squares(fun, x0, bounds=bounds, method="trf" if finite else "lm", x_scale="jac")
-    r = sol.fun
-    rss = float(r @ r)
-    n, k = r.size, x0.size
-    _, sv, vt = np.linalg.svd(sol.jac, full_matrices=False)
-    sv = np.maximum(sv, np.finfo(float).eps * max(sv.max(), 1e-300) * max(sol.jac.shape))
-    s2 = rss / (n - k) if n > k else math.nan
-    cov = (vt.T / sv**2) @ vt * s2
-    return sol.x, cov, rss
-
-
-def _bootstrap(fit_once, n: int, k: int, n_boot: int, rng: np.random.Generator | None) -> np.ndarray:
-    """Standard deviation of ``fit_once(idx)`` over resamples of the points (``NaN`` if ``n_boot = 0``)."""
-    if n_boot <= 0 or rng is None:
-        return np.full(k, np.nan)
-    draws = []
-    for _ in range(n_boot):
-        idx = rng.integers(0, n, n)
-        if np.unique(idx).size <= k:  # degenerate resample: no information on k parameters
-            continue
-        try:
-            draws.append(fit_once(idx))
-        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
-            continue
-    if len(draws) < 2:
-        return np.full(k, np.nan)
-    return np.std(np.array(draws), axis=0, ddof=1)
 
 
 def _power_residual(space: Space, w: np.ndarray, y: np.ndarray):
@@ -814,7 +703,7 @@ def compare_laws(
     omega: Any,
     tau: Any,
     omega_end: float,
-    omega_plus_paper: float = PAPER_OMEGA_PLUS,
+    omega_plus_paper: float = paper.OMEGA_PLUS,
     *,
     space: Space = "log",
     n_bootstrap: int = 0,
@@ -868,29 +757,31 @@ def select_law(fits: Mapping[str, LawFit]) -> str:
 # The canard: an independent omega_c and the repulsion rate along the repelling branch
 # =====================================================================================
 def _field(model: DrumModel, omega: float):
-    """Slip vector field ``(dv/dt, dtheta/dt)`` and its Jacobian (state order ``v, theta``)."""
-    al, a1, be, rho = model.alpha, model.alpha1, model.beta, model.rho
+    """Slip vector field ``(dv/dt, dtheta/dt)`` and its Jacobian (state order ``v, theta``).
+
+    Both are :mod:`drumflow._equations`' (run by Python): ``f(t, y)`` for
+    :func:`scipy.integrate.solve_ivp`, ``jac(v, theta)`` the four entries (arrays allowed).
+    """
+    p = model.kernel_params()
+    drift, jacobian = _eq.generic.slip_drift, _eq.generic.jacobian
 
     def f(t: float, y: np.ndarray) -> np.ndarray:
         v, th = y[0], y[1]
-        c, s = math.cos(th), math.sin(th)
-        return np.array([s - be * v * v - al * c / (1.0 + a1 * v * v / c), -rho * v * s / c + omega])
+        return np.array(drift(v, math.sin(th), math.cos(th), omega, p))
 
     def jac(v, th):
-        c, s = np.cos(th), np.sin(th)
-        q = 1.0 + a1 * v * v / c
-        fv = 2.0 * be * v - 2.0 * al * a1 * v / (q * q)  # dF/dv
-        fth = -al * s / q - al * a1 * v * v * s / (c * q * q)  # dF/dtheta
-        return -fv, c - fth, -rho * s / c, -rho * v / (c * c)
+        return jacobian(v, np.sin(th), np.cos(th), p)
 
     return f, jac
 
 
 def _fold_gap_event(model: DrumModel, direction: int):
-    k = (math.sqrt(model.c) - 1.0) / model.alpha1
+    """The event ``v - v_r(theta) = 0`` (:func:`drumflow._equations.fold_gap`) for ``solve_ivp``."""
+    p = model.kernel_params()
+    gap = _eq.generic.fold_gap
 
     def ev(t: float, y: np.ndarray) -> float:
-        return y[0] - math.sqrt(k * math.cos(y[1]))
+        return float(gap(y[0], math.cos(y[1]), p))
 
     ev.terminal = True  # type: ignore[attr-defined]
     ev.direction = direction  # type: ignore[attr-defined]
@@ -900,10 +791,12 @@ def _fold_gap_event(model: DrumModel, direction: int):
 def _on_repelling_branch(model: DrumModel, v: float) -> float:
     """``theta`` in ``(theta_r, theta_m)`` with ``sin(theta) = F(theta, v)`` for ``0 < v < v_r``."""
 
-    def g(th: float) -> float:
-        return math.sin(th) - float(model.friction(th, v))
+    p = model.kernel_params()
 
-    return brentq(g, model.theta_r, model.theta_m, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    def g(th: float) -> float:
+        return float(_eq.generic.accel(v, math.sin(th), math.cos(th), p))
+
+    return brentq(g, model.theta_r, model.theta_m, xtol=XTOL, rtol=RTOL)
 
 
 def _solve(*args, **kwargs):
@@ -1001,7 +894,7 @@ def canard_omega_c(
     g_lo, g_hi = gap(lo), gap(hi)
     if not g_lo * g_hi < 0:
         raise ParameterError(f"bracket ({lo:g}, {hi:g}) does not bracket the meeting of the orbit with the canard")
-    return float(brentq(gap, lo, hi, xtol=1e-22, rtol=4 * np.finfo(float).eps, maxiter=200))
+    return float(brentq(gap, lo, hi, xtol=1e-22, rtol=RTOL, maxiter=200))
 
 
 @dataclass(frozen=True)
@@ -1156,15 +1049,14 @@ def fit_canard_law(profile: CanardProfile, distance: Any, tau: Any, *, space: Sp
 def _steady_eigenvalues(model: DrumModel, omega: float) -> tuple[float, float, float, float]:
     """``(theta*, v*, Re lambda, |Im lambda|)`` of the steady state nearest the fold (Eq. 5)."""
 
+    p = model.kernel_params()
+
     def g(th: float) -> float:
-        return math.sin(th) - float(model.friction(th, omega / (model.rho * math.tan(th))))
+        return float(_eq.generic.accel(omega / (model.rho * math.tan(th)), math.sin(th), math.cos(th), p))
 
     grid = np.linspace(max(1e-3, model.theta_r - 0.2), model.theta_m, 4001)
-    vals = np.array([g(t) for t in grid])
-    roots = [
-        brentq(g, grid[i], grid[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps)
-        for i in np.nonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0)[0]
-    ]
+    with np.errstate(under="ignore"):  # the exponential law underflows to 0 at large v: harmless
+        roots = roots_on_grid(g, grid, maxiter=100)
     if not roots:
         return (math.nan,) * 4
     th = min(roots, key=lambda t: abs(omega / (model.rho * math.tan(t)) - float(model.v_r_of(t))))
@@ -1300,7 +1192,7 @@ class SlowdownResult:
             "longest_stopping_slip": cr.at_lo.slip_duration,
             "tau_D_at_bracket_lo": cr.at_lo.tau_D,
             "omega_plus_paper": self.omega_plus_paper,
-            "p_paper": PAPER_P,
+            "p_paper": paper.P,
             "p_paper_omega_plus": pp.param("p"),
             "p_paper_omega_plus_stderr": pp.err("p"),
             "p_paper_omega_plus_bootstrap_stderr": pp.bootstrap_stderr[1],
@@ -1397,18 +1289,18 @@ def analyse_slowdown(
     model : DrumModel or None
         The paper's parameters if ``None``.
     quick : bool
-        Fewer near-end points and bootstrap resamples (a few seconds).
+        Fewer near-end points (2 per decade instead of 8) and bootstrap resamples (100 instead of 400).
     rtol : float
         Solver tolerance of every run.
     seed : int or SeedSequence
         Seed of the bootstrap.
     window : (float, float), optional
         Range of the 20 evenly spaced ``omega`` of the paper's fit. Default
-        :data:`PAPER_WINDOW` for the paper's parameters; for others the same
+        :data:`drumflow.paper.WINDOW` for the paper's parameters; for others the same
         fractions of ``omega_c`` as the paper's window is of its ``omega_+``.
     omega_plus_paper : float, optional
-        Fixed ``omega_+`` of the paper's law. Default :data:`PAPER_OMEGA_PLUS` for
-        the paper's parameters; for others ``omega_c (1 + (4.76 - 4.7412) / 4.7412)``,
+        Fixed ``omega_+`` of the paper's law. Default :data:`drumflow.paper.OMEGA_PLUS` for
+        the paper's parameters; for others ``omega_c OMEGA_PLUS / PAPER_MODEL_OMEGA_C``,
         the paper's offset relative to the end of its parameters (the paper gives no value).
     select_max_distance : float
         Near-end points with ``distance / omega_c`` up to this are ranked.
@@ -1452,16 +1344,16 @@ def analyse_slowdown(
     paper_model = model == DrumModel()
     if omega_plus_paper is None:
         # the paper's offset of omega_+ above the end, for its parameters, measured here
-        omega_plus_paper = PAPER_OMEGA_PLUS if paper_model else wc * (PAPER_OMEGA_PLUS / PAPER_MODEL_OMEGA_C)
+        omega_plus_paper = paper.OMEGA_PLUS if paper_model else wc * (paper.OMEGA_PLUS / PAPER_MODEL_OMEGA_C)
     omega_plus_paper = check_finite("omega_plus_paper", omega_plus_paper, positive=True)
     if window is None:
-        w_lo, w_hi = PAPER_WINDOW if paper_model else (wc * x / PAPER_OMEGA_PLUS for x in PAPER_WINDOW)
+        w_lo, w_hi = paper.WINDOW if paper_model else (wc * x / paper.OMEGA_PLUS for x in paper.WINDOW)
     if not w_hi < min(wc, omega_plus_paper):
         raise ParameterError(
             f"window upper end {w_hi:g} must lie below omega_c = {wc:.6g} and omega_plus_paper = {omega_plus_paper:g}"
         )
 
-    omegas = np.linspace(w_lo, w_hi, PAPER_WINDOW_POINTS)
+    omegas = np.linspace(w_lo, w_hi, paper.WINDOW_POINTS)
     win = _phases(model, omegas, rtol, crit.max_slip)
     n_dec = round(math.log10(NEAR_RANGE[1] / NEAR_RANGE[0]))
     rel = np.logspace(math.log10(NEAR_RANGE[0]), math.log10(NEAR_RANGE[1]), n_dec * per_decade + 1)

@@ -1,28 +1,13 @@
 """Avalanche statistics with noise: the paper's Fig. 3 and Fig. 4(b), and the tail of ``tau_D``.
 
-With noise ``<eta(t) eta(t')> = D0 delta(t - t')`` on ``theta`` the periodic
-avalanche sequence of the noise-free model becomes a random one, and each phase
-duration ``tau_A..tau_D`` (DESIGN.md section 2) has a distribution.
+Phase statistics of a noisy run (:func:`phase_statistics`), with the check of the loading
+time: ``theta`` loads as a Brownian motion with drift ``omega`` from the stop angle, so
 
-Two claims of the paper are checked here.
+    <tau_A> = (theta_m - <theta_A>) / omega,   not the paper's (theta_m - theta_r) / omega.
 
-*Loading time* (Fig. 2(b) caption): ``<tau_A> = (theta_m - theta_r) / omega``.
-During loading ``theta`` is a Brownian motion with drift ``omega`` started at the
-previous stop angle ``theta_A``; its mean first-passage time to ``theta_m`` is
-exactly ``(theta_m - theta_A) / omega`` whatever ``D0``. The avalanche stops at
-``theta_A``, not at ``theta_r``, so the second form is the one to expect:
-
-.. math::
-
-    \\langle\\tau_A\\rangle = \\frac{\\theta_m - \\langle\\theta_A\\rangle}{\\omega}
-    \\ne \\frac{\\theta_m - \\theta_r}{\\omega}.
-
-*The tail of tau_D* (Fig. 4(b)): the paper claims ``N(tau_D) ~ tau_D^-p`` with the
-exponent ``p ~ 0.34`` of the noise-free slowing down ``tau_D ~ (omega_+ - omega)^-p``.
-Its own argument (a Gaussian effective ``omega`` mapped through ``tau_D(omega)``)
-gives a density ``N(tau_D) ~ tau_D^-(1 + 1/p)`` instead (DESIGN.md section 3). The
-tail is fitted here with the ``powerlaw`` package (Clauset, Shalizi & Newman 2009)
-and tested against lognormal and exponential alternatives by likelihood ratios.
+The tail of ``tau_D`` is fitted by maximum likelihood with ``powerlaw`` (Clauset, Shalizi &
+Newman 2009) and tested against lognormal and exponential tails (:func:`tail_fit`,
+:func:`tail_scan`). See ``docs/theory/tails.md``.
 """
 
 from __future__ import annotations
@@ -37,6 +22,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pandas as pd
 
+from .. import paper
 from ..avalanches import PHASES
 from ..io import to_jsonable as _jsonable
 from ..io import to_jsonable as _none_if_nan
@@ -57,14 +43,12 @@ __all__ = [
     "analyse_statistics",
 ]
 
-#: Fig. 3 of the paper: ``omega = 3e-4``, ``D0 = 1e-8``.
-DEFAULT_OMEGA = 3e-4
-DEFAULT_NOISE = 1e-8
+#: Fig. 3 of the paper (:data:`drumflow.paper.FIG3_OMEGA`, :data:`drumflow.paper.STATS_NOISE`).
+DEFAULT_OMEGA = paper.FIG3_OMEGA
+DEFAULT_NOISE = paper.STATS_NOISE
 #: Avalanches per run for the full and the quick reproduction.
 FULL_AVALANCHES = 10_000
 QUICK_AVALANCHES = 500
-#: The paper's exponent of the noise-free slowing down ``tau_D ~ (omega_+ - omega)^-p``.
-PAPER_P = 0.34
 #: Upper end of the exponent range given to ``powerlaw``: its default ``[0, 3]`` would
 #: clip steeper tails to 3 (the tail of ``tau_D`` at ``omega = 4.6e-4`` is steeper).
 ALPHA_MAX = 1000.0
@@ -510,7 +494,7 @@ def _fit_fixed(x: np.ndarray, xmin: float, p: float, threshold: float, *, compar
 def tail_fit(
     tau_D,
     *,
-    p: float = PAPER_P,
+    p: float = paper.P,
     xmin: float | None = None,
     xmin_range: tuple[float, float] | None = None,
     n_candidates: int = 100,
@@ -524,7 +508,7 @@ def tail_fit(
     distance to the data. ``powerlaw`` tries every distinct value, which costs
     ``O(n^2)``; here only ``n_candidates`` thresholds, evenly spaced in rank within
     ``xmin_range``, are tried (each fitted by ``powerlaw.Fit(data, xmin=c)``), so
-    ``1e5`` values take seconds. Fits with ``alpha`` at the bound of its range are
+    the cost is ``n_candidates`` fits, not ``n``. Fits with ``alpha`` at the bound of its range are
     skipped, as ``powerlaw`` does.
 
     Parameters
@@ -623,7 +607,7 @@ def tail_fit(
 def tail_scan(
     tau_D,
     *,
-    p: float = PAPER_P,
+    p: float = paper.P,
     xmins: Sequence[float] | None = None,
     min_tail: int = 50,
     significance: float = LR_SIGNIFICANCE,
@@ -776,7 +760,7 @@ def analyse_statistics(
     avalanches: int | None = None,
     seed: int | np.random.SeedSequence | None = 0,
     table: pd.DataFrame | None = None,
-    p: float = PAPER_P,
+    p: float = paper.P,
     quick: bool = False,
     *,
     metadata: dict | None = None,
@@ -788,18 +772,18 @@ def analyse_statistics(
 ) -> StatsResult:
     """Phase statistics and the tail of ``tau_D`` of a noisy run at constant ``omega``.
 
-    Fig. 3 of the paper is ``omega = 3e-4, D0 = 1e-8``; Fig. 4(b) is
-    ``omega = 4.6e-4, D0 = 1e-8``.
+    Fig. 3 of the paper is ``omega = paper.FIG3_OMEGA``, Fig. 4(b) ``omega = paper.FIG4B_OMEGA``,
+    both at ``D0 = paper.STATS_NOISE`` (:mod:`drumflow.paper`).
 
     Parameters
     ----------
     model : DrumModel, optional
         Parameters (the paper's defaults if omitted).
     omega : float, optional
-        Constant drive. Default ``3e-4`` when simulating; with a ``table``, taken from
+        Constant drive. Default :data:`DEFAULT_OMEGA` (Fig. 3) when simulating; with a ``table``, taken from
         its ``omega_B`` column (an ``omega`` that disagrees with it is an error).
     noise : float, optional
-        ``D0 >= 0``. Default ``1e-8`` when simulating; with a ``table``, from
+        ``D0 >= 0``. Default :data:`DEFAULT_NOISE` when simulating; with a ``table``, from
         ``metadata["noise"]`` if given, else reported as unknown.
     avalanches : int, optional
         Avalanches to simulate: default 10000, or 500 with ``quick``.
@@ -809,7 +793,7 @@ def analyse_statistics(
         Analyse this avalanche table instead of simulating (e.g. from
         ``drumflow.io.read_table``).
     p : float
-        The paper's exponent ``p`` (0.34) for the comparison of the tail.
+        The paper's exponent ``p`` (:data:`drumflow.paper.P`) for the comparison of the tail.
     quick : bool
         500 avalanches instead of 10000.
     metadata : dict, optional

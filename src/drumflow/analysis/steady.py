@@ -1,36 +1,15 @@
 """The continuous-flow branch: steady states, their stability, the Hopf point, the flow curve.
 
-In continuous flow (Eq. 5 of the paper) ``dv/dt = dtheta/dt = 0``:
+Steady continuous flow (Eq. 5 of the paper) solves ``dv/dt = dtheta/dt = 0``:
 
-.. math::
+    v* = omega / (rho tan theta*),    sin(theta*) = F(theta*, v*).
 
-    v^* = \\frac{\\omega}{\\rho \\tan\\theta^*}, \\qquad \\sin\\theta^* = F(\\theta^*, v^*).
-
-Its linear stability is read from the Jacobian of the deterministic field
-``(f, g) = (sin(theta) - F(theta, v), omega - rho v tan(theta))`` in the state
-order ``(v, theta)``:
-
-.. math::
-
-    J = \\begin{pmatrix} -F_v & \\cos\\theta - F_\\theta \\\\ -\\rho\\tan\\theta & -\\rho v \\sec^2\\theta \\end{pmatrix},
-
-    F_v = 2\\beta v - \\frac{2\\alpha\\alpha_1 v \\cos^2\\theta}{(\\cos\\theta + \\alpha_1 v^2)^2}, \\qquad
-    F_\\theta = -\\frac{\\alpha \\sin\\theta\\cos\\theta\\,(\\cos\\theta + 2\\alpha_1 v^2)}{(\\cos\\theta + \\alpha_1 v^2)^2}.
-
-On the rising branch of the friction (``F_v > 0``) the trace is negative and the
-flow is stable. The trace ``-F_v - rho v sec^2(theta)`` vanishes where
-``F_v = -rho v sec^2(theta) < 0``: just on the *falling* side of the fold
-``(theta_r, v_r)``, at a distance ``O(rho)`` from it. That is the Hopf point, a
-canard-type Hopf bifurcation of a fast-slow system; its first Lyapunov
-coefficient (Kuznetsov's invariant formula) decides whether it is sub- or
-supercritical.
-
-Near the fold the branch is the flow curve ``v - v_r ~ (theta - theta_r)^x`` with
-``x = 1/2`` (Eq. 7 of the paper): :func:`flow_exponent` measures ``x``.
-
-:func:`bifurcation_diagram` puts the branch beside the avalanche cycle of the
-stick-slip model at fixed ``omega`` (from :func:`drumflow.simulate`), and
-:func:`analyse_steady` does everything for ``drumflow steady``.
+Its stability is read from the Jacobian of the slip field (:func:`drumflow._equations.jacobian`);
+the trace vanishes just on the falling side of the fold ``(theta_r, v_r)``: a Hopf point,
+whose first Lyapunov coefficient decides whether it is sub- or supercritical. Near the
+fold the branch is the flow curve ``v - v_r ~ (theta - theta_r)^(1/2)`` (Eq. 7). Every
+closed form comes from the model (:class:`drumflow.DrumModel`), so any friction law of
+:mod:`drumflow.friction` works. See ``docs/theory/hopf.md``.
 """
 
 from __future__ import annotations
@@ -38,17 +17,24 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from itertools import product
 from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
 
+from .. import _equations as _eq
 from ..model import DrumModel, ParameterError, check_finite
+from ..numerics.fits import fit_power_law
+from ..numerics.hopf import first_lyapunov_coefficient, hopf_basis
+from ..numerics.jets import derivative_tensors, sincos
+from ..numerics.roots import RTOL as _RTOL
+from ..numerics.roots import XTOL as _XTOL
+from ..numerics.roots import bisect_predicate, roots_on_grid
 from ..simulate import DEFAULT_MAX_SLIP, simulate
+from ._checks import check_model as _check_model
+from ._checks import check_omegas as _check_omegas
 
 __all__ = [
-    "Jet",
     "SteadyBranch",
     "HopfPoint",
     "FlowExponent",
@@ -58,12 +44,8 @@ __all__ = [
     "SteadyResult",
     "vector_field",
     "jacobian",
-    "derivative_tensors",
-    "hopf_basis",
-    "first_lyapunov_coefficient",
     "steady_branch",
     "hopf_point",
-    "fit_power_law",
     "flow_exponent",
     "cycle_extent",
     "unstable_cycle",
@@ -73,300 +55,45 @@ __all__ = [
 ]
 
 _HALF_PI = 0.5 * math.pi
-_XTOL = 1e-15
-_RTOL = 4.0 * np.finfo(float).eps
-
-
-# =====================================================================================
-# Truncated Taylor series: exact higher derivatives of the vector field
-# =====================================================================================
-class Jet:
-    """A truncated Taylor series ``sum_k c_k t^k`` (``k <= K``) in one variable ``t``.
-
-    Evaluating an analytic function on ``x0 + t u`` with jets gives its Taylor
-    coefficients along the direction ``u`` to rounding error (univariate
-    Taylor-mode automatic differentiation): ``d^k/dt^k f(x0 + t u) = k! c_k``.
-    Supports ``+ - * /`` with numbers and jets, :meth:`sin`, :meth:`cos`.
-
-    Parameters
-    ----------
-    coef : array_like
-        The coefficients ``c_0 .. c_K`` (real or complex).
-    """
-
-    __slots__ = ("c",)
-    __array_priority__ = 1000  # numpy scalars defer to the jet's reflected operators
-
-    def __init__(self, coef: Any) -> None:
-        self.c = np.array(coef, dtype=np.result_type(np.asarray(coef).dtype, np.float64))
-
-    @classmethod
-    def variable(cls, x0: complex, u: complex, order: int) -> Jet:
-        """The jet of ``x0 + t u`` truncated at ``t^order``."""
-        c = np.zeros(order + 1, dtype=np.result_type(type(x0), type(u), np.float64))
-        c[0] = x0
-        if order >= 1:
-            c[1] = u
-        return cls(c)
-
-    def _coerce(self, other: Any) -> Jet:
-        if isinstance(other, Jet):
-            return other
-        c = np.zeros_like(self.c, dtype=np.result_type(self.c.dtype, np.asarray(other).dtype))
-        c[0] = other
-        return Jet(c)
-
-    def __add__(self, other: Any) -> Jet:
-        o = self._coerce(other)
-        return Jet(self.c + o.c)
-
-    __radd__ = __add__
-
-    def __neg__(self) -> Jet:
-        return Jet(-self.c)
-
-    def __sub__(self, other: Any) -> Jet:
-        o = self._coerce(other)
-        return Jet(self.c - o.c)
-
-    def __rsub__(self, other: Any) -> Jet:
-        return self._coerce(other) - self
-
-    def __mul__(self, other: Any) -> Jet:
-        if not isinstance(other, Jet):
-            return Jet(self.c * other)
-        a, b = self.c, other.c
-        n = a.size
-        out = np.zeros(n, dtype=np.result_type(a.dtype, b.dtype))
-        for k in range(n):  # Cauchy product, truncated
-            out[k] = np.dot(a[: k + 1], b[k::-1])
-        return Jet(out)
-
-    __rmul__ = __mul__
-
-    def __truediv__(self, other: Any) -> Jet:
-        if not isinstance(other, Jet):
-            return Jet(self.c / other)
-        a, b = self.c, other.c
-        q = np.zeros(a.size, dtype=np.result_type(a.dtype, b.dtype))
-        for k in range(a.size):  # a = b q solved order by order
-            q[k] = (a[k] - np.dot(b[1 : k + 1], q[k - 1 :: -1][:k])) / b[0]
-        return Jet(q)
-
-    def __rtruediv__(self, other: Any) -> Jet:
-        return self._coerce(other) / self
-
-    def sincos(self) -> tuple[Jet, Jet]:
-        """``(sin, cos)`` of the series, from ``s' = c u'``, ``c' = -s u'``."""
-        u = self.c
-        n = u.size
-        s = np.zeros(n, dtype=u.dtype)
-        c = np.zeros(n, dtype=u.dtype)
-        s[0], c[0] = np.sin(u[0]), np.cos(u[0])
-        for k in range(1, n):
-            j = np.arange(1, k + 1)
-            s[k] = np.sum(j * u[j] * c[k - j]) / k
-            c[k] = -np.sum(j * u[j] * s[k - j]) / k
-        return Jet(s), Jet(c)
-
-    def sin(self) -> Jet:
-        """``sin`` of the series."""
-        return self.sincos()[0]
-
-    def cos(self) -> Jet:
-        """``cos`` of the series."""
-        return self.sincos()[1]
-
-
-def _sincos(x):
-    if isinstance(x, Jet):
-        return x.sincos()
-    return np.sin(x), np.cos(x)
 
 
 def vector_field(model: DrumModel, omega: float) -> Callable[[Sequence], list]:
-    """The deterministic field ``x = (v, theta) -> (dv/dt, dtheta/dt)`` at fixed ``omega``.
+    """The deterministic slip field ``x = (v, theta) -> [dv/dt, dtheta/dt]`` at fixed ``omega``.
 
-    ``dv/dt = sin(theta) - beta v^2 - alpha cos^2(theta) / (cos(theta) + alpha1 v^2)``,
-    ``dtheta/dt = omega - rho v sin(theta) / cos(theta)``. Written with ``+ - * /``
-    and :func:`numpy.sin`/``cos`` only, so that it accepts floats, arrays and
-    :class:`Jet` alike.
+    :func:`drumflow._equations.slip_drift` run by Python: it accepts floats, arrays and
+    :class:`~drumflow.numerics.jets.Jet` alike.
     """
-    a, a1, b, rho = model.alpha, model.alpha1, model.beta, model.rho
+    p = model.kernel_params()
+    drift = _eq.generic.slip_drift
 
     def f(x: Sequence) -> list:
         v, th = x
-        s, c = _sincos(th)
-        u = v * v
-        return [s - b * u - a * (c * c) / (c + a1 * u), omega - rho * v * s / c]
+        s, c = sincos(th)
+        return list(drift(v, s, c, omega, p))
 
     return f
 
 
-def derivative_tensors(
-    fun: Callable[[Sequence], Sequence], x0: Sequence[float]
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """First, second and third derivative tensors of ``fun`` at ``x0`` (exact to rounding).
-
-    ``J[i, j] = d f_i / d x_j``, ``H[i, j, k] = d^2 f_i / d x_j d x_k``,
-    ``T[i, j, k, l] = d^3 f_i / d x_j d x_k d x_l``. Each is built from directional
-    derivatives ``D^m(u) = d^m/dt^m f(x0 + t u)`` (a :class:`Jet` evaluation) by the
-    polarisation identity of a symmetric ``m``-linear form,
-
-    .. math::
-
-        M(e_{j_1}, \\dots, e_{j_m}) = \\frac{1}{m!} \\sum_{S \\subseteq \\{1..m\\}}
-        (-1)^{m - |S|} D^m\\Big(\\sum_{s \\in S} e_{j_s}\\Big).
-
-    Parameters
-    ----------
-    fun : callable
-        ``fun(x) -> sequence of n values`` for a sequence ``x`` of ``n`` jets.
-    x0 : sequence of float
-        The point.
-    """
-    x0 = np.asarray(x0, dtype=float)
-    n = x0.size
-    cache: dict[tuple[int, ...], np.ndarray] = {}
-
-    def taylor(count: tuple[int, ...]) -> np.ndarray:
-        # coefficients c_0..c_3 of f(x0 + t u) with u = sum of unit vectors (counts per axis)
-        if count not in cache:
-            xs = [Jet.variable(x0[i], float(count[i]), 3) for i in range(n)]
-            ys = fun(xs)
-            cache[count] = np.array([y.c if isinstance(y, Jet) else [y, 0, 0, 0] for y in ys])
-        return cache[count]
-
-    def mixed(idx: tuple[int, ...]) -> np.ndarray:
-        m = len(idx)
-        acc = np.zeros(n)
-        for mask in product((0, 1), repeat=m):
-            if not any(mask):
-                continue  # D^m(0) = 0
-            count = [0] * n
-            for keep, j in zip(mask, idx, strict=True):
-                count[j] += keep
-            acc = acc + (-1.0) ** (m - sum(mask)) * math.factorial(m) * taylor(tuple(count))[:, m].real
-        return acc / math.factorial(m)
-
-    J = np.zeros((n, n))
-    H = np.zeros((n, n, n))
-    T = np.zeros((n, n, n, n))
-    for j in range(n):
-        J[:, j] = mixed((j,))
-        for k in range(j, n):
-            h = mixed((j, k))
-            H[:, j, k] = H[:, k, j] = h
-            for m in range(k, n):
-                t = mixed((j, k, m))
-                for a, b, c in {(j, k, m), (j, m, k), (k, j, m), (k, m, j), (m, j, k), (m, k, j)}:
-                    T[:, a, b, c] = t
-    return J, H, T
-
-
-def hopf_basis(A: np.ndarray) -> tuple[complex, np.ndarray, np.ndarray]:
-    """Critical eigenvalue and the eigenvectors used for the Hopf coordinate ``z``.
-
-    ``lam`` is the eigenvalue with ``Im lam > 0`` nearest the imaginary axis;
-    ``A q = lam q`` with ``<q, q> = 1/2`` and ``A^T p = conj(lam) p`` with
-    ``<p, q> = 1`` (``<a, b> = conj(a) . b``). Then ``x - x* = z q + conj(z q)``
-    with ``z = <p, x - x*>``; the factor 1/2 makes ``z = x + i y`` for a field whose
-    linear part is already ``[[0, -w], [w, 0]]``, so that ``|z|`` is the Euclidean
-    radius of a circular orbit.
-
-    Raises
-    ------
-    ParameterError
-        If ``A`` has no complex pair of eigenvalues.
-    """
-    A = np.asarray(A, dtype=float)
-    lam, vecs = np.linalg.eig(A)
-    pos = np.flatnonzero(lam.imag > 0)
-    if pos.size == 0:
-        raise ParameterError("the Jacobian has no complex pair of eigenvalues: not a Hopf point or focus")
-    i = pos[np.argmin(np.abs(lam[pos].real))]
-    q = vecs[:, i] / math.sqrt(2.0) / np.linalg.norm(vecs[:, i])
-    lamT, vecsT = np.linalg.eig(A.T)
-    p = vecsT[:, np.argmin(np.abs(lamT - np.conj(lam[i])))]
-    p = p / np.conj(np.vdot(p, q))
-    return complex(lam[i]), q, p
-
-
-def first_lyapunov_coefficient(A: np.ndarray, H: np.ndarray, T: np.ndarray) -> tuple[float, float]:
-    """First Lyapunov coefficient ``l1`` of a Hopf point, and the frequency ``omega0``.
-
-    Kuznetsov's invariant formula (*Elements of Applied Bifurcation Theory*,
-    3rd ed., Sec. 3.5 and eq. (5.39) of Sec. 5.4): with ``A q = i omega0 q``,
-    ``A^T p = -i omega0 p``, ``<p, q> = conj(p) . q = 1`` (:func:`hopf_basis`),
-    ``B(x, y)_i = H_ijk x_j y_k`` and ``C(x, y, z)_i = T_ijkl x_j y_k z_l``,
-
-    .. math::
-
-        l_1 = \\frac{1}{2\\omega_0} \\mathrm{Re}\\Big[\\langle p, C(q, q, \\bar q)\\rangle
-        - 2\\langle p, B(q, A^{-1} B(q, \\bar q))\\rangle
-        + \\langle p, B(\\bar q, (2 i\\omega_0 - A)^{-1} B(q, q))\\rangle\\Big].
-
-    Normalisation: ``l1 = Re(c1) / omega0`` where ``dz/dt = i omega0 z + c1 z|z|^2 + ...``
-    is the Poincaré normal form in the coordinate ``z = <p, x - x*>``. The magnitude
-    of ``l1`` depends on the length of ``q`` (only its sign is invariant): with
-    ``<q, q> = 1/2`` as here the textbook normal form ``x' = mu x - w y + a x r^2``,
-    ``y' = w x + mu y + a y r^2`` has ``l1 = a / w`` (Guckenheimer & Holmes' ``a`` of
-    eq. 3.4.11 divided by ``w``); with Kuznetsov's ``<q, q> = 1`` it would be twice
-    that. ``l1 > 0``: subcritical, ``l1 < 0``: supercritical. The return map of
-    ``|z|`` is ``r -> r + 2 pi l1 r^3 + O(r^4)``.
-
-    Parameters
-    ----------
-    A : (n, n) array
-        Jacobian at the Hopf point (a pair of eigenvalues on the imaginary axis).
-    H, T : arrays
-        Second and third derivative tensors (see :func:`derivative_tensors`).
-
-    Returns
-    -------
-    l1 : float
-    omega0 : float
-        ``Im`` of the critical eigenvalue.
-    """
-    A = np.asarray(A, dtype=float)
-    lam, q, p = hopf_basis(A)
-    w0 = lam.imag
-    n = A.shape[0]
-
-    def B(x, y):
-        return np.einsum("ijk,j,k->i", H, x, y)
-
-    def C(x, y, z):
-        return np.einsum("ijkl,j,k,l->i", T, x, y, z)
-
-    qb = np.conj(q)
-    term1 = np.vdot(p, C(q, q, qb))
-    term2 = np.vdot(p, B(q, np.linalg.solve(A, B(q, qb))))
-    term3 = np.vdot(p, B(qb, np.linalg.solve(2j * w0 * np.eye(n) - A, B(q, q))))
-    return float((term1 - 2.0 * term2 + term3).real / (2.0 * w0)), float(w0)
-
-
-# =====================================================================================
-# Steady branch
-# =====================================================================================
 def jacobian(model: DrumModel, theta, v) -> np.ndarray:
-    """Analytic Jacobian of ``(dv/dt, dtheta/dt)`` with respect to ``(v, theta)``.
+    """Analytic Jacobian of ``(dv/dt, dtheta/dt)`` with respect to ``(v, theta)``, shape ``(..., 2, 2)``.
 
-    Returns an array of shape ``(..., 2, 2)``; see the module docstring for the entries.
+    The entries are :func:`drumflow._equations.jacobian`'s.
     """
     theta = np.asarray(theta, dtype=float)
     v = np.asarray(v, dtype=float)
-    a, a1, b, rho = model.alpha, model.alpha1, model.beta, model.rho
-    c, s = np.cos(theta), np.sin(theta)
-    den = c + a1 * v * v
-    F_v = 2.0 * b * v - 2.0 * a * a1 * v * c * c / (den * den)
-    F_th = -a * s * c * (c + 2.0 * a1 * v * v) / (den * den)
+    with np.errstate(under="ignore"):  # the exponential law underflows to 0 far out: harmless
+        jvv, jvt, jtv, jtt = _eq.generic.jacobian(v, np.sin(theta), np.cos(theta), model.kernel_params())
     J = np.empty((*np.broadcast(theta, v).shape, 2, 2))
-    J[..., 0, 0] = -F_v
-    J[..., 0, 1] = c - F_th
-    J[..., 1, 0] = -rho * s / c
-    J[..., 1, 1] = -rho * v / (c * c)
+    J[..., 0, 0] = jvv
+    J[..., 0, 1] = jvt
+    J[..., 1, 0] = jtv
+    J[..., 1, 1] = jtt
     return J
+
+
+def _slip_accel(p, theta: float, v: float) -> float:
+    """``sin(theta) - F(theta, v)`` for floats."""
+    return float(_eq.generic.accel(v, math.sin(theta), math.cos(theta), p))
 
 
 @dataclass(frozen=True, eq=False)
@@ -422,27 +149,6 @@ class SteadyBranch:
         }
 
 
-def _check_model(model: DrumModel | None) -> DrumModel:
-    if model is None:
-        return DrumModel()
-    if not isinstance(model, DrumModel):
-        raise ParameterError(f"model = {model!r} must be a DrumModel")
-    return model
-
-
-def _check_omegas(omegas: Any, name: str = "omegas") -> np.ndarray:
-    try:
-        w = np.atleast_1d(np.asarray(omegas, dtype=float))
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} = {omegas!r} must be numbers") from None
-    if w.ndim != 1 or w.size == 0:
-        raise ParameterError(f"{name} must be a non-empty 1-D sequence of drives")
-    if not np.all(np.isfinite(w)) or np.any(w <= 0):
-        bad = w[~(np.isfinite(w) & (w > 0))][0]
-        raise ParameterError(f"{name} contains {bad!r}: every omega must be finite and > 0")
-    return w
-
-
 def _theta_grid(model: DrumModel, n: int) -> np.ndarray:
     """A grid on ``(0, pi/2)``: uniform, plus geometric clusters at ``theta_r`` and ``theta_m``.
 
@@ -458,10 +164,10 @@ def _theta_grid(model: DrumModel, n: int) -> np.ndarray:
 
 def _eq5(model: DrumModel, omega: float) -> Callable[[float], float]:
     """``h(theta) = sin(theta) - F(theta, omega / (rho tan theta))``: its roots are the steady states."""
+    p = model.kernel_params()
 
     def h(th: float) -> float:
-        v = omega / (model.rho * math.tan(th))
-        return math.sin(th) - float(model.friction(th, v))
+        return _slip_accel(p, th, omega / (model.rho * math.tan(th)))
 
     return h
 
@@ -502,20 +208,18 @@ def steady_branch(model: DrumModel | None, omegas: Any, *, grid: int = 4096) -> 
         raise ParameterError(f"grid = {grid!r} must be an integer >= 64")
     th = _theta_grid(model, int(grid))
     s, c = np.sin(th), np.cos(th)
+    p = model.kernel_params()
     rows: list[tuple[float, float, float]] = []
     counts = np.zeros(w.size, dtype=int)
     for i, om in enumerate(w):
         vv = om / (model.rho * np.tan(th))
-        hv = s - model.friction(th, vv)
-        h = _eq5(model, float(om))
-        roots = [float(t) for t in th[hv == 0.0]]
-        sg = np.sign(hv)
-        for k in np.flatnonzero(sg[:-1] * sg[1:] < 0):
-            roots.append(brentq(h, th[k], th[k + 1], xtol=_XTOL, rtol=_RTOL, maxiter=200))
-        for r in sorted(roots):
+        # near theta = 0 the drive needs huge v: the exponential law underflows to 0 there, as it should
+        with np.errstate(under="ignore"):
+            hv = _eq.generic.accel(vv, s, c, p)
+            roots = roots_on_grid(_eq5(model, float(om)), th, hv)
+        for r in roots:
             rows.append((float(om), r, float(om) / (model.rho * math.tan(r))))
         counts[i] = len(roots)
-    del c
     arr = np.array(rows, dtype=float).reshape(-1, 3)
     om_, th_, v_ = arr[:, 0], arr[:, 1], arr[:, 2]
     J = jacobian(model, th_, v_)
@@ -549,10 +253,8 @@ def _theta_on_curve(model: DrumModel, v: float) -> float:
     below ``sin(theta_m)`` there), so the bracket is valid.
     """
 
-    def g(th: float) -> float:
-        return math.sin(th) - float(model.friction(th, v))
-
-    return brentq(g, model.theta_r, model.theta_m, xtol=_XTOL, rtol=_RTOL, maxiter=200)
+    p = model.kernel_params()
+    return brentq(lambda th: _slip_accel(p, th, v), model.theta_r, model.theta_m, xtol=_XTOL, rtol=_RTOL, maxiter=200)
 
 
 def _trace_on_curve(model: DrumModel, v: float) -> float:
@@ -673,37 +375,6 @@ def hopf_point(model: DrumModel | None = None) -> HopfPoint:
 # =====================================================================================
 # Flow curve and its exponent
 # =====================================================================================
-def fit_power_law(x: Any, y: Any) -> tuple[float, float, float]:
-    """Least-squares fit of ``log y = log A + p log x``.
-
-    Returns
-    -------
-    p : float
-        The exponent.
-    stderr : float
-        Its standard error, ``sqrt(s^2 / sum (log x - mean)^2)`` with the residual
-        variance ``s^2 = RSS / (n - 2)``.
-    A : float
-        The prefactor.
-    """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if x.shape != y.shape or x.ndim != 1 or x.size < 3:
-        raise ParameterError("fit_power_law needs two 1-D arrays of the same length >= 3")
-    if not (np.all(x > 0) and np.all(y > 0) and np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-        raise ParameterError("fit_power_law needs finite, positive x and y")
-    lx, ly = np.log(x), np.log(y)
-    mx = lx.mean()
-    sxx = float(np.sum((lx - mx) ** 2))
-    if not sxx > 0:
-        raise ParameterError("fit_power_law needs at least two distinct x")
-    p = float(np.sum((lx - mx) * (ly - ly.mean())) / sxx)
-    a = float(ly.mean() - p * mx)
-    res = ly - (a + p * lx)
-    s2 = float(np.sum(res**2)) / (x.size - 2)
-    return p, math.sqrt(s2 / sxx), math.exp(a)
-
-
 @dataclass(frozen=True, eq=False)
 class FlowExponent:
     """The flow curve ``v*(theta)`` near the angle of repose and its power law.
@@ -757,11 +428,9 @@ def _v_rising(model: DrumModel, theta: float) -> float:
     """
     lo = float(model.v_r_of(theta))
     hi = math.sqrt(math.sin(theta) / model.beta) + lo + 1.0
-
-    def g(v: float) -> float:
-        return math.sin(theta) - float(model.friction(theta, v))
-
-    return brentq(g, lo, hi, xtol=_XTOL, rtol=_RTOL, maxiter=200)
+    p = model.kernel_params()
+    with np.errstate(under="ignore"):  # the exponential law's dry part underflows at large v: it is 0 there
+        return brentq(lambda v: _slip_accel(p, theta, v), lo, hi, xtol=_XTOL, rtol=_RTOL, maxiter=200)
 
 
 def flow_exponent(
@@ -995,14 +664,16 @@ def unstable_cycle(model: DrumModel | None, omega: float, *, hopf: HopfPoint | N
         if d_hi >= 0:
             break
         lo = hi
-    d_lo = -1.0
-    while hi - lo > 1e-13 * hi:
-        mid = 0.5 * (lo + hi)
-        d = disp(mid)[0]
+    last = [-1.0]  # the displacement at the inner end of the bracket
+
+    def inside(r: float) -> bool:
+        d = disp(r)[0]
         if d < 0:
-            lo, d_lo = mid, d
-        else:
-            hi = mid
+            last[0] = d
+        return d < 0
+
+    lo, hi = bisect_predicate(inside, lo, hi, rtol=1e-13)
+    d_lo = last[0]
     if not abs(d_lo) < 1e-10:
         return None
     _, sol = disp(lo, dense=True)
@@ -1068,12 +739,7 @@ def find_cycle_end(
         raise ParameterError(f"lo = {lo:g}: the run from rest does not stop {n_avalanches} times")
     if _stops(model, hi, n_avalanches, max_slip):
         raise ParameterError(f"hi = {hi:g}: the run from rest still stops {n_avalanches} times")
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        if _stops(model, mid, n_avalanches, max_slip):
-            lo = mid
-        else:
-            hi = mid
+    lo, hi = bisect_predicate(lambda w: _stops(model, w, n_avalanches, max_slip), lo, hi, atol=tol)
     return 0.5 * (lo + hi)
 
 

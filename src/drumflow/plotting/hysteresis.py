@@ -9,7 +9,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from ..analysis.hysteresis import PAPER_OMEGA_MINUS, PAPER_OMEGA_PLUS, HysteresisResult, RampResult
+from .. import paper
+from ..analysis.hysteresis import HysteresisResult, RampResult
 
 __all__ = ["plot_fig1", "plot_loop", "plot_rate_dependence"]
 
@@ -88,10 +89,10 @@ def plot_fig1(ramp_result: RampResult, fig: Figure | None = None, t_range: tuple
         axes[2].axhline(wm * 1e4, color=col, ls="--", lw=0.9)
         axes[2].plot([tm], [wm * 1e4], "o", color=col, ms=5, label=f"{name} = {wm:.4e}")
     axes[2].axhline(
-        PAPER_OMEGA_PLUS * 1e4, color=_PLUS, ls=":", lw=0.8, label=f"paper $\\omega_+$ = {PAPER_OMEGA_PLUS:.3e}"
+        paper.OMEGA_PLUS * 1e4, color=_PLUS, ls=":", lw=0.8, label=f"paper $\\omega_+$ = {paper.OMEGA_PLUS:.3e}"
     )
     axes[2].axhline(
-        PAPER_OMEGA_MINUS * 1e4, color=_MINUS, ls=":", lw=0.8, label=f"paper $\\omega_-$ = {PAPER_OMEGA_MINUS:.3e}"
+        paper.OMEGA_MINUS * 1e4, color=_MINUS, ls=":", lw=0.8, label=f"paper $\\omega_-$ = {paper.OMEGA_MINUS:.3e}"
     )
     if t_range is not None:
         axes[2].set_xlim(*t_range)
@@ -227,9 +228,9 @@ def plot_rate_dependence(result: HysteresisResult, ax: Axes | None = None) -> Fi
             lw=0.9,
             label=f"fit {name}, $D_0$ = 0 ({form}): {name}(0) = {f.omega0:.5e}",
         )
-    ax.axhline(PAPER_OMEGA_PLUS * 1e4, color=_PLUS, ls=":", lw=1.2, label=f"paper $\\omega_+$ = {PAPER_OMEGA_PLUS:.3e}")
+    ax.axhline(paper.OMEGA_PLUS * 1e4, color=_PLUS, ls=":", lw=1.2, label=f"paper $\\omega_+$ = {paper.OMEGA_PLUS:.3e}")
     ax.axhline(
-        PAPER_OMEGA_MINUS * 1e4, color=_MINUS, ls=":", lw=1.2, label=f"paper $\\omega_-$ = {PAPER_OMEGA_MINUS:.3e}"
+        paper.OMEGA_MINUS * 1e4, color=_MINUS, ls=":", lw=1.2, label=f"paper $\\omega_-$ = {paper.OMEGA_MINUS:.3e}"
     )
     wc = 0.5 * (result.omega_c[0] + result.omega_c[1])
     ax.axhline(wc * 1e4, color="0.6", lw=0.8, label=f"$\\omega_c$ = {wc:.5e} (end of intermittency, fixed $\\omega$)")

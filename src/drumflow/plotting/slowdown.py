@@ -11,7 +11,8 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..analysis.slowdown import PAPER_P, SlowdownResult
+from .. import paper
+from ..analysis.slowdown import SlowdownResult
 from ..model import ParameterError
 from ._figure import new_figure as _new_figure
 
@@ -37,7 +38,7 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
     """Fig. 4(a) and the law close to the end, in four panels.
 
     (a) ``tau_D`` against ``omega`` on the paper's window with the paper-style
-    power law ``A (omega_+ - omega)^-p`` (``omega_+ = 4.76e-4``, least squares in
+    power law ``A (omega_+ - omega)^-p`` (the paper's ``omega_+``, least squares in
     log-log) and the true end ``omega_c``; (b) ``tau_D`` against the distance
     ``delta = omega_c - omega`` on a log axis: the logarithmic law is a straight
     line there, drawn with the two power laws and the canard law, all fitted to
@@ -76,7 +77,7 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
         color="C3",
         ls="--",
         label=rf"$A(\omega_+-\omega)^{{-p}}$, $\omega_+ = {_sci(pp.omega_end, 3)}$: "
-        rf"$p = {pp.param('p'):.3f} \pm {pp.err('p'):.3f}$ (paper {PAPER_P})",
+        rf"$p = {pp.param('p'):.3f} \pm {pp.err('p'):.3f}$ (paper {paper.P})",
     )
     ax_a.plot(
         w / u,

@@ -62,7 +62,7 @@ def plot_fig3(result: StatsResult, fig: Figure | None = None, deterministic: dic
     ----------
     result : StatsResult
         From :func:`drumflow.analysis.statistics.analyse_statistics` (the paper uses
-        ``omega = 3e-4``, ``D0 = 1e-8``).
+        ``omega = paper.FIG3_OMEGA``, ``D0 = paper.STATS_NOISE``).
     fig : matplotlib.figure.Figure, optional
         Figure to draw on (cleared first); a new one if omitted.
     deterministic : dict, optional
@@ -132,7 +132,7 @@ def plot_fig4b(result: StatsResult, fig: Figure | None = None, bins: int = 60) -
     ----------
     result : StatsResult
         From :func:`drumflow.analysis.statistics.analyse_statistics` (the paper uses
-        ``omega = 4.6e-4``, ``D0 = 1e-8``).
+        ``omega = paper.FIG4B_OMEGA``, ``D0 = paper.STATS_NOISE``).
     fig : matplotlib.figure.Figure, optional
         Figure to draw on (cleared first); a new one if omitted.
     bins : int

@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from .. import paper
 from ..analysis.steady import SteadyResult
 from ..model import DrumModel, ParameterError, check_finite
 from ..simulate import simulate
@@ -239,7 +240,9 @@ def plot_bifurcation(result: SteadyResult, axes: Sequence[Axes] | None = None) -
 
 
 # ------------------------------------------------------------------------ Fig. 2(a)
-def plot_friction_loop(model: DrumModel | None = None, omega: float = 3e-4, ax: Axes | None = None) -> Figure:
+def plot_friction_loop(
+    model: DrumModel | None = None, omega: float = paper.FIG3_OMEGA, ax: Axes | None = None
+) -> Figure:
     """The paper's Fig. 2(a): friction against velocity, with one avalanche drawn as the loop A-B-C-D.
 
     Curves ``F(theta, v)`` at ``theta_m`` and ``theta_r`` with the levels

@@ -26,13 +26,10 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from .. import paper
 from ..model import ParameterError
 
 __all__ = ["plot_phase_diagram", "plot_hysteresis", "plot_stats", "plot_slowdown", "plot_sweep"]
-
-#: The paper's hysteresis values (Fig. 1, D0 = 0, ramp rate not given).
-PAPER_OMEGA_PLUS = 4.76e-4
-PAPER_OMEGA_MINUS = 4.66e-4
 
 _SYMBOLS = {"alpha": r"$\alpha$", "alpha1": r"$\alpha_1$", "beta": r"$\beta$", "rho": r"$\rho$"}
 _REGIME_COLOURS = {
@@ -225,7 +222,7 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
 
     Markers are the means over the ramps of a point (start offsets spread over an
     avalanche period, and noise seeds); bars span their smallest to largest value.
-    The paper's values (4.76e-4, 4.66e-4; its rate is not given) and, when recorded,
+    The paper's values (:data:`drumflow.paper.OMEGA_PLUS`, :data:`~drumflow.paper.OMEGA_MINUS`; its rate is not given) and, when recorded,
     the Hopf point and the end of stick-slip at fixed ``omega`` are drawn for reference.
     """
     _measurement(ds, "ramp")
@@ -247,8 +244,8 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
             err = np.vstack([mean[i][ok] - lo[i][ok], hi[i][ok] - mean[i][ok]]) * 1e4
             ax.errorbar(rate[ok], mean[i][ok] * 1e4, yerr=err, color=colours[i], marker=marker, ls=ls, ms=5, lw=1,
                         capsize=2)  # fmt: skip
-    ax.axhline(PAPER_OMEGA_PLUS * 1e4, color="0.4", lw=0.8, ls="-.")
-    ax.axhline(PAPER_OMEGA_MINUS * 1e4, color="0.4", lw=0.8, ls=(0, (1, 3)))
+    ax.axhline(paper.OMEGA_PLUS * 1e4, color="0.4", lw=0.8, ls="-.")
+    ax.axhline(paper.OMEGA_MINUS * 1e4, color="0.4", lw=0.8, ls=(0, (1, 3)))
     wh, we = ds.attrs.get("omega_hopf"), ds.attrs.get("omega_cycle_end")
     ref = []
     if wh is not None:
@@ -265,8 +262,8 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
     handles += [
         Line2D([], [], color="k", marker="^", ls="-", lw=1, label=r"$\omega_+$"),
         Line2D([], [], color="k", marker="v", ls="--", lw=1, label=r"$\omega_-$"),
-        Line2D([], [], color="0.4", lw=0.8, ls="-.", label=r"paper $\omega_+ = 4.76\times10^{-4}$"),
-        Line2D([], [], color="0.4", lw=0.8, ls=(0, (1, 3)), label=r"paper $\omega_- = 4.66\times10^{-4}$"),
+        Line2D([], [], color="0.4", lw=0.8, ls="-.", label=rf"paper $\omega_+ = {_sci(paper.OMEGA_PLUS)}$"),
+        Line2D([], [], color="0.4", lw=0.8, ls=(0, (1, 3)), label=rf"paper $\omega_- = {_sci(paper.OMEGA_MINUS)}$"),
         *ref,
     ]
     ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)

@@ -131,7 +131,8 @@ def _warm_kernels() -> None:
     from ..simulate import simulate
 
     simulate(omega=3e-4, avalanches=1)
-    simulate(omega=3e-4, avalanches=1, noise=1e-9, seed=0)
+    simulate(omega=3e-4, avalanches=1, noise=1e-9, seed=0, method="heun")
+    simulate(omega=3e-4, avalanches=1, noise=1e-9, seed=0, threads=1)  # the fast path
 
 
 @contextmanager

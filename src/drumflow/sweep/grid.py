@@ -16,7 +16,7 @@ import math
 import re
 import struct
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import MISSING, dataclass, fields
 from itertools import product
 
 import numpy as np
@@ -37,11 +37,9 @@ __all__ = [
 DIMS: tuple[str, ...] = ("alpha", "alpha1", "beta", "rho", "noise", "rate", "omega", "replicate")
 MODEL_DIMS: tuple[str, ...] = ("alpha", "alpha1", "beta", "rho")
 #: Value of a dimension that is not gridded (``None``: the measurement needs it gridded or does not use it).
+#: The model parameters' values are :class:`drumflow.model.DrumModel`'s defaults (the paper's).
 BASE_DEFAULTS: dict[str, float | None] = {
-    "alpha": 1.0,
-    "alpha1": 2.0,
-    "beta": 0.5,
-    "rho": 1e-3,
+    **{f.name: f.default for f in fields(DrumModel) if f.name in MODEL_DIMS and f.default is not MISSING},
     "noise": 0.0,
     "rate": None,
     "omega": None,

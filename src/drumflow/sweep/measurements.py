@@ -19,7 +19,7 @@ Measurements
     from rest at ``theta_r``; means, standard deviations and histograms (fixed,
     log-spaced bins) of ``tau_A..tau_D``, means of ``theta_A`` and ``v_peak``,
     micro-slips and the number of chunks that ended in continuous flow. Each chunk
-    is an independent run; its first avalanche has no ``tau_A`` (DESIGN.md 2).
+    is an independent run; its first avalanche has no ``tau_A`` (``docs/model.md``).
 ``regime``
     Two runs per chunk: from stick (rest at ``theta_r``) and from the steady
     continuous flow ``(theta*, v*)`` of Eq. 5 (``theta*`` nudged by
@@ -47,7 +47,9 @@ from typing import Any
 
 import numpy as np
 
+from .. import paper
 from ..avalanches import PHASES
+from ..friction import DEFAULT_LAW, LAWS
 from ..model import DrumModel, ParameterError, check_finite
 from ..simulate import DEFAULT_DT, simulate
 from .grid import MODEL_DIMS
@@ -107,9 +109,20 @@ class Measurement:
         return int(chunks)
 
     def check_options(self, options: Mapping[str, Any] | None) -> dict[str, Any]:
-        """Fill in defaults and validate; unknown options raise :class:`ParameterError`."""
+        """Fill in defaults and validate; unknown options raise :class:`ParameterError`.
+
+        ``law`` (the friction law of every model of the grid) is an option of every
+        measurement; it is kept only when it is not the model's default, so that the
+        configurations (and identities) of sweeps of the paper's law stay as they were.
+        """
         opts = dict(self.defaults)
         for k, v in (options or {}).items():
+            if k == "law":
+                if v not in LAWS:
+                    raise ParameterError(f"law = {v!r} must be one of {', '.join(LAWS)}")
+                if v != DEFAULT_LAW:
+                    opts[k] = v
+                continue
             if k not in self.defaults:
                 known = ", ".join(self.defaults) or "none"
                 raise ParameterError(
@@ -119,9 +132,10 @@ class Measurement:
         return _CHECKS[self.name](opts)
 
 
-def model_of(coords: Mapping[str, float | None]) -> DrumModel:
-    """The :class:`DrumModel` of a grid point."""
-    return DrumModel(**{d: float(coords[d]) for d in MODEL_DIMS})  # type: ignore[arg-type]
+def model_of(coords: Mapping[str, float | None], opts: Mapping[str, Any] | None = None) -> DrumModel:
+    """The :class:`DrumModel` of a grid point (friction law ``opts["law"]``, default the model's)."""
+    law = (opts or {}).get("law", DEFAULT_LAW)
+    return DrumModel(**{d: float(coords[d]) for d in MODEL_DIMS}, law=law)  # type: ignore[arg-type]
 
 
 # ======================================================================= merging helpers
@@ -176,8 +190,14 @@ def _check_stats(opts: dict[str, Any]) -> dict[str, Any]:
     return opts
 
 
+def _fixed_step(noise: float, opts) -> dict[str, Any]:
+    """Integrator options of :func:`drumflow.simulate`: with noise the fixed-step Heun scheme at
+    ``opts["dt"]``; without, the adaptive deterministic solver (which takes no ``dt``)."""
+    return {"method": "heun", "dt": opts["dt"]} if noise > 0 else {}
+
+
 def _run_stats(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_size: int, opts) -> Result:
-    model = model_of(coords)
+    model = model_of(coords, opts)
     omega, noise = float(coords["omega"]), float(coords["noise"])
     if noise > 0 and opts["method"] == "fast":
         from ..fast import simulate_fast
@@ -200,9 +220,9 @@ def _run_stats(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, 
             noise=noise,
             avalanches=int(chunk_size),
             seed=seed,
-            dt=opts["dt"],
             microslip_threshold=opts["microslip_threshold"],
             max_slip=opts["max_slip"],
+            **_fixed_step(noise, opts),
         )
     tab = run.avalanches
     edges = _stats_edges(opts)
@@ -299,7 +319,7 @@ def steady_state(model: DrumModel, omega: float) -> tuple[float, float, bool]:
 
 
 def _run_regime(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_size: int, opts) -> Result:
-    model = model_of(coords)
+    model = model_of(coords, opts)
     omega, noise = float(coords["omega"]), float(coords["noise"])
     s_stick, s_steady = seed.spawn(2)
     observe = opts["observe"] if opts["observe"] is not None else 200.0 / model.rho
@@ -311,8 +331,8 @@ def _run_regime(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence,
         noise=noise,
         avalanches=int(chunk_size),
         seed=s_stick,
-        dt=opts["dt"],
         max_slip=observe,
+        **_fixed_step(noise, opts),
     )
     th, v, stable = steady_state(model, omega)
     steady = simulate(
@@ -321,10 +341,10 @@ def _run_regime(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence,
         noise=noise,
         avalanches=int(chunk_size),
         seed=s_steady,
-        dt=opts["dt"],
         v0=v,
         theta0=th + opts["perturbation"],
         max_slip=observe,
+        **_fixed_step(noise, opts),
     )
     tab = stick.avalanches
     return {
@@ -413,9 +433,9 @@ def _hysteresis():
 
 def _run_ramp(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_size: int, opts) -> Result:
     hy = _hysteresis()
-    model = model_of(coords)
+    model = model_of(coords, opts)
     # chunk k of n starts k/n of an avalanche period late: omega_+ depends on where in
-    # the avalanche cycle the ramp starts (DESIGN.md 3), so the chunks sample that spread
+    # the avalanche cycle the ramp starts (``docs/paper.md``), so the chunks sample that spread
     period = hy.avalanche_period(model, opts["omega_low"]) if opts["omega_low"] > 0 else math.nan
     offset = chunk * period / n_chunks if math.isfinite(period) else 0.0
     r = hy.ramp_hysteresis(
@@ -467,7 +487,7 @@ def _check_slowdown(opts: dict[str, Any]) -> dict[str, Any]:
 def _run_slowdown(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_size: int, opts) -> Result:
     from ..analysis.slowdown import omega_c
 
-    w = omega_c(model_of(coords), rel_tol=opts["rel_tol"])
+    w = omega_c(model_of(coords, opts), rel_tol=opts["rel_tol"])
     return {"omega_c": float(w.omega_c), "lo": float(w.lo), "hi": float(w.hi)}
 
 
@@ -530,7 +550,7 @@ MEASUREMENTS: dict[str, Measurement] = {
         chunk_unit="ramp",
         chunks=4,
         deterministic_one_chunk=False,
-        defaults={"omega_low": 4.5e-4, "omega_high": 4.9e-4, "dt": DEFAULT_DT},
+        defaults={"omega_low": paper.RAMP_LOW, "omega_high": paper.RAMP_HIGH, "dt": DEFAULT_DT},
         run=_run_ramp,
         merge=_merge_ramp,
         variables=_vars_ramp,

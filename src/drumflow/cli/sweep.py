@@ -15,8 +15,11 @@ from pathlib import Path
 import click
 from click.core import ParameterSource
 
-from .io import to_jsonable
-from .model import ParameterError
+from .. import paper
+from ..friction import LAWS
+from ..io import to_jsonable
+from ..model import ParameterError
+from ._common import MODEL_DEFAULTS, num
 
 __all__ = ["sweep"]
 
@@ -45,8 +48,8 @@ _MEASURE_OPTIONS = (
         "a run that slides this long is continuous flow, from either start (regime) [200/rho]",
     ),
     ("perturbation", "perturbation", float, "theta offset of the start from the steady state (regime) [1e-4]"),
-    ("omega-low", "omega_low", float, "lower end of the ramp (ramp) [4.5e-4]"),
-    ("omega-high", "omega_high", float, "upper end of the ramp (ramp) [4.9e-4]"),
+    ("omega-low", "omega_low", float, f"lower end of the ramp (ramp) [{num(paper.RAMP_LOW)}]"),
+    ("omega-high", "omega_high", float, f"upper end of the ramp (ramp) [{num(paper.RAMP_HIGH)}]"),
     ("rel-tol", "rel_tol", float, "relative width of the bracket of omega_c (slowdown) [1e-12]"),
 )
 
@@ -66,6 +69,14 @@ def run_options(f):
     ]
     for name, ex, text in _AXES:
         opts.append(click.option(f"--{name}", type=str, default=None, help=f"{text}; {_GRID_HELP.format(ex=ex)}"))
+    opts.append(
+        click.option(
+            "--law",
+            type=click.Choice(list(LAWS)),
+            default=None,
+            help=f"Dry-friction law of every model of the grid (drumflow.friction) [{MODEL_DEFAULTS['law']}].",
+        )
+    )
     opts += [
         click.option("--replicates", type=int, default=None, help="N replicate seeds per point (a 'replicate' axis)."),
         click.option(
@@ -108,8 +119,8 @@ def _hist_range(text: str) -> tuple[float, float]:
 
 def build_config(kw: dict):
     """The :class:`drumflow.sweep.SweepConfig` of the command-line options."""
-    from .sweep import make_config, window_omegas
-    from .sweep.grid import MODEL_DIMS, parse_axis
+    from ..sweep import make_config, window_omegas
+    from ..sweep.grid import MODEL_DIMS, parse_axis
 
     measure = kw["measure"]
     axes = {name: kw[name] for name, _, _ in _AXES if kw.get(name) is not None}
@@ -123,19 +134,19 @@ def build_config(kw: dict):
     if win is not None:
         if measure not in ("stats", "regime"):
             raise ParameterError("--omega-window places omega points: it needs --measure stats or regime")
-        model = _single_model(axes, MODEL_DIMS)
+        model = _single_model(axes, MODEL_DIMS, law=kw.get("law"))
         extra, info = window_omegas(win, model)
         notes.update(info)
         base = list(parse_axis("omega", axes["omega"])) if "omega" in axes else []
         axes["omega"] = sorted(set(base) | set(extra))
     elif measure in ("regime", "ramp"):
-        model = _single_model(axes, MODEL_DIMS, required=False)
+        model = _single_model(axes, MODEL_DIMS, required=False, law=kw.get("law"))
         if model is not None:
-            from .sweep import coexistence_window
+            from ..sweep import coexistence_window
 
             wh, we = coexistence_window(model)
             notes.update(omega_hopf=wh, omega_cycle_end=we)
-    options = {}
+    options = {} if kw.get("law") is None else {"law": kw["law"]}
     for name, key, _typ, _ in _MEASURE_OPTIONS:
         val = kw.get(name.replace("-", "_"))
         if val is None:
@@ -155,9 +166,9 @@ def build_config(kw: dict):
     )
 
 
-def _single_model(axes: dict, model_dims, required: bool = True):
-    from .model import DrumModel
-    from .sweep.grid import parse_axis
+def _single_model(axes: dict, model_dims, required: bool = True, law: str | None = None):
+    from ..model import DrumModel
+    from ..sweep.grid import parse_axis
 
     vals = {}
     for d in model_dims:
@@ -168,11 +179,11 @@ def _single_model(axes: dict, model_dims, required: bool = True):
                     raise ParameterError(f"--omega-window needs one model: --{d} has {len(v)} values")
                 return None
             vals[d] = v[0]
-    return DrumModel(**vals)
+    return DrumModel(**vals) if law is None else DrumModel(**vals, law=law)
 
 
 def _run(kw: dict) -> None:
-    from .sweep import run_sweep
+    from ..sweep import run_sweep
 
     if not kw.get("out"):
         raise ParameterError("give --out RESULTS.nc (where the results go)")
@@ -241,9 +252,9 @@ def run_cmd(**kw) -> None:
 def plot_cmd(results: str, out: str | None, dpi: int) -> None:
     """Draw a sweep's figure: the phase diagram (regime), omega_+- against the ramp rate (ramp),
     the mean phase durations (stats) or omega_c (slowdown)."""
-    from .io import check_output_path
-    from .plotting.sweep import plot_sweep
-    from .sweep import load_sweep
+    from ..io import check_output_path
+    from ..plotting.sweep import plot_sweep
+    from ..sweep import load_sweep
 
     ds, _config = load_sweep(results)
     target = Path(out) if out else Path(results).with_suffix(".png")

@@ -1,0 +1,160 @@
+"""What the commands share: model options, output options, printing, figures and errors.
+
+This module imports click, numpy (through :mod:`drumflow.model`) and nothing heavy:
+``drumflow --help`` loads every command module, so they all keep heavy imports
+(numba, scipy, pandas, matplotlib, dask) inside the functions that need them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import MISSING, fields
+
+import click
+
+from ..friction import LAWS
+from ..model import DrumModel, ParameterError
+
+__all__ = [
+    "MODEL_DEFAULTS",
+    "OptionError",
+    "DrumCommand",
+    "model_options",
+    "make_model",
+    "json_option",
+    "quiet_option",
+    "figure_option",
+    "emit_json",
+    "fmt",
+    "num",
+    "save_figure",
+    "check_output_path",
+    "translate",
+]
+
+
+class OptionError(ParameterError):
+    """Bad input, in a message that names the command's options already (it is not translated)."""
+
+
+#: The defaults of :class:`drumflow.model.DrumModel`'s fields (``alpha``, ``alpha1``, ``beta``, ``rho``, ``law``).
+MODEL_DEFAULTS: dict = {f.name: f.default for f in fields(DrumModel) if f.default is not MISSING}
+
+_MODEL_HELP = {
+    "alpha": "dry-friction coefficient; theta_m = arctan(alpha)",
+    "alpha1": "velocity scale of the dry-friction weakening",
+    "beta": "collisional friction coefficient",
+    "rho": "mass-transport rate coupling v to theta",
+}
+
+
+def model_options(f):
+    """``--alpha --alpha1 --beta --rho --law``, defaults those of :class:`drumflow.model.DrumModel`."""
+    f = click.option(
+        "--law",
+        type=click.Choice(list(LAWS)),
+        default=MODEL_DEFAULTS["law"],
+        show_default=True,
+        help="Dry-friction law (drumflow.friction).",
+    )(f)
+    for name in reversed(list(_MODEL_HELP)):
+        f = click.option(
+            f"--{name}", type=float, default=MODEL_DEFAULTS[name], show_default=True, help=_MODEL_HELP[name]
+        )(f)
+    return f
+
+
+def make_model(alpha: float, alpha1: float, beta: float, rho: float, law: str) -> DrumModel:
+    return DrumModel(alpha=alpha, alpha1=alpha1, beta=beta, rho=rho, law=law)
+
+
+json_option = click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+quiet_option = click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+figure_option = click.option(
+    "--figure", type=click.Path(dir_okay=False), default=None, help="Save the figure here (.png/.pdf/.svg)."
+)
+
+
+def emit_json(obj) -> None:
+    from ..io import to_jsonable
+
+    click.echo(json.dumps(to_jsonable(obj), indent=2, allow_nan=False))
+
+
+def fmt(x, spec: str = ".6g") -> str:
+    return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
+def num(x: float) -> str:
+    """A number as a person writes it: ``4.76e-4``, ``0.34``, ``1e-9``."""
+    s = f"{x:.6g}"
+    if "e" not in s and (x == 0 or abs(x) >= 1e-3):
+        return s
+    m, e = f"{x:.6e}".split("e")
+    m = m.rstrip("0").rstrip(".")
+    return f"{m}e{int(e)}"
+
+
+def check_output_path(path, *, table: bool = True):
+    """:func:`drumflow.io.check_output_path` (fail before computing anything)."""
+    from ..io import check_output_path as check
+
+    return check(path, table=table)
+
+
+def save_figure(fig, path) -> None:
+    """Save a figure (format from the suffix), failing with one line if the path is bad."""
+    from pathlib import Path
+
+    p = check_output_path(path, table=False)
+    if Path(p).suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise OptionError(f"figure file {str(path)!r}: use a .png, .pdf or .svg suffix")
+    fig.savefig(p, dpi=150)
+
+
+# ------------------------------------------------------------------ errors in the command line's words
+
+#: API parameter names that an error message may name, where a command has an option for them.
+#: The model parameters are left as they are (``c = alpha*alpha1/beta`` reads better without dashes).
+API_NAMES = frozenset(
+    {
+        "avalanches", "t_end", "omega", "noise", "dt", "sample_every", "max_slip", "theta0", "v0", "chains",
+        "method", "rtol", "atol", "microslip_threshold", "t_max", "seed", "omega_stop", "omega_low",
+        "omega_high", "offset", "offsets", "threads", "observe", "perturbation", "rel_tol", "hist_bins",
+    }
+)  # fmt: skip
+
+
+def option_names(command: click.Command) -> dict[str, str]:
+    """``{API name: option as the user writes it}`` for the options of ``command`` that the API names."""
+    out = {}
+    for p in command.params:
+        if isinstance(p, click.Option) and p.name in API_NAMES:
+            long = [o for o in p.opts if o.startswith("--")]
+            short = [o for o in p.opts if not o.startswith("--")]
+            out[p.name] = "/".join(long + short)
+    return out
+
+
+def translate(message: str, names: dict[str, str]) -> str:
+    """Replace the API parameter names in ``message`` by the command's options (whole words only)."""
+    if not names:
+        return message
+    pattern = re.compile(
+        r"(?<![-\w])(" + "|".join(map(re.escape, sorted(names, key=len, reverse=True))) + r")(?![-\w])"
+    )
+    return pattern.sub(lambda m: names[m.group(1)], message)
+
+
+class DrumCommand(click.Command):
+    """A command whose :class:`ParameterError` messages name its options, not the API's parameters."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except OptionError:
+            raise
+        except ParameterError as exc:
+            raise ParameterError(translate(str(exc), option_names(self))) from None

@@ -1,0 +1,164 @@
+"""``drumflow simulate``: run the model and print the avalanche table's summary."""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+from .. import defaults as D
+from ._common import (
+    DrumCommand,
+    OptionError,
+    check_output_path,
+    emit_json,
+    fmt,
+    json_option,
+    make_model,
+    model_options,
+    quiet_option,
+)
+
+#: Options passed to :func:`drumflow.simulate` only when the user gives them: the API
+#: refuses an option that the chosen method does not use, and fills in its own defaults.
+ONLY_IF_GIVEN = ("dt", "method", "rtol", "atol", "chains")
+
+
+@click.command("simulate", cls=DrumCommand)
+@model_options
+@click.option("--omega", type=float, required=True, help="Drive omega (the start of a ramp if --rate is given).")
+@click.option(
+    "--noise", type=float, default=0.0, show_default=True, help="D0: <eta(t) eta(t')> = D0 delta(t-t') on theta."
+)
+@click.option("--avalanches", "-n", type=int, default=None, help="Stop after N avalanches.")
+@click.option("--t-end", type=float, default=None, help="Stop at this time instead.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
+@click.option("--dt", type=float, default=None, help=f"Step of the stochastic schemes [default: {D.DEFAULT_DT:g}].")
+@click.option(
+    "--method",
+    type=click.Choice(["auto", "dopri5", "heun", "fast"]),
+    default=None,
+    help="auto: adaptive Dormand-Prince without noise, stochastic Heun with noise; "
+    "fast: exact loading and adaptive slip steps on parallel chains (noisy statistics, constant omega). "
+    "[default: auto]",
+)
+@click.option(
+    "--rtol", type=float, default=None, help=f"Relative tolerance (deterministic) [default: {D.DEFAULT_RTOL:g}]."
+)
+@click.option(
+    "--atol", type=float, default=None, help=f"Absolute tolerance (deterministic) [default: {D.DEFAULT_ATOL:g}]."
+)
+@click.option(
+    "--chains", type=int, default=None, help=f"Independent chains (--method fast) [default: {D.DEFAULT_CHAINS}]."
+)
+@click.option(
+    "--rate", type=float, default=None, help="Ramp omega at |d omega/dt| = RATE from --omega to --omega-stop."
+)
+@click.option("--omega-stop", type=float, default=None, help="End point of the ramp.")
+@click.option("--v0", type=float, default=0.0, show_default=True, help="Initial velocity.")
+@click.option("--theta0", type=float, default=None, help="Initial angle [default: theta_r].")
+@click.option(
+    "--microslip-threshold",
+    type=float,
+    default=D.MICROSLIP_THRESHOLD,
+    show_default=True,
+    help="Slips with a lower peak are micro-slips.",
+)
+@click.option("--sample-every", type=float, default=None, help="Keep trajectory samples at this interval.")
+@click.option(
+    "--samples-out", type=click.Path(dir_okay=False), default=None, help="Write the samples here (.csv/.parquet)."
+)
+@click.option("--t-max", type=float, default=None, help="Hard time limit [default: scaled with N].")
+@click.option(
+    "--max-slip",
+    type=float,
+    default=None,
+    help=f"A slip longer than this is continuous flow [default: max({D.DEFAULT_MAX_SLIP:g}, 20/rho)].",
+)
+@click.option(
+    "--out", "-o", type=click.Path(dir_okay=False), default=None, help="Write the avalanche table (.csv or .parquet)."
+)
+@json_option
+@quiet_option
+def simulate_cmd(
+    alpha, alpha1, beta, rho, law, omega, noise, avalanches, t_end, seed, dt, method, rtol, atol, chains, rate,
+    omega_stop, v0, theta0, microslip_threshold, sample_every, samples_out, t_max, max_slip, out, as_json, quiet,
+):  # fmt: skip
+    """Simulate the drum and print the avalanche table's summary (or all of it with --json).
+
+    \b
+    Examples:
+      drumflow simulate --omega 3e-4 --avalanches 5
+      drumflow simulate --omega 3e-4 --noise 1e-8 -n 2000 --seed 1 --json
+      drumflow simulate --omega 4.5e-4 --rate 1e-9 --omega-stop 4.9e-4 --sample-every 1 --samples-out ramp.csv
+    """
+    from ..io import write_table
+    from ..protocol import constant, ramp
+
+    model = make_model(alpha, alpha1, beta, rho, law)
+    if (rate is None) != (omega_stop is None):
+        raise OptionError("give --rate and --omega-stop together for a ramp")
+    if rate is None and math.isfinite(omega) and not omega > 0:
+        raise OptionError(
+            f"--omega {omega:g} must be > 0 for a constant drive (a drum at rest never avalanches; "
+            "a ramp, --rate with --omega-stop, may start or end at 0)"
+        )
+    if avalanches is None and t_end is None and rate is None:
+        raise OptionError("give --avalanches N or --t-end T")
+    if samples_out is not None and sample_every is None:
+        raise OptionError("--samples-out needs --sample-every")
+    # fail before computing anything, so that nothing computed is lost to a bad path
+    for path in (out, samples_out):
+        if path is not None:
+            check_output_path(path)
+    proto = constant(omega) if rate is None else ramp(omega, omega_stop, rate)
+    given = {"dt": dt, "method": method, "rtol": rtol, "atol": atol, "chains": chains}
+    extra = {k: given[k] for k in ONLY_IF_GIVEN if given[k] is not None}
+    from ..simulate import simulate
+
+    run = simulate(
+        model,
+        protocol=proto,
+        noise=noise,
+        avalanches=avalanches,
+        t_end=t_end,
+        seed=seed,
+        v0=v0,
+        theta0=theta0,
+        microslip_threshold=microslip_threshold,
+        sample_every=sample_every,
+        t_max=t_max,
+        max_slip=max_slip,
+        progress=not quiet,
+        **extra,
+    )
+    meta = {**run.metadata, "seed_int": seed if run.metadata.get("seed") is not None else None}
+    written = []
+    if out is not None:
+        written += write_table(out, run.avalanches, meta)
+    if samples_out is not None:
+        written += write_table(samples_out, run.samples, meta)
+    if as_json:
+        d = run.to_dict()
+        d["metadata"] = meta
+        emit_json(d)
+        return
+    click.echo(
+        f"regime: {run.regime}   avalanches: {run.n_avalanches}   micro-slips: {run.n_microslips}   t_final: {run.t_final:.6g}"
+    )
+    click.echo(settings_line(meta))
+    s = run.summary()
+    click.echo(f"{'phase':6s} {'mean':>14s} {'std':>12s} {'n':>8s}")
+    for k, v in s.items():
+        click.echo(f"{k:6s} {fmt(v['mean'], '14.8g')} {fmt(v['std'], '12.5g')} {v['n']:8d}")
+    for p in written:
+        click.echo(f"wrote {p}")
+
+
+def settings_line(meta: dict) -> str:
+    """The settings a run used, from its metadata: method, and dt, rtol, atol, chains where set."""
+    parts = [f"method: {meta.get('method')}"]
+    for key in ("dt", "rtol", "atol", "chains"):
+        if meta.get(key) is not None:
+            parts.append(f"{key}: {meta[key]:g}")
+    return "   ".join(parts)

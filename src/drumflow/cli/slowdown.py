@@ -1,0 +1,59 @@
+"""``drumflow slowdown``: critical slowing down of tau_D and the exact end omega_c."""
+
+from __future__ import annotations
+
+import click
+
+from .. import paper
+from ._common import (
+    DrumCommand,
+    check_output_path,
+    emit_json,
+    figure_option,
+    fmt,
+    json_option,
+    make_model,
+    model_options,
+    num,
+    save_figure,
+)
+
+
+@click.command(cls=DrumCommand, short_help="Critical slowing down of tau_D and the exact end omega_c (paper Fig. 4a).")
+@model_options
+@click.option("--quick", is_flag=True, help="Fewer points.")
+@click.option("--rtol", type=float, default=1e-12, show_default=True, help="Tolerance of the deterministic runs.")
+@figure_option
+@json_option
+def slowdown(alpha, alpha1, beta, rho, law, quick, rtol, figure, as_json):
+    """Critical slowing down (Fig. 4(a)): tau_D as omega approaches the exact end omega_c of the
+    intermittent regime (D0 = 0), with the paper's power law, a fitted power law and a logarithmic law
+    compared by AIC.
+    """
+    from ..analysis.slowdown import analyse_slowdown
+
+    model = make_model(alpha, alpha1, beta, rho, law)
+    if figure is not None:
+        check_output_path(figure, table=False)
+    res = analyse_slowdown(model, quick=quick, rtol=rtol)
+    if figure is not None:
+        from ..plotting.slowdown import plot_slowdown
+
+        save_figure(plot_slowdown(res), figure)
+    d = res.to_dict()
+    if as_json:
+        emit_json(d)
+        return
+    lo, hi = d["omega_c_bracket"]
+    click.echo(f"omega_c = {d['omega_c']:.14g}  (bracket [{lo:.15g}, {hi:.15g}])")
+    click.echo(
+        f"paper's law, omega_+ = {num(paper.OMEGA_PLUS)}:  p = {d['p_paper_omega_plus']:.4f} "
+        f"+- {d['p_paper_omega_plus_stderr']:.2g} (paper: {num(paper.P)})"
+    )
+    click.echo(
+        f"power law, omega_+ fitted:        p = {d['p_fitted']:.4g} +- {fmt(d['p_fitted_stderr'], '.2g')}, omega_+ = {d['omega_plus_fitted']:.12g}"
+    )
+    click.echo(
+        f"logarithmic law: tau_D = -a ln(omega_c - omega) + b,  a = {d['log_coefficient']:.4g} +- {d['log_coefficient_stderr']:.2g}"
+    )
+    click.echo(f"best law close to omega_c (AIC): {d['best_law']}")

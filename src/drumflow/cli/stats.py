@@ -1,0 +1,156 @@
+"""``drumflow stats``: noisy phase statistics (Fig. 3) and the tau_D tail (Fig. 4b)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .. import defaults as D
+from .. import paper
+from .._version import __version__
+from ._common import (
+    DrumCommand,
+    OptionError,
+    check_output_path,
+    emit_json,
+    figure_option,
+    fmt,
+    json_option,
+    make_model,
+    model_options,
+    num,
+    quiet_option,
+    save_figure,
+)
+
+
+@click.command(cls=DrumCommand, short_help="Noisy phase statistics (paper Fig. 3) and the tau_D tail fit (Fig. 4b).")
+@model_options
+@click.option(
+    "--omega",
+    type=float,
+    default=None,
+    help=f"Constant drive [default: {num(paper.FIG3_OMEGA)}; with --from, the table's].",
+)
+@click.option(
+    "--noise",
+    type=float,
+    default=None,
+    help=f"D0 [default: {num(paper.STATS_NOISE)}; with --from, the table's metadata].",
+)
+@click.option(
+    "--avalanches", "-n", type=int, default=None, help="Avalanches to simulate [default: 10000, --quick: 500]."
+)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--dt", type=float, default=None, help=f"Step of the heun scheme [default: {D.DEFAULT_DT:g}].")
+@click.option(
+    "--method",
+    type=click.Choice(["fast", "heun"]),
+    default="fast",
+    show_default=True,
+    help="fast: exact loading, adaptive slip steps, all cores (same distributions, see benchmarks/); heun: fixed dt.",
+)
+@click.option(
+    "--from",
+    "from_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Analyse a saved avalanche table (.csv/.parquet) instead.",
+)
+@click.option(
+    "--p",
+    "p",
+    type=float,
+    default=paper.P,
+    show_default=True,
+    help="The paper's slowing-down exponent, set beside the tail.",
+)
+@click.option(
+    "--out", "-o", type=click.Path(dir_okay=False), default=None, help="Also write the simulated table (.csv/.parquet)."
+)
+@click.option(
+    "--tail-figure",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Save the tau_D distribution figure (Fig. 4(b) style).",
+)
+@figure_option
+@click.option("--quick", is_flag=True, help="Small sizes.")
+@json_option
+@quiet_option
+def stats(
+    alpha, alpha1, beta, rho, law, omega, noise, avalanches, seed, dt, method, from_file, p, out, tail_figure, figure,
+    quick, as_json, quiet,
+):  # fmt: skip
+    """Distributions of tau_A..tau_D with noise (Fig. 3) and the power-law test of the tau_D tail (Fig. 4(b)).
+
+    \b
+    Examples:
+      drumflow stats --json                               # omega = 3e-4, D0 = 1e-8, 1e4 avalanches
+      drumflow stats --omega 4.6e-4 --tail-figure fig4b.png
+      drumflow stats --from table.parquet --json
+    """
+    from ..io import FORMATS, read_table, write_table
+
+    model = make_model(alpha, alpha1, beta, rho, law)
+    for path in (out, figure, tail_figure):
+        if path is not None:
+            check_output_path(path, table=path is out)
+    table = meta = None
+    if from_file is not None:
+        if avalanches is not None or out is not None:
+            raise OptionError("--from analyses a saved table: --avalanches and --out do not apply")
+        suffix = Path(from_file).suffix.lower()
+        if suffix not in FORMATS:
+            raise OptionError(
+                f"input file {from_file!r} (--from): unknown format {suffix or '(no suffix)'!r}; "
+                "read .csv or .parquet tables"
+            )
+        table, meta = read_table(from_file)
+
+    from ..analysis.statistics import analyse_statistics
+
+    res = analyse_statistics(
+        model, omega=omega, noise=noise, avalanches=avalanches, seed=seed, table=table, p=p, quick=quick,
+        metadata=meta, dt=dt, method=method, progress=not quiet,
+    )  # fmt: skip
+    if out is not None and res.table is not None:
+        write_table(
+            out,
+            res.table,
+            {
+                "drumflow_version": __version__,
+                "model": model.params(),
+                "omega": res.omega,
+                "noise": res.noise,
+                "seed": seed,
+                "dt": dt or D.DEFAULT_DT,
+            },
+        )
+    if figure is not None:
+        from ..plotting.statistics import plot_fig3
+
+        save_figure(plot_fig3(res, deterministic=res.deterministic), figure)
+    if tail_figure is not None:
+        from ..plotting.statistics import plot_fig4b
+
+        save_figure(plot_fig4b(res), tail_figure)
+    d = res.to_dict()
+    if as_json:
+        emit_json(d)
+        return
+    click.echo(f"omega = {fmt(d['omega'])}   D0 = {fmt(d['noise'])}   avalanches = {d['n_avalanches']}")
+    click.echo(f"{'phase':6s} {'mean':>12s} {'std':>10s} {'median':>12s} {'p99':>12s}")
+    for k in ("tau_A", "tau_B", "tau_C", "tau_D"):
+        x = d[k]
+        click.echo(
+            f"{k:6s} {fmt(x['mean'], '12.6g')} {fmt(x['std'], '10.4g')} {fmt(x['median'], '12.6g')} {fmt(x['p99'], '12.6g')}"
+        )
+    t = d["tail"]
+    click.echo(
+        f"tau_D tail: alpha = {fmt(t['alpha'], '.4g')} from xmin = {fmt(t['xmin'], '.4g')};  "
+        f"R(lognormal) = {fmt(t['R_lognormal'], '.3g')} (p = {fmt(t['p_lognormal'], '.2g')}),  "
+        f"R(exponential) = {fmt(t['R_exponential'], '.3g')} (p = {fmt(t['p_exponential'], '.2g')});  "
+        f"paper: p = {p:g}, its argument: 1 + 1/p = {1 + 1 / p:.3g}"
+    )
