@@ -47,6 +47,8 @@ class Run:
         Accepted integrator steps (all chains).
     metadata : dict
         Package version, parameters, protocol, seed, the method and the settings it used.
+    sliding_for : float
+        How long the slip in progress at the end had lasted (chain 0; 0 when the pile was at rest).
     """
 
     avalanches: pd.DataFrame
@@ -58,6 +60,7 @@ class Run:
     theta_final: float
     n_steps: int
     metadata: dict = field(default_factory=dict)
+    sliding_for: float = 0.0
 
     @property
     def n_avalanches(self) -> int:
@@ -75,6 +78,7 @@ class Run:
             "n_avalanches": self.n_avalanches,
             "n_microslips": self.n_microslips,
             "t_final": self.t_final,
+            "sliding_for": self.sliding_for,
             "summary": self.summary(),
             "metadata": self.metadata,
         }

@@ -22,6 +22,7 @@ bar, and wraps the rows in a :class:`~drumflow.run.Run`. Memory is ``O(avalanche
 from __future__ import annotations
 
 import math
+import os
 from concurrent.futures import ThreadPoolExecutor
 from typing import Literal
 
@@ -48,6 +49,10 @@ __all__ = ["Run", "simulate", "METHODS", "stability_limit"]
 
 #: The methods of :func:`simulate`.
 METHODS = ("auto", "dopri5", "heun", "fast")
+
+#: A run that does not stop on continuous flow (a ramp) is continuous at its end when the slip in
+#: progress has lasted this many times longer than the longest avalanche (B to A) it completed.
+_CONTINUOUS_FACTOR = 5.0
 
 _BUF_ROWS = 1 << 16
 _BUF_SAMPLES = 1 << 16
@@ -81,6 +86,36 @@ def _count(name: str, value) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
         raise ParameterError(f"{name} = {value!r} must be an integer >= 1")
     return int(value)
+
+
+#: Bytes one avalanche costs in memory: the kernel rows and the table (9 floats and the chain, twice).
+_BYTES_PER_AVALANCHE = 2 * (9 * 8 + 8)
+#: Bytes one trajectory sample costs (4 floats in the buffer and in the table).
+_BYTES_PER_SAMPLE = 2 * 4 * 8
+
+
+def _physical_memory() -> int | None:
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # not available on this platform
+        return None
+
+
+def _check_memory(avalanches: int | None, n_samples: float) -> None:
+    """Refuse up front a run whose table (or samples) cannot fit in this machine's memory."""
+    need = (avalanches or 0) * _BYTES_PER_AVALANCHE + n_samples * _BYTES_PER_SAMPLE
+    have = _physical_memory()
+    if have is not None and need > 0.5 * have:
+        what = (
+            f"avalanches = {avalanches}"
+            if avalanches and avalanches * _BYTES_PER_AVALANCHE >= need / 2
+            else (f"{n_samples:.3g} samples (sample_every)")
+        )
+        raise ParameterError(
+            f"{what} needs about {need / 2**30:.3g} GiB for its table, more than half of this machine's "
+            f"{have / 2**30:.3g} GiB: ask for fewer, or split the job (drumflow sweep runs chunks and merges "
+            "their statistics)"
+        )
 
 
 def _fast_unsupported(protocol, avalanches, t_end, sample_every, v0, t0, stop_on_continuous) -> str | None:
@@ -175,7 +210,10 @@ def simulate(
     t_max : float, optional
         Hard time limit (default generous, scaled with ``avalanches``).
     max_slip : float, optional
-        A slip longer than this is continuous flow. Default ``max(2e4, 20 / rho)``.
+        A slip longer than this is continuous flow. Default ``max(2e4, 20 / rho)``. A run that
+        goes on through continuous flow (``stop_on_continuous=False``, the default for a
+        protocol) also ends ``"continuous"`` when its last slip has lasted more than 5 times the
+        longest avalanche it completed.
     stop_on_continuous : bool, optional
         Stop as soon as the flow is continuous (default: for constant drive only).
     progress : bool
@@ -244,6 +282,13 @@ def simulate(
             raise ParameterError(f"{name} = {given[name]!r} is not used by {how}: {why}")
     if chosen == "dopri5" and chains not in (None, 1):
         raise ParameterError(f"chains = {chains} needs noise > 0: a noise-free run is one trajectory")
+    n_samples = 0.0
+    if sample_every is not None and t_end is not None:
+        se = check_finite("sample_every", sample_every, positive=True)
+        n_samples = (check_finite("t_end", t_end) - t0) / se
+    elif sample_every is not None and protocol is not None and avalanches is None:
+        n_samples = (protocol.t_end - t0) / check_finite("sample_every", sample_every, positive=True)
+    _check_memory(avalanches, max(n_samples, 0.0))
 
     if chosen == "fast":
         return simulate_fast(
@@ -343,7 +388,13 @@ def _simulate_trajectories(
     rows = np.concatenate([r[0] for r in results]) if results else np.empty((0, K.NROW))
     chain_col = np.concatenate([np.full(len(r[0]), i, dtype=np.int64) for i, r in enumerate(results)])
     S0 = results[0][2]
-    continuous = [r[2][K.E_PHASE] != K.PH_STICK and r[2][K.T] - r[2][K.E_T_B] > max_slip for r in results]
+    sliding = [float(r[2][K.T] - r[2][K.E_T_B]) if r[2][K.E_PHASE] != K.PH_STICK else 0.0 for r in results]
+    continuous = [d > max_slip for d in sliding]
+    if not stop_on_continuous and rows.size:
+        # a run that goes on through continuous flow (a ramp) can end in a slip shorter than max_slip
+        # that is still far longer than any avalanche it completed: that is continuous flow too
+        longest = float(np.nanmax(np.nansum(rows[:, 2:5], axis=1)))
+        continuous = [c or d > _CONTINUOUS_FACTOR * longest for c, d in zip(continuous, sliding, strict=True)]
     regime: Regime = "continuous" if any(continuous) else "intermittent"
     samples = None
     if sample_every is not None:
@@ -384,6 +435,7 @@ def _simulate_trajectories(
         theta_final=float(S0[K.TH]),
         n_steps=int(sum(r[2][K.N_STEPS] for r in results)),
         metadata=meta,
+        sliding_for=sliding[0],
     )
 
 
