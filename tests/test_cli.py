@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -169,7 +170,7 @@ def test_failed_write_leaves_nothing(capsys, tmp_path, monkeypatch):
 
     monkeypatch.setattr(pd.DataFrame, "to_csv", boom)
     code, out, err = run_cli(capsys, "simulate", "--omega", "3e-4", "-n", "2", "--out", tmp_path / "t.csv")
-    assert code == 2 and "No space left" in err and len(err.strip().splitlines()) == 1
+    assert code == 2 and "no space left" in err.lower() and len(err.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
 
 
@@ -345,3 +346,99 @@ def test_sweep_law_goes_into_the_configuration():
     assert {k: BASE_DEFAULTS[k] for k in ("alpha", "alpha1", "beta", "rho")} == {
         "alpha": m.alpha, "alpha1": m.alpha1, "beta": m.beta, "rho": m.rho,
     }  # fmt: skip
+
+
+# ----------------------------------------------------------------------------- bad input touches nothing
+
+#: Bad input of every command, in a folder that holds an earlier table and figure: exit 2, one line
+#: naming the option, nothing written, nothing changed. ``OUT``/``FIG`` are those existing files.
+BAD = [
+    (["simulate", "--omega", "3e-4", "-n", "3", "--t-max", "0", "--out", "OUT"], ["--t-max", "> 0"]),
+    (["simulate", "--omega", "3e-4", "-n", "3", "--seed", "-1", "--out", "OUT"], ["--seed", "-1"]),
+    (["simulate", "--omega", "3e-4", "--rate", "0", "--omega-stop", "4e-4", "--out", "OUT"], ["--rate", "> 0"]),
+    (["simulate", "--omega", "inf", "-n", "3", "--out", "OUT"], ["--omega", "finite"]),
+    (["simulate", "--omega", "3e-4", "-n", "3", "--noise", "nan", "--out", "OUT"], ["--noise", "finite"]),
+    (["simulate", "--omega", "3e-4", "-n", "3", "--chains", "0", "--noise", "1e-8", "--out", "OUT"], ["--chains"]),
+    (
+        ["simulate", "--omega", "3e-4", "-n", "3", "--out", "OUT", "--sample-every", "1", "--samples-out", "OUT"],
+        ["--out and --samples-out", "same file"],
+    ),
+    (["simulate", "--omega", "3e-4", "-n", "3", "--out", "missing/t.csv"], ["does not exist"]),
+    (["simulate", "--omega", "3e-4", "-n", "3", "--theta0", "5", "--out", "OUT"], ["--theta0"]),
+    (["stats", "--omega", "0", "-n", "10", "--out", "OUT"], ["--omega", "> 0"]),
+    (["stats", "-n", "10", "--dt", "0.01", "--out", "OUT"], ["--dt", "not used by --method 'fast'"]),
+    (["stats", "-n", "10", "--seed", "-1", "--figure", "FIG"], ["--seed"]),
+    (["stats", "-n", "10", "--figure", "f.jpg"], ["f.jpg", ".png, .pdf or .svg"]),
+    (["stats", "--from", "OUT", "--out", "OUT"], ["--from", "do not apply"]),
+    (["ramp", "--seed", "-1", "--figure", "FIG"], ["--seed", "-1"]),
+    (["ramp", "--rate", "0", "--figure", "FIG"], ["--rate", "> 0"]),
+    (["ramp", "--omega-low", "0", "--figure", "FIG"], ["--omega-low", "> 0"]),
+    (["ramp", "--omega-low", "5e-4", "--omega-high", "4e-4"], ["--omega-high", "--omega-low"]),
+    (["ramp", "--dt", "0.01", "--figure", "FIG"], ["--dt", "--noise 0"]),
+    (["ramp", "--noise", "1e-9", "--rtol", "1e-8"], ["--rtol", "--noise > 0"]),
+    (["ramp", "--quick"], ["--quick needs --sweep"]),
+    (["ramp", "--sweep", "--rate", "1e-8", "--figure", "FIG"], ["--rate", "not used by --sweep"]),
+    (["ramp", "--offsets", "0"], ["--offsets 0", ">= 1"]),
+    (["slowdown", "--rtol", "nan", "--figure", "FIG"], ["--rtol", "finite"]),
+    (["steady", "--alpha", "0", "--figure", "FIG"], ["alpha", "> 0"]),
+    (["steady", "--figure", "missing/f.png"], ["does not exist"]),
+    (["constants", "--rho", "-1"], ["rho", "> 0"]),
+    (["reproduce", "--seed", "-1", "--out", "res"], ["--seed", "-1"]),
+    (["reproduce", "--out", "OUT"], ["--out", "is a file"]),
+]
+
+
+@pytest.mark.parametrize("args, words", BAD, ids=[" ".join(a[:4]) for a, _ in BAD])
+def test_bad_input_touches_nothing(capsys, tmp_path, monkeypatch, args, words):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "old.csv").write_text("t_B,tau_A,tau_B,tau_C,tau_D\n1,2,3,4,5\n")
+    (tmp_path / "old.png").write_bytes(b"not really a png")
+    os.chmod(tmp_path / "old.png", 0o640)
+    before = {p.name: (p.read_bytes(), p.stat().st_mode, p.stat().st_mtime_ns) for p in tmp_path.iterdir()}
+    args = [{"OUT": "old.csv", "FIG": "old.png"}.get(a, a) for a in args]
+    code, out, err = run_cli(capsys, *args)
+    lines = err.strip().splitlines()
+    assert code == 2 and out == "" and "Traceback" not in err
+    assert len(lines) == 1 and lines[0].startswith("drumflow: error: "), err
+    assert all(w in lines[0] for w in words), lines[0]
+    after = {p.name: (p.read_bytes(), p.stat().st_mode, p.stat().st_mtime_ns) for p in tmp_path.iterdir()}
+    assert after == before
+
+
+# ----------------------------------------------------------------------------- noise that swamps the model
+
+
+def test_noise_ratio_is_the_spread_over_one_loading_in_units_of_the_range():
+    from drumflow.cli._common import NOISE_RATIO_LIMIT, noise_ratio, noise_warning
+
+    m = df.DrumModel()
+    span = m.theta_m - m.theta_r
+    assert noise_ratio(m, 3e-4, 1e-8) == pytest.approx(math.sqrt(1e-8 * span / 3e-4) / span, rel=1e-12)
+    assert noise_ratio(m, 3e-4, 1e-8) < 0.02  # the paper's noise: the drive sets the cycle
+    assert noise_warning(m, 3e-4, 1e-8) is None and noise_warning(m, 3e-4, 0.0) is None
+    d0 = NOISE_RATIO_LIMIT**2 * 3e-4 * span  # exactly at the threshold
+    assert noise_warning(m, 3e-4, 0.99 * d0) is None and noise_warning(m, 3e-4, 1.01 * d0) is not None
+    msg = noise_warning(m, 3e-4, 1.0)
+    assert "--noise 1" in msg and "sqrt(D0 (theta_m - theta_r)/omega)" in msg and "0.5" in msg and "\n" not in msg
+    assert math.isnan(noise_ratio(m, 0.0, 1e-8)) and math.isnan(noise_ratio(m, 3e-4, math.nan))
+
+
+def test_simulate_warns_when_the_noise_swamps_the_model(capsys):
+    code, out, err = run_cli(capsys, "simulate", "--omega", "3e-4", "--noise", "1e-3", "-n", "3", "-q")
+    lines = err.strip().splitlines()
+    assert code == 0 and "regime" in out
+    assert len(lines) == 1 and lines[0].startswith("drumflow: warning: --noise 0.001 swamps the model"), err
+    code, _, err = run_cli(capsys, "simulate", "--omega", "3e-4", "--noise", "1e-8", "-n", "3", "-q")
+    assert code == 0 and err == ""
+
+
+def test_noise_check_runs_before_anything_is_computed(capsys, monkeypatch):
+    """--noise 1: the warning is out before the simulation starts (which then may take long)."""
+
+    def fake(*a, **k):
+        raise df.ParameterError("stopped here")
+
+    monkeypatch.setattr(sys.modules["drumflow.simulate"], "simulate", fake)
+    code, _, err = run_cli(capsys, "simulate", "--omega", "3e-4", "--noise", "1", "-n", "3")
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 2 and "swamps the model" in lines[0] and "stopped here" in lines[1]

@@ -1,6 +1,7 @@
 """``drumflow reproduce --quick``: every file, valid figures, the report's table, and the analysis commands' JSON keys."""
 
 import json
+import re
 
 import matplotlib.image as mpimg
 import pytest
@@ -127,3 +128,106 @@ def test_stats_from_file(capsys, tmp_path):
     assert main(["stats", "--from", str(p), "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["n_avalanches"] == 120 and d["omega"] == pytest.approx(3e-4) and d["noise"] == pytest.approx(1e-8)
+
+
+# ------------------------------------------------------------------ every number of the table has its source
+_NUM = re.compile(r"(?<![\w^.])[−-]?\d+(?:\.\d+)?(?:e[−+-]?\d+)?")
+#: numbers that are part of a symbol or formula, not values
+_SYMBOLIC = ("1 + 1/p", "2√c − 1", "→ 1/2", "rate → 0", "D0 = 0", "offset 0")
+
+
+def _number(text: str) -> float:
+    return float(text.replace("−", "-"))
+
+
+def _resolve(r, path):
+    for k in path:
+        r = r[k]
+    return r
+
+
+def _table_rows(text: str) -> dict:
+    rows = {}
+    for line in text.split("## Fig. 1")[0].splitlines():
+        if line.startswith("| ") and not line.startswith("| quantity") and not line.startswith("|---"):
+            cells = [c.strip() for c in line.strip("|").split(" | ")]
+            rows[cells[0]] = " | ".join(cells[1:])
+    return rows
+
+
+def test_every_table_number_equals_its_source(quick_run):
+    """Parse report.md's table; each number is the value at its results.json path, to its printed digits."""
+    from drumflow.report.markdown import table_sources
+
+    r = json.loads((quick_run.out_dir / "results.json").read_text())
+    text = (quick_run.out_dir / "report.md").read_text()
+    rows = _table_rows(text)
+    sources = table_sources(r)
+    assert len(sources) == len(rows) == 12
+    for label, items in sources.items():
+        (key,) = [k for k in rows if k.startswith(label)]
+        cell = rows[key]
+        for it in items:
+            i = cell.find(it["text"])  # recorded in computation order, not print order
+            assert i >= 0, (label, it, cell)
+            printed = _number(_NUM.search(it["text"]).group(0))
+            value = _resolve(r, it["path"]) * it["scale"]
+            # the printed number is the value rounded to its last printed digit
+            digits = _NUM.search(it["text"]).group(0).replace("−", "-")
+            mant = digits.split("e")[0]
+            last = len(mant.split(".")[1]) if "." in mant else 0
+            exp = int(digits.split("e")[1]) if "e" in digits else 0
+            assert abs(printed - value) <= 0.5001 * 10.0 ** (exp - last) + 1e-300, (label, it, value)
+            cell = cell[:i] + " " * len(it["text"]) + cell[i + len(it["text"]) :]
+        for s in _SYMBOLIC:
+            cell = cell.replace(s, "")
+        left = [m.group(0) for m in _NUM.finditer(cell)]
+        assert not left, (label, left, cell)  # no number without a source
+
+
+def test_report_defines_its_symbols_and_one_notation(quick_run):
+    from drumflow.report.markdown import GLOSSARY
+
+    text = (quick_run.out_dir / "report.md").read_text()
+    body, symbols = text.split("## Symbols")
+    assert "tau_" not in body and "omega_" not in body.replace("omega_plus", "").replace("omega_minus", "")
+    for term in ("canard", "ω_c", "ω_H", "x_min", "KS", "AIC", "nested LR", "s.e.m.", "start offset"):
+        assert term in body and any(term in k for k in GLOSSARY), term
+    for sym in ("Λ", "λ_n", "T0"):
+        assert sym not in body  # used only where defined
+    for k in GLOSSARY:
+        assert f"- {k}:" in symbols
+    # every AIC is given with its number of points
+    for m in re.finditer(r"AIC", body):
+        assert "n = " in body[m.start() : m.start() + 200], body[m.start() : m.start() + 200]
+
+
+def test_omega_plus_named_by_its_source(quick_run):
+    r = json.loads((quick_run.out_dir / "results.json").read_text())
+    h = r["hysteresis"]
+    assert "omega_plus" not in h and "omega_minus" not in h  # the ambiguous names are gone
+    assert h["omega_plus_offset0"] == h["fig1"]["omega_plus"]
+    d = [x for x in h["sweep"] if x["noise"] == 0.0 and x["rate"] == h["fig1"]["rate"]]
+    assert len(d) == h["n_offsets"]
+    assert h["omega_plus_offsets_mean"] == pytest.approx(sum(x["omega_plus"] for x in d) / len(d), rel=1e-12)
+    assert "p_fitted" not in r["slowdown"] and {"near_end_p", "window_p_fitted", "fit_names"} <= set(r["slowdown"])
+
+
+def test_one_omega_c_everywhere(quick_run):
+    """steady, hysteresis and slowdown report the same omega_c, printed with the digits its uncertainty allows."""
+    r = json.loads((quick_run.out_dir / "results.json").read_text())
+    wc, u = r["slowdown"]["omega_c"], r["slowdown"]["omega_c_uncertainty"]
+    assert 0 < u < 1e-15
+    assert r["steady"]["omega_cycle_end"] == wc
+    assert sum(r["hysteresis"]["omega_c"]) / 2 == pytest.approx(wc, abs=u)
+    from drumflow.report.numbers import format_value
+
+    assert format_value(wc, u) in (quick_run.out_dir / "report.md").read_text()
+
+
+def test_noise_conclusion_follows_the_widths(quick_run):
+    r = json.loads((quick_run.out_dir / "results.json").read_text())
+    r["hysteresis"]["noise_effect"]["overall"] = "mixed"
+    assert "holds only in part" in make_report(r)
+    text = (quick_run.out_dir / "report.md").read_text()
+    assert "None" not in text.split("## Symbols")[0]

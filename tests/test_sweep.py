@@ -497,7 +497,8 @@ def test_unreachable_scheduler_fails_fast_with_one_line(tmp_path, stats_referenc
     ):
         run_sweep(cfg, tmp_path / "u.nc", scheduler=f"tcp://127.0.0.1:{port}", connect_timeout=2)
     assert time.perf_counter() - t0 < 30
-    Store.open(small_stats_config(seed=99), tmp_path / "u.nc")  # nothing was computed: nothing to protect
+    assert list(tmp_path.iterdir()) == []  # nothing was computed: nothing is left behind
+    Store.open(small_stats_config(seed=99), tmp_path / "u.nc")  # nothing to protect
 
 
 # ----------------------------------------------------------------------------- command line
@@ -529,13 +530,45 @@ def main():
         ["--omega", "3e-4", "--workers", "0"],
         ["--omega", "3e-4", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
         ["--noise", "0,1e-9"],
+        ["--omega", "3e-4", "--dt", "0.01"],
+        ["--omega", "3e-4", "--seed", "-1"],
+        ["--omega", "3e-4", "--chunk-size", "0"],
+        ["--omega", "3e-4", "--hist-range", "0:1"],
+        ["--omega", "3e-4", "--omega-window", "1"],
+        ["--omega", "3e-4", "--connect-timeout", "nan"],
+        ["-m", "ramp", "--rate", "1e-9", "--omega-low", "0"],
+        ["-m", "regime", "--omega", "3e-4", "--observe", "0"],
     ],
 )
 def test_cli_bad_input_is_one_line_and_exit_2(main, tmp_path, capsys, args):
+    (tmp_path / "b.nc").write_bytes(b"an earlier file")
     rc = main(["sweep", *args, "-q", "-o", str(tmp_path / "b.nc")])
     err = capsys.readouterr().err.strip()
     assert rc == 2
     assert err.startswith("drumflow: error:") and "\n" not in err and "Traceback" not in err
+    assert [p.name for p in tmp_path.iterdir()] == ["b.nc"] and (tmp_path / "b.nc").read_bytes() == b"an earlier file"
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--omega", "3e-4", "--dt", "0.01"], ["--dt = 0.01 is not used by --method 'fast'"]),
+        (["--omega", "3e-4", "--chunk-size", "0"], ["--chunk-size = 0"]),
+        (["--omega", "3e-4", "--hist-range", "0:1"], ["--hist-range LO = 0"]),
+        (["--omega", "3e-4", "--omega-window", "1"], ["--omega-window 1"]),
+        (["--omega", "3e-4", "--workers", "0"], ["--workers/-w 0"]),
+        (["--omega", "3e-4", "--method", "euler"], ["--method = 'euler'"]),
+        (
+            ["-m", "ramp", "--rate", "1e-9", "--omega-low", "5e-4", "--omega-high", "4e-4"],
+            ["--omega-high", "--omega-low"],
+        ),
+        (["-m", "ramp", "--rate", "1e-9", "--omega-low", "0"], ["--omega-low = 0 must be > 0"]),
+    ],
+)
+def test_cli_errors_name_the_options(main, tmp_path, capsys, args, words):
+    rc = main(["sweep", *args, "-q", "-o", str(tmp_path / "b.nc")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and all(w in err for w in words), err
 
 
 @pytest.mark.parametrize(
@@ -554,8 +587,9 @@ def test_cli_unreachable_scheduler(main, tmp_path, capsys):
     rc = main(["sweep", "--omega", "3e-4", "-q", "--scheduler", f"tcp://127.0.0.1:{port}", "--connect-timeout", "1",
                "-o", str(tmp_path / "s.nc")])  # fmt: skip
     lines = capsys.readouterr().err.splitlines()
-    assert rc == 2 and lines[-1].startswith("drumflow: error: cannot reach the Dask scheduler")
-    assert lines[0].startswith("sweep: stats over omega (1)") and len(lines) == 2
+    assert rc == 2 and len(lines) == 1, lines
+    assert lines[0].startswith("drumflow: error: cannot reach the Dask scheduler")
+    assert list(tmp_path.iterdir()) == []  # no .parts folder, no results file
 
 
 def test_cli_runs_a_2d_grid_resumes_refuses_and_plots(main, tmp_path, capsys):
@@ -613,7 +647,12 @@ def test_cli_ctrl_c_then_killed_process_then_resume(main, tmp_path, capsys):
 
     rc, err, saved = run_until_one_more_point(signal.SIGINT)
     assert rc == 130 and "Traceback" not in err, err[-2000:]
-    assert f"interrupted: {saved} of 6 points are saved" in err and "drumflow: interrupted" in err
+    said = [line for line in err.splitlines() if "interrupted" in line]
+    assert said == [line for line in said if line.startswith(f"drumflow: interrupted: {saved} of 6 points are saved")]
+    assert len(said) == 1 and "run the same command again" in said[0], err[-2000:]
+    assert all(line.startswith(("sweep: ", "Dask dashboard", "drumflow: interrupted")) for line in err.splitlines()), (
+        err
+    )
     assert 1 <= saved < 6
     rc, err, saved2 = run_until_one_more_point(signal.SIGKILL)
     assert rc == -signal.SIGKILL and saved < saved2 < 6, err[-2000:]
@@ -690,3 +729,71 @@ def test_store_refuses_a_foreign_netcdf(tmp_path):
     with pytest.raises(ParameterError, match="different sweep configuration"):
         Store.open(cfg, out)
     assert math.isfinite(float(read_dataset(out).x.sum()))
+
+
+# ----------------------------------------------------------------------------- plot, progress bar
+
+
+@pytest.fixture(scope="module")
+def small_results(tmp_path_factory):
+    from drumflow.sweep.store import netcdf_engine
+
+    cfg = make_config("stats", {"omega": "3e-4,4e-4"}, chunk_size=4)
+    path = tmp_path_factory.mktemp("plot") / "s.nc"
+    direct(cfg).to_netcdf(path, engine=netcdf_engine())
+    return path
+
+
+def test_plot_refuses_to_overwrite_a_figure_unless_asked(main, small_results, tmp_path, capsys):
+    fig = tmp_path / "s.png"
+    fig.write_bytes(b"an earlier figure")
+    os.chmod(fig, 0o640)
+    rc = main(["sweep", "plot", str(small_results), "-o", str(fig)])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(lines) == 1 and "exists" in lines[0] and "--overwrite" in lines[0]
+    assert fig.read_bytes() == b"an earlier figure" and [p.name for p in tmp_path.iterdir()] == ["s.png"]
+    rc = main(["sweep", "plot", str(small_results), "-o", str(fig), "--overwrite", "--json"])
+    out = capsys.readouterr().out
+    d = json.loads(out)
+    assert rc == 0 and d["figure"] == str(fig) and d["measurement"] == "stats" and d["n_points"] == 2
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and stat_mode(fig) == 0o640  # replaced, mode kept
+    assert [p.name for p in tmp_path.iterdir()] == ["s.png"]  # no temporary left
+
+
+def test_plot_json_and_new_figure_mode(main, small_results, tmp_path, capsys):
+    old = os.umask(0o022)
+    try:
+        rc = main(["sweep", "plot", str(small_results), "-o", str(tmp_path / "n.svg"), "--json"])
+    finally:
+        os.umask(old)
+    d = json.loads(capsys.readouterr().out)
+    assert rc == 0 and d["shape"] == [2] and stat_mode(tmp_path / "n.svg") == 0o644
+
+
+def stat_mode(path) -> int:
+    import stat
+
+    return stat.S_IMODE(os.stat(path).st_mode)
+
+
+def test_progress_bar_only_on_a_terminal(tmp_path, cluster2, capsys, monkeypatch):
+    from drumflow.sweep import engine
+
+    cfg = make_config("stats", {"omega": "3e-4,4e-4"}, chunk_size=3)
+    run_sweep(cfg, tmp_path / "a.nc", client=cluster2, progress=True)
+    assert capsys.readouterr().err == ""  # stderr is not a terminal here: no bar
+    monkeypatch.setattr(engine, "_isatty", lambda stream: True)
+    run_sweep(
+        make_config("stats", {"omega": "3e-4,4e-4"}, chunk_size=4), tmp_path / "b.nc", client=cluster2, progress=True
+    )
+    assert "2/2" in capsys.readouterr().err
+
+
+def test_result_files_honour_the_umask(tmp_path, cluster2):
+    old = os.umask(0o027)
+    try:
+        run_sweep(make_config("stats", {"omega": "3e-4"}, chunk_size=3), tmp_path / "m.nc", client=cluster2)
+    finally:
+        os.umask(old)
+    files = [tmp_path / "m.nc", *(tmp_path / "m.nc.parts").iterdir()]
+    assert len(files) == 3 and all(stat_mode(f) == 0o640 for f in files)

@@ -1,17 +1,28 @@
 """Reading and writing avalanche tables (CSV or Parquet) with their metadata.
 
 CSV tables get a JSON sidecar ``<file>.meta.json``; Parquet tables carry the
-metadata in the file's schema under the key ``drumflow``. Writes are atomic: the
-data go to a temporary file in the target folder that is renamed over the target
-only when complete, so a failed write leaves nothing half-written behind.
+metadata in the file's schema under the key ``drumflow``. Both record, under
+``"table"``, the table's row count and columns, so that a CSV cut short is refused
+on reading.
+
+Every file the package writes (tables, sidecars, ``results.json``, figures, sweep
+results) goes through :func:`atomic_write`: the data go to a temporary file in the
+target folder that is renamed over the target (``os.replace``) only when complete,
+so a failed or interrupted write leaves the old file (or none) and nothing
+half-written. New files get the usual mode (``0o666`` less the umask); a file that
+is replaced keeps its mode.
 """
 
 from __future__ import annotations
 
+import csv
+import errno
 import json
 import os
+import secrets
+import stat
 import sys
-import tempfile
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -22,11 +33,17 @@ if TYPE_CHECKING:  # pandas is imported where a table is read or written, not on
 
 __all__ = [
     "FORMATS",
+    "FIGURE_FORMATS",
     "table_format",
     "check_output_path",
+    "atomic_write",
+    "atomic_write_all",
+    "write_error",
     "write_table",
     "read_table",
+    "sidecar_path",
     "write_json_atomic",
+    "save_figure",
     "to_jsonable",
 ]
 
@@ -62,34 +79,139 @@ def check_output_path(path: str | os.PathLike, *, table: bool = True) -> Path:
     return p
 
 
-def _atomic(path: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent if str(path.parent) else ".")
-    os.close(fd)
+def _umask() -> int:
+    """The process's umask, read without changing it where the system allows (Linux: /proc)."""
     try:
-        write(tmp)
-        os.replace(tmp, path)
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)  # elsewhere: set and restore at once
+    os.umask(mask)
+    return mask
+
+
+def write_error(what: str, path: str | os.PathLike, exc: OSError) -> ParameterError:
+    """The one-line :class:`ParameterError` of a failed write (``ENOSPC``: "no space left on device")."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    if exc.errno == errno.ENOSPC:
+        reason = "no space left on device"
+    return ParameterError(f"could not write {what} {str(path)!r}: {reason}")
+
+
+def _staged(path: Path) -> str:
+    """A new empty file beside ``path`` (same folder, hidden, ``.tmp``), created with mode
+    ``0o666`` less the umask, the mode of any new file."""
+    folder = path.parent if str(path.parent) else Path(".")
+    while True:
+        tmp = folder / f".{path.name}.{secrets.token_hex(4)}.tmp"
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:  # pragma: no cover - 2^-32
+            continue
+        os.close(fd)
+        return str(tmp)
+
+
+def atomic_write_all(items, what: str = "file", *, fsync: bool = True) -> None:
+    """Write several files all-or-nothing: ``items`` is ``[(path, write), ...]``.
+
+    Each ``write(tmp)`` fills a temporary file in its target's folder; only when every one
+    has succeeded are they renamed over their targets (``os.replace``, atomic on POSIX),
+    in the order given. A new file gets the usual mode (``0o666`` less the umask); an
+    existing file that is replaced keeps its mode. On any failure (or Ctrl-C) the
+    temporary files are removed and the targets are untouched.
+
+    Raises
+    ------
+    ParameterError
+        For an ``OSError`` (a full disk, a missing folder): one line naming the file.
+    """
+    staged: list[tuple[Path, str]] = []
+    current = None
+    try:
+        for path, write in items:
+            path = Path(path)
+            current = path
+            tmp = _staged(path)
+            staged.append((path, tmp))
+            write(tmp)
+            if path.exists():
+                os.chmod(tmp, stat.S_IMODE(os.stat(path).st_mode))  # replacing: keep the file's mode
+            else:
+                os.chmod(tmp, 0o666 & ~_umask())  # a writer may have made its own file: the usual mode
+            if fsync:
+                fd = os.open(tmp, os.O_RDONLY)
+                try:
+                    os.fsync(fd)
+                finally:
+                    os.close(fd)
+        for path, tmp in staged:
+            current = path
+            os.replace(tmp, path)
+        staged = []
     except OSError as exc:
-        raise ParameterError(f"could not write {str(path)!r}: {exc.strerror or exc}") from None
+        raise write_error(what, current if current is not None else "", exc) from None
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        for _, tmp in staged:
+            try:
+                os.unlink(tmp)
+            except FileNotFoundError:
+                pass
 
 
-def write_json_atomic(path: str | os.PathLike, obj) -> None:
-    """Write ``obj`` as JSON to ``path`` atomically."""
+def atomic_write(path: str | os.PathLike, write, what: str = "file", *, fsync: bool = True) -> None:
+    """Write ``path`` through ``write(tmp)`` on a temporary file in the same folder, then rename it
+    over ``path`` (see :func:`atomic_write_all`): the package's one way of writing a file."""
+    atomic_write_all([(path, write)], what, fsync=fsync)
+
+
+def write_json_atomic(path: str | os.PathLike, obj, *, indent: int | None = 2, sort_keys: bool = False) -> None:
+    """Write ``obj`` as JSON to ``path`` atomically (non-finite floats as ``null``)."""
     p = Path(path)
     _check_writable_dir(p)
+    text = json.dumps(to_jsonable(obj), indent=indent, allow_nan=False, sort_keys=sort_keys) + "\n"
+    atomic_write(p, lambda tmp: Path(tmp).write_text(text), "file")
 
-    def w(tmp: str) -> None:
-        with open(tmp, "w") as fh:
-            json.dump(to_jsonable(obj), fh, indent=2, allow_nan=False)
-            fh.write("\n")
 
-    _atomic(p, w)
+FIGURE_FORMATS = (".png", ".pdf", ".svg")
+
+
+def save_figure(fig, path: str | os.PathLike, *, overwrite: bool = True, **kwargs) -> Path:
+    """Save a matplotlib figure atomically (format from the suffix: .png, .pdf or .svg).
+
+    Raises
+    ------
+    ParameterError
+        For another suffix, a folder that does not exist, a failed write, or, with
+        ``overwrite=False``, an existing file.
+    """
+    p = Path(path)
+    fmt = p.suffix.lower()
+    if fmt not in FIGURE_FORMATS:
+        raise ParameterError(f"figure file {str(p)!r}: use a .png, .pdf or .svg suffix")
+    _check_writable_dir(p)
+    if not overwrite and p.exists():
+        raise ParameterError(f"figure file {str(p)!r} exists")
+    atomic_write(p, lambda tmp: fig.savefig(tmp, format=fmt[1:], **kwargs), "figure")
+    return p
+
+
+def sidecar_path(path: str | os.PathLike) -> Path:
+    """The metadata sidecar of a CSV table: ``<file>.meta.json`` beside it."""
+    p = Path(path)
+    return p.with_name(p.name + ".meta.json")
 
 
 def write_table(path: str | os.PathLike, table: pd.DataFrame, metadata: dict) -> list[Path]:
     """Write the avalanche table and its metadata; return the files written.
+
+    CSV: the table (``%.17g``, so floats round-trip) and its sidecar ``<file>.meta.json``,
+    written together (both or neither); the sidecar holds ``metadata`` and, under
+    ``"table"``, the number of rows and the columns, which :func:`read_table` checks.
+    Parquet: the same JSON in the schema metadata under ``drumflow``.
 
     Raises
     ------
@@ -98,11 +220,16 @@ def write_table(path: str | os.PathLike, table: pd.DataFrame, metadata: dict) ->
     """
     p = check_output_path(path)
     fmt = table_format(p)
-    meta_json = json.dumps(to_jsonable(metadata), allow_nan=False, default=str)
+    meta = dict(metadata)
+    meta[TABLE_KEY] = {"rows": int(len(table)), "columns": [str(c) for c in table.columns]}
+    meta_json = json.dumps(to_jsonable(meta), allow_nan=False, default=str)
     if fmt == "csv":
-        side = p.with_name(p.name + ".meta.json")
-        _atomic(p, lambda tmp: table.to_csv(tmp, index=False, float_format="%.17g"))
-        _atomic(side, lambda tmp: Path(tmp).write_text(meta_json + "\n"))
+        side = sidecar_path(p)
+
+        def w_csv(tmp: str) -> None:
+            table.to_csv(tmp, index=False, float_format="%.17g", lineterminator="\n")
+
+        atomic_write_all([(side, lambda tmp: Path(tmp).write_text(meta_json + "\n")), (p, w_csv)], "table")
         return [p, side]
 
     import pyarrow as pa
@@ -113,12 +240,64 @@ def write_table(path: str | os.PathLike, table: pd.DataFrame, metadata: dict) ->
         tab = tab.replace_schema_metadata({**(tab.schema.metadata or {}), b"drumflow": meta_json.encode()})
         pq.write_table(tab, tmp)
 
-    _atomic(p, w)
+    atomic_write(p, w, "table")
     return [p]
 
 
-def read_table(path: str | os.PathLike) -> tuple[pd.DataFrame, dict]:
-    """Read an avalanche table written by :func:`write_table` (or any CSV/Parquet with its columns)."""
+#: Key of the sidecar (and Parquet metadata) entry that describes the table itself.
+TABLE_KEY = "table"
+#: Columns that mark an avalanche table (as opposed to a table of trajectory samples).
+_AVALANCHE_MARKS = ("t_B", "tau_D")
+
+
+def _last_line(p: Path) -> bytes:
+    """The file's last line, with its line end if it has one."""
+    size = p.stat().st_size
+    with open(p, "rb") as fh:
+        fh.seek(size - min(size, 1 << 16))
+        tail = fh.read()
+    body = tail[:-1] if tail.endswith(b"\n") else tail
+    return tail[body.rfind(b"\n") + 1 :]
+
+
+def _check_csv_complete(p: Path, table: pd.DataFrame, meta: dict) -> None:
+    """Refuse a CSV cut short: its last line without a line end, with too few fields, or fewer
+    rows than its sidecar records."""
+    last = _last_line(p)
+    where = f"input file {str(p)!r}"
+    if not last.endswith(b"\n"):
+        raise ParameterError(
+            f"{where} ends in the middle of a line (its last line{f', row {len(table)},' if len(table) else ''} "
+            "has no line end): "
+            "it looks cut short (an interrupted copy or download?); if it is complete, end it with a newline"
+        )
+    fields = next(csv.reader([last.decode("utf-8", "replace").rstrip("\r\n")]), [])
+    if len(table) and len(fields) != len(table.columns):
+        raise ParameterError(
+            f"{where}: its last row has {len(fields)} fields, the header {len(table.columns)}: "
+            "the file looks cut short (an interrupted copy or download?)"
+        )
+    rows = (meta.get(TABLE_KEY) or {}).get("rows") if isinstance(meta.get(TABLE_KEY), dict) else None
+    if rows is not None and int(rows) != len(table):
+        raise ParameterError(
+            f"{where} has {len(table)} rows, its metadata {str(sidecar_path(p).name)!r} records {int(rows)}: "
+            "the file is incomplete or was changed after it was written"
+        )
+
+
+def read_table(path: str | os.PathLike, *, warn=None) -> tuple[pd.DataFrame, dict]:
+    """Read an avalanche table written by :func:`write_table` (or any CSV/Parquet with its columns).
+
+    A CSV cut short (its last line without a line end or with too few fields, or fewer rows
+    than its sidecar records) is refused. A CSV without its sidecar is read with empty
+    metadata, after one line to ``warn`` (default: a :class:`UserWarning`). An avalanche
+    table written before the ``chain`` column existed gets ``chain = 0``.
+
+    Raises
+    ------
+    ParameterError
+        A missing, unreadable or incomplete file.
+    """
     p = Path(path)
     fmt = table_format(p)
     if not p.is_file():
@@ -127,9 +306,28 @@ def read_table(path: str | os.PathLike) -> tuple[pd.DataFrame, dict]:
 
     try:
         if fmt == "csv":
+            side = sidecar_path(p)
+            if side.is_file():
+                try:
+                    meta = json.loads(side.read_text())
+                except ValueError as exc:
+                    raise ParameterError(f"could not read the metadata {str(side)!r}: {exc}") from None
+                if not isinstance(meta, dict):
+                    raise ParameterError(f"the metadata {str(side)!r} is not a JSON object")
+            else:
+                meta = {}
+                msg = (
+                    f"{str(p)!r} has no metadata sidecar {side.name!r}: its noise, seed and model are unknown "
+                    "(reading the table alone)"
+                )
+                if warn is None:
+                    warnings.warn(msg, UserWarning, stacklevel=2)
+                else:
+                    warn(msg)
+            if p.stat().st_size == 0:
+                raise ParameterError(f"input file {str(p)!r} is empty")
             table = pd.read_csv(p)
-            side = p.with_name(p.name + ".meta.json")
-            meta = json.loads(side.read_text()) if side.is_file() else {}
+            _check_csv_complete(p, table, meta)
         else:
             import pyarrow.parquet as pq
 
@@ -137,8 +335,13 @@ def read_table(path: str | os.PathLike) -> tuple[pd.DataFrame, dict]:
             raw = (tab.schema.metadata or {}).get(b"drumflow")
             meta = json.loads(raw) if raw else {}
             table = tab.to_pandas()
+    except ParameterError:
+        raise
     except (OSError, ValueError) as exc:
-        raise ParameterError(f"could not read {str(p)!r}: {exc}") from None
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ParameterError(f"could not read {str(p)!r}: {first}") from None
+    if all(c in table.columns for c in _AVALANCHE_MARKS) and "chain" not in table.columns:
+        table["chain"] = 0  # written before chains existed: one trajectory
     return table, meta
 
 

@@ -28,7 +28,10 @@ import numpy as np
 from . import friction as _friction
 from .friction import DEFAULT_LAW, LAWS, Params
 
-__all__ = ["DrumModel", "ParameterError"]
+__all__ = ["DrumModel", "ParameterError", "NoiseWarning", "NOISE_RATIO_LIMIT"]
+
+#: Above this :meth:`DrumModel.noise_ratio` the noise, not the drive, moves the pile.
+NOISE_RATIO_LIMIT = 0.5
 
 
 class ParameterError(ValueError):
@@ -52,6 +55,10 @@ def check_finite(name: str, value: float, *, positive: bool = False, nonneg: boo
     if nonneg and x < 0:
         raise ParameterError(f"{name} = {value!r} must be >= 0")
     return x
+
+
+class NoiseWarning(UserWarning):
+    """The noise is so strong that the stick-slip cycle of the model is lost in it."""
 
 
 @dataclass(frozen=True)
@@ -189,6 +196,21 @@ class DrumModel:
             "omega_r": self.omega_r,
             "omega_m": self.omega_m,
         }
+
+    def noise_ratio(self, omega: float, noise: float) -> float:
+        """The noise's spread of ``theta`` over one mean loading time, in units of ``theta_m - theta_r``.
+
+        Loading from ``theta_r`` to ``theta_m`` at drive ``omega`` takes ``T = (theta_m - theta_r) / omega``;
+        in that time the noise alone spreads the angle by ``sqrt(D0 T)``, so the ratio is
+        ``sqrt(D0 / (omega (theta_m - theta_r)))``: 0.015 at the paper's ``omega = 3e-4``,
+        ``D0 = 1e-8``. Near 1 and above (:data:`NOISE_RATIO_LIMIT`), the angle diffuses across
+        the whole range ``theta_r .. theta_m`` within one loading and the stick-slip cycle is
+        lost in the noise. ``nan`` for ``omega <= 0`` or a non-finite input.
+        """
+        span = self.theta_m - self.theta_r
+        if not (math.isfinite(omega) and math.isfinite(noise) and omega > 0 and noise >= 0 and span > 0):
+            return math.nan
+        return math.sqrt(noise / (omega * span))
 
     def params(self) -> dict:
         """The parameters as a dictionary (``DrumModel(**m.params()) == m``)."""

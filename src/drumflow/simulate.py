@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from typing import Literal
 
@@ -41,7 +42,7 @@ from .defaults import (
     MICROSLIP_THRESHOLD,
 )
 from .fast import FastSteps, check_threads, simulate_fast
-from .model import DrumModel, ParameterError, check_finite
+from .model import NOISE_RATIO_LIMIT, DrumModel, NoiseWarning, ParameterError, check_finite
 from .protocol import Protocol, constant
 from .run import Regime, Run, chain_seed, seed_repr, seed_sequence
 
@@ -289,6 +290,16 @@ def simulate(
     elif sample_every is not None and protocol is not None and avalanches is None:
         n_samples = (protocol.t_end - t0) / check_finite("sample_every", sample_every, positive=True)
     _check_memory(avalanches, max(n_samples, 0.0))
+    w_ref = omega if protocol is None else float(np.max(protocol.omegas))
+    ratio = model.noise_ratio(w_ref, noise) if w_ref > 0 else math.nan
+    if ratio > NOISE_RATIO_LIMIT:
+        warnings.warn(
+            f"noise = {noise:g} swamps the model at omega = {w_ref:g}: within one loading time the noise alone "
+            f"spreads theta by {ratio:.3g} times theta_m - theta_r (DrumModel.noise_ratio; above "
+            f"{NOISE_RATIO_LIMIT:g} the stick-slip cycle is lost in the noise)",
+            NoiseWarning,
+            stacklevel=2,
+        )
 
     if chosen == "fast":
         return simulate_fast(

@@ -314,3 +314,21 @@ def test_analyse_quick_json_and_figures(tmp_path):
     for fig in (plot_fig1(res.fig1), plot_loop(res.fig1), plot_rate_dependence(res)):
         fig.savefig(tmp_path / "f.png")
         plt.close(fig)
+
+
+def test_one_omega_c_in_every_module():
+    from drumflow.analysis import slowdown as sd
+    from drumflow.analysis.steady import find_cycle_end
+
+    crit = sd.omega_c()
+    assert 0 < crit.uncertainty < 1e-15
+    assert find_cycle_end() == crit.omega_c
+    assert H.fixed_omega_limit() == (crit.lo, crit.hi)
+
+
+def test_stuck_fraction_transitions_match_events_without_noise():
+    # at D0 = 0 the robust form equals the first events to within about rate x period
+    r = H.ramp_hysteresis(rate=1e-9)
+    bound = 1e-9 * 1300.0
+    assert abs(r.omega_plus_frac - r.omega_plus) < bound
+    assert abs(r.omega_minus_frac - r.omega_minus) < bound

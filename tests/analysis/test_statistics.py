@@ -232,7 +232,39 @@ def test_figures_draw(small_run):
     assert len(fig.axes) == 4
     assert all(ax.get_xlabel() for ax in fig.axes)
     fig = plot_fig4b(small_run)
-    assert len(fig.axes) == 3
+    assert len(fig.axes) == 4  # linear, semi-log, log-log, the x_min scan
     assert fig.axes[2].get_xscale() == "log" and fig.axes[1].get_yscale() == "log"
+    fig.canvas.draw()
+    # the log-log axis spans about a decade: more than one labelled tick
+    labels = [t.get_text() for t in fig.axes[2].get_xticklabels() if t.get_text()]
+    assert len(labels) >= 2, labels
+    # the linear panel shows the bulk, not the far tail
+    x = small_run.table["tau_D"].to_numpy(float)
+    assert fig.axes[0].get_xlim()[1] <= np.quantile(x, 0.99)
     with pytest.raises(ParameterError):
         plot_fig3({"omega": 1})
+
+
+def test_truncated_lognormal_fit_recovers_parameters_and_flags_power_law_limit(rng):
+    from drumflow.analysis.statistics import fit_truncated_lognormal
+
+    x = rng.lognormal(3.0, 0.5, 20000)
+    f = fit_truncated_lognormal(x, 20.0)
+    assert f["converged"] and not f["at_boundary"]
+    assert f["mu"] == pytest.approx(3.0, abs=0.05) and f["sigma"] == pytest.approx(0.5, abs=0.03)
+    # a pure power law: the best lognormal runs to its power-law limit (mu -> -inf, sigma -> inf)
+    pl = 30.0 * (1.0 + rng.pareto(3.5, 5000))
+    t = tail_fit(pl, xmin=30.0)
+    assert t.lognormal_at_boundary or t.nested_p > 0.1
+    assert "lognormal favoured" not in t.verdict
+    if t.lognormal_at_boundary:
+        assert not math.isfinite(t.R_lognormal)  # no (invalid) Vuong ratio against a boundary fit
+
+
+def test_xmin_scan_verdict(rng):
+    from drumflow.analysis.statistics import scan_verdict
+
+    ln = rng.lognormal(3.0, 0.4, 5000)
+    fits = tail_scan(ln)
+    v = scan_verdict(fits)
+    assert len(v["xmin"]) == len(fits) >= 4 and v["verdict"].startswith("not a power law")

@@ -11,6 +11,7 @@ is set by the delayed loss of stability past the subcritical Hopf point,
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -23,7 +24,6 @@ from scipy.optimize import curve_fit
 from .. import paper
 from ..io import to_jsonable as _json
 from ..model import DrumModel, ParameterError, check_finite
-from ..numerics.roots import bisect_predicate
 from ..protocol import Protocol, up_down
 from ..simulate import DEFAULT_DT, DEFAULT_RTOL, simulate
 from ._checks import check_model as _check_model
@@ -37,6 +37,7 @@ __all__ = [
     "HysteresisResult",
     "read_transitions",
     "ramp_hysteresis",
+    "stuck_fraction_transitions",
     "avalanche_period",
     "fixed_omega_limit",
     "offset_spread",
@@ -314,6 +315,10 @@ class RampResult:
     n_microslips : int
     elapsed : float
         Wall time of the run in seconds.
+    omega_plus_frac, omega_minus_frac : float
+        The noise-robust transitions from the fraction of time stuck
+        (:func:`stuck_fraction_transitions`); ``NaN`` when ``omega_low`` is not
+        intermittent.
     """
 
     model: DrumModel
@@ -335,6 +340,8 @@ class RampResult:
     avalanches: pd.DataFrame
     n_microslips: int
     elapsed: float
+    omega_plus_frac: float = math.nan
+    omega_minus_frac: float = math.nan
 
     @property
     def omega_plus(self) -> float:
@@ -374,6 +381,8 @@ class RampResult:
             "omega_prev": tr.omega_prev,
             "t_cycle": tr.t_cycle,
             "omega_plus_seen": tr.omega_plus_seen,
+            "omega_plus_frac": self.omega_plus_frac,
+            "omega_minus_frac": self.omega_minus_frac,
             "n_avalanches": len(self.avalanches),
             "n_microslips": self.n_microslips,
             "elapsed_s": self.elapsed,
@@ -512,6 +521,7 @@ def ramp_hysteresis(
         loop_window = max(2.0 * period, (t_turn - offset) / 80.0)
     loop_window = check_finite("loop_window", loop_window, positive=True)
     loop = _loop_table(samples, offset, t_turn, t_end, min(loop_window, (t_turn - offset)))
+    w_plus_f, w_minus_f = stuck_fraction_transitions(model, samples, offset, t_turn, t_end, lo, hi, rate)
     return RampResult(
         model=model,
         rate=rate,
@@ -532,6 +542,8 @@ def ramp_hysteresis(
         avalanches=run.avalanches,
         n_microslips=run.n_microslips,
         elapsed=elapsed,
+        omega_plus_frac=w_plus_f,
+        omega_minus_frac=w_minus_f,
     )
 
 
@@ -539,6 +551,88 @@ def _seed_repr(seed: Any) -> Any:
     if isinstance(seed, np.random.SeedSequence):
         return {"entropy": int(seed.entropy), "spawn_key": list(seed.spawn_key)}
     return seed
+
+
+# ----------------------------------------------------------------------------- noise-robust transitions
+#: Drives of the deterministic cycle's stuck fraction, as fractions of ``[omega_low, omega_c]``.
+_STUCK_GRID = 12
+
+
+@functools.lru_cache(maxsize=16)
+def _stuck_reference(model: DrumModel, omega_low: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(omega, g)``: the stuck fraction ``tau_A / period`` of the noise-free cycle at fixed ``omega``.
+
+    On ``omega_low ... omega_c`` (the last point from the avalanche at the lower end of
+    the ``omega_c`` bracket). ``None`` if ``omega_low`` is not below ``omega_c``.
+    """
+    from .slowdown import omega_c
+
+    crit = omega_c(model)
+    wc = crit.omega_c
+    if not omega_low < wc:
+        return None
+    ws = omega_low + (wc - omega_low) * (1.0 - np.geomspace(1.0, 1e-6, _STUCK_GRID))
+    g = []
+    for w in ws[:-1]:
+        run = simulate(model, omega=float(w), avalanches=3)
+        row = run.avalanches.iloc[-1]
+        g.append(row["tau_A"] / (row["tau_A"] + row["tau_B"] + row["tau_C"] + row["tau_D"]))
+    a = crit.at_lo
+    tau_a = (model.theta_m - a.theta_A) / crit.lo
+    g.append(tau_a / (tau_a + a.slip_duration))
+    return ws, np.asarray(g, float)
+
+
+def stuck_fraction_transitions(
+    model: DrumModel,
+    samples: pd.DataFrame,
+    t0: float,
+    t_turn: float,
+    t_end: float,
+    omega_low: float,
+    omega_high: float,
+    rate: float,
+) -> tuple[float, float]:
+    """Noise-robust ``omega_+`` and ``omega_-`` from the fraction of time stuck (``v = 0``).
+
+    With ``s(t) = 1`` while the pile is stuck and ``g(omega)`` the stuck fraction
+    ``tau_A / period`` of the noise-free avalanche cycle at fixed ``omega`` (held at its
+    value at ``omega_c`` above ``omega_c``)::
+
+        omega_+^f = omega_low + ∫_up   s(t) / g(omega(t)) |d omega|,
+        omega_-^f = omega_low + ∫_down s(t) / g(omega(t)) |d omega|.
+
+    A branch that is intermittent below some ``omega_*`` and continuous above gives
+    ``omega_low + (omega_* - omega_low)``, i.e. ``omega_*``: at ``D0 = 0`` these are the
+    event-based ``omega_+`` and ``omega_-`` to within a period's worth of drive. They use
+    every stuck interval of the ramp, not one first event, so with noise they measure
+    where the flow is continuous on average; ``omega_+^f - omega_-^f`` is the loop's
+    area in the plane (``omega``, stuck fraction / ``g``). A branch with no continuous
+    flow gives about ``omega_high`` or more (with strong noise the pile may be stuck a
+    larger share of the time than in the noise-free cycle); the values are not clipped,
+    so that the width stays the area. The boundary cycles bias both by up to
+    ``rate x period`` (the same way, so the width much less).
+
+    Returns
+    -------
+    (float, float)
+        ``NaN`` without samples or when ``omega_low`` is not intermittent.
+    """
+    ref = _stuck_reference(model, float(omega_low))
+    if ref is None or samples is None or len(samples) < 2:
+        return math.nan, math.nan
+    ws, g = ref
+    t = samples["t"].to_numpy(float)
+    v = samples["v"].to_numpy(float)
+    w = samples["omega"].to_numpy(float)
+    # each sample stands for the interval up to the next one (uniform sampling)
+    dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
+    weight = (v <= 0.0) * dt / np.interp(w, ws, g)
+    up = (t >= t0) & (t < t_turn)
+    down = (t >= t_turn) & (t < t_end)
+    plus = omega_low + rate * float(np.sum(weight[up]))
+    minus = omega_low + rate * float(np.sum(weight[down]))
+    return plus, minus
 
 
 # ----------------------------------------------------------------------------- fixed-omega references
@@ -558,29 +652,34 @@ def avalanche_period(model: DrumModel | None, omega: float) -> float:
 
 
 def fixed_omega_limit(
-    model: DrumModel | None = None, lo: float = paper.RAMP_LOW, hi: float = paper.RAMP_HIGH, xtol: float = 1e-10
+    model: DrumModel | None = None,
+    lo: float = paper.RAMP_LOW,
+    hi: float = paper.RAMP_HIGH,
+    xtol: float | None = None,
 ) -> tuple[float, float]:
     """Bracket ``(w_lo, w_hi)`` of the end of the intermittent regime at fixed ``omega``, ``D0 = 0``.
 
-    Bisection on ``simulate(model, omega=w, avalanches=2).regime`` from rest at
-    ``theta_r``: avalanches stop at ``w_lo`` and the first slip never stops at ``w_hi``.
+    The bisection bracket of :func:`drumflow.analysis.slowdown.omega_c`, the one
+    computation of this end in the package (its midpoint is the ``omega_c`` of
+    ``drumflow slowdown`` and ``drumflow steady``; its uncertainty, ``~2e-16``, is
+    ``omega_c(model).uncertainty``). ``xtol`` is accepted for compatibility and ignored.
 
     Raises
     ------
     ParameterError
-        If ``[lo, hi]`` does not bracket the change of regime.
+        If ``omega_c`` does not lie in ``[lo, hi]``.
     """
+    from .slowdown import omega_c
+
     model = _check_model(model)
     lo = check_finite("lo", lo, positive=True)
     hi = check_finite("hi", hi, positive=True)
-    xtol = check_finite("xtol", xtol, positive=True)
-
-    def intermittent(w: float) -> bool:
-        return simulate(model, omega=w, avalanches=2).regime == "intermittent"
-
-    if not (hi > lo and intermittent(lo) and not intermittent(hi)):
+    if xtol is not None:
+        check_finite("xtol", xtol, positive=True)
+    crit = omega_c(model)
+    if not (hi > lo and lo < crit.lo and crit.hi < hi):
         raise ParameterError(f"[lo, hi] = [{lo:g}, {hi:g}] does not bracket the end of the intermittent regime")
-    return bisect_predicate(intermittent, lo, hi, atol=xtol)
+    return float(crit.lo), float(crit.hi)
 
 
 def _hopf(model: DrumModel) -> tuple[float, float]:
@@ -709,7 +808,8 @@ def ramp_sweep(
     -------
     DataFrame
         One row per ramp: ``rate, noise, offset, replica, omega_plus, omega_minus,
-        omega_prev, t_cycle, omega_plus_seen, became_continuous, stopped, n_up,
+        omega_prev, t_cycle, omega_plus_seen, omega_plus_frac, omega_minus_frac
+        (:func:`stuck_fraction_transitions`), became_continuous, stopped, n_up,
         samples_consistent, straddling, elapsed_s``.
     """
     model = _check_model(model)
@@ -744,6 +844,8 @@ def ramp_sweep(
                         "omega_prev": tr.omega_prev,
                         "t_cycle": tr.t_cycle,
                         "omega_plus_seen": tr.omega_plus_seen,
+                        "omega_plus_frac": res.omega_plus_frac,
+                        "omega_minus_frac": res.omega_minus_frac,
                         "became_continuous": tr.became_continuous,
                         "stopped": tr.stopped,
                         "n_up": tr.n_up,
@@ -1115,9 +1217,30 @@ class HysteresisResult:
     elapsed: float
 
     def summary(self) -> pd.DataFrame:
-        """Per ``(noise, rate)``: mean, min and max of ``omega_plus`` and ``omega_minus``."""
-        g = self.sweep.groupby(["noise", "rate"])
-        return pd.DataFrame(
+        """Per ``(noise, rate)``: mean, min and max of ``omega_plus`` and ``omega_minus``, and the loop widths.
+
+        ``omega_plus`` etc. are over the ramps that showed the transition (``n_plus``,
+        ``n_minus`` of ``n``; ``NaN`` where none did: no transition within the ramp).
+        ``width`` is the mean of ``omega_plus - omega_minus`` over the ramps with both,
+        ``width_sem`` its standard error; ``omega_plus_frac``, ``omega_minus_frac`` and
+        ``width_frac`` (with ``width_frac_sem``) the same for the noise-robust form
+        (:func:`stuck_fraction_transitions`), defined for every ramp; ``frac_transition``
+        is False where either of them lies within one period's worth of drive
+        (``rate period_low``) of ``omega_high`` or above it: the flow stayed intermittent
+        on that branch, on average, and the robust width means nothing.
+        """
+        sw = self.sweep.copy()
+        sw["width"] = sw["omega_plus"] - sw["omega_minus"]
+        if "omega_plus_frac" not in sw:
+            sw["omega_plus_frac"] = sw["omega_minus_frac"] = math.nan
+        sw["width_frac"] = sw["omega_plus_frac"] - sw["omega_minus_frac"]
+        g = sw.groupby(["noise", "rate"])
+
+        def sem(x: pd.Series) -> float:
+            x = x.dropna()
+            return float(x.std(ddof=1) / math.sqrt(len(x))) if len(x) > 1 else math.nan
+
+        out = pd.DataFrame(
             {
                 "omega_plus": g["omega_plus"].mean(),
                 "omega_plus_min": g["omega_plus"].min(),
@@ -1126,29 +1249,116 @@ class HysteresisResult:
                 "omega_minus_min": g["omega_minus"].min(),
                 "omega_minus_max": g["omega_minus"].max(),
                 "n": g["omega_plus"].size(),
+                "n_plus": g["omega_plus"].count(),
+                "n_minus": g["omega_minus"].count(),
+                "width": g["width"].mean(),
+                "width_sem": g["width"].agg(sem),
+                "omega_plus_frac": g["omega_plus_frac"].mean(),
+                "omega_minus_frac": g["omega_minus_frac"].mean(),
+                "width_frac": g["width_frac"].mean(),
+                "width_frac_sem": g["width_frac"].agg(sem),
             }
         ).reset_index()
+        # the robust form resolves a transition only if, on average, both branches have continuous
+        # flow for more than one period's worth of drive below omega_high
+        top = self.fig1.omega_high - out["rate"] * self.period_low
+        out["frac_transition"] = (out["omega_plus_frac"] < top) & (out["omega_minus_frac"] < top)
+        return out
+
+    def noise_effect(self) -> dict:
+        """How the noise changes the loop, per rate run with and without noise, from the robust width.
+
+        ``{"by_rate": {rate: {noise: "smaller" | "larger" | "not distinguished"}}}`` (keys
+        as ``f"{x:g}"`` strings) comparing
+        ``width_frac`` at each ``D0 > 0`` with ``D0 = 0`` (different by more than twice
+        the combined standard error; at ``D0 = 0`` the spread over start offsets), and
+        ``"overall"``: ``"reduces"`` if every comparison is ``"smaller"``, ``"enlarges"``
+        if every one is ``"larger"``, else ``"mixed"`` (``None`` without comparisons).
+        """
+        sm = self.summary()
+        out: dict = {}
+        verdicts = []
+        for rate, d in sm.groupby("rate"):
+            base = d[d["noise"] == 0.0]
+            if base.empty or len(d) < 2:
+                continue
+            w0 = float(base["width_frac"].iloc[0])
+            e0 = float(base["width_frac_sem"].iloc[0])
+            row = {}
+            for _, x in d[d["noise"] > 0].iterrows():
+                w, e = float(x["width_frac"]), float(x["width_frac_sem"])
+                if not (math.isfinite(w) and math.isfinite(w0)):
+                    continue
+                if not bool(x["frac_transition"]):
+                    row[f"{float(x['noise']):g}"] = "no transition resolved within the ramp"
+                    continue
+                err = math.hypot(e if math.isfinite(e) else 0.0, e0 if math.isfinite(e0) else 0.0)
+                v = "not distinguished"
+                if w < w0 - 2 * err:
+                    v = "smaller"
+                elif w > w0 + 2 * err:
+                    v = "larger"
+                row[f"{float(x['noise']):g}"] = v
+                verdicts.append(v)
+            out[f"{float(rate):g}"] = row
+        overall = None
+        if verdicts:
+            if all(v == "smaller" for v in verdicts):
+                overall = "reduces"
+            elif all(v == "larger" for v in verdicts):
+                overall = "enlarges"
+            else:
+                overall = "mixed"
+        return {"by_rate": out, "overall": overall, "n_compared": len(verdicts)}
+
+    def offsets_mean(self) -> dict:
+        """``omega_+``, ``omega_-`` at the Fig. 1 rate and ``D0 = 0``, averaged over the start offsets of the sweep."""
+        d = self.sweep[
+            (self.sweep["noise"] == 0.0) & np.isclose(self.sweep["rate"], self.fig1.rate, rtol=1e-9, atol=0.0)
+        ]
+        return {
+            "omega_plus_offsets_mean": float(d["omega_plus"].mean()) if len(d) else math.nan,
+            "omega_minus_offsets_mean": float(d["omega_minus"].mean()) if len(d) else math.nan,
+            "n_offsets": int(len(d)),
+        }
 
     def to_dict(self) -> dict:
         """JSON-safe dictionary (NaN -> None).
 
-        Keys: ``omega_plus``, ``omega_minus``, ``rate``, ``noise`` (those of the Fig. 1 ramp),
-        ``fig1``, ``omega_c``, ``omega_hopf``, ``hopf_slope``, ``period_low``, ``summary``,
-        ``sweep``, ``spreads``, ``limits``, ``tolerance``, ``paper``, ``paper_omega_plus``,
-        ``paper_omega_minus``, ``quick``, ``elapsed_s``, ``model``.
+        Keys: ``omega_plus_offset0``, ``omega_minus_offset0`` (the Fig. 1 ramp, started at
+        offset 0: what ``fig1.png`` and ``fig1_loop.png`` mark), ``omega_plus_offsets_mean``,
+        ``omega_minus_offsets_mean``, ``n_offsets`` (the mean over the sweep's start offsets
+        at the same rate, ``D0 = 0``: what the report's table gives), ``rate``, ``noise``,
+        ``fig1``, ``omega_c`` (the bracket of :func:`drumflow.analysis.slowdown.omega_c`),
+        ``omega_c_value``, ``omega_c_uncertainty``, ``omega_hopf``, ``hopf_slope``,
+        ``period_low``, ``summary`` (with the loop widths), ``noise_effect``, ``sweep``,
+        ``spreads``, ``limits``, ``tolerance``, ``paper``, ``paper_omega_plus``,
+        ``paper_omega_minus``, ``quick``, ``elapsed_s``, ``model``; and ``omega_plus``,
+        ``omega_minus``: deprecated aliases of ``omega_plus_offset0`` and
+        ``omega_minus_offset0``, kept for ``drumflow ramp --sweep`` until it reads the new
+        keys (``drumflow reproduce`` leaves them out of ``results.json``).
         """
+        from .slowdown import omega_c as _omega_c
+
+        crit = _omega_c(self.model)
         return _json(
             {
+                "omega_plus_offset0": self.fig1.omega_plus,
+                "omega_minus_offset0": self.fig1.omega_minus,
+                **self.offsets_mean(),
                 "omega_plus": self.fig1.omega_plus,
                 "omega_minus": self.fig1.omega_minus,
                 "rate": self.fig1.rate,
                 "noise": self.fig1.noise,
                 "fig1": self.fig1.to_dict(include_loop=False),
                 "omega_c": list(self.omega_c),
+                "omega_c_value": crit.omega_c,
+                "omega_c_uncertainty": crit.uncertainty,
                 "omega_hopf": self.omega_hopf,
                 "hopf_slope": self.hopf_slope,
                 "period_low": self.period_low,
                 "summary": self.summary(),
+                "noise_effect": self.noise_effect(),
                 "sweep": self.sweep,
                 "spreads": self.spreads,
                 "limits": {str(k): {b: f.to_dict() for b, f in v.items()} for k, v in self.limits.items()},
@@ -1201,7 +1411,7 @@ def analyse_hysteresis(model: DrumModel | None = None, quick: bool = False) -> H
     model = _check_model(model)
     t_start = time.perf_counter()
     lo, hi = paper.RAMP_LOW, paper.RAMP_HIGH
-    omega_c = fixed_omega_limit(model, lo, hi, xtol=1e-9 if quick else 1e-10)
+    omega_c = fixed_omega_limit(model, lo, hi)
     wh, s = _hopf(model)
     period = avalanche_period(model, lo)
     if quick:

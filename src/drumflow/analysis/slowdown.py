@@ -13,10 +13,11 @@ See ``docs/theory/slowdown.md``.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -37,6 +38,7 @@ from ._checks import check_model as _check_model
 __all__ = [
     "PAPER_MODEL_OMEGA_C",
     "LAWS",
+    "FIT_NAMES",
     "StickAvalanche",
     "CriticalOmega",
     "LawFit",
@@ -59,6 +61,14 @@ __all__ = [
 PAPER_MODEL_OMEGA_C = 4.7412265965e-4
 #: The three laws ranked by :func:`select_law`.
 LAWS = ("power_law_paper", "power_law_fitted", "logarithmic")
+#: Display names of the fits of ``SlowdownResult.to_dict`` (report, figures, command line): the
+#: power law with a free end is fitted twice, on the paper's window and near ``omega_c``.
+FIT_NAMES = {
+    "p_paper_omega_plus": "paper's power law (omega_+ = 4.76e-4 fixed), on the paper's window",
+    "window_p_fitted": "window power law (omega_+ fitted), on the paper's window",
+    "near_end_p": "near-end power law (end fitted), on the points near omega_c",
+    "log_coefficient": "logarithmic law, on the points near omega_c",
+}
 
 #: Tolerance of the adaptive kernel for everything here. ``omega_c`` moves by
 #: 5e-13 (relative) from ``rtol = 1e-12`` to ``1e-13`` but by 4e-11 from ``1e-10``
@@ -221,6 +231,15 @@ class CriticalOmega:
         The avalanche at ``lo``.
     confirm_max_slip : float
         The run at ``hi`` was repeated with this longer ``max_slip`` and still did not stop.
+    check_rtol, check_omega_c : float
+        The same bisection with the solver ten times tighter (``rtol / 10``; ``10 rtol``
+        where that would leave the solver's range) and its midpoint (``NaN`` without
+        the check).
+    uncertainty : float
+        Absolute uncertainty of :attr:`omega_c`: the larger of half the bracket and
+        ``|omega_c - check_omega_c|`` (the solver's share, which dominates). Every
+        printed ``omega_c`` carries only the digits this supports
+        (:func:`drumflow.report.numbers.format_value`).
     """
 
     lo: float
@@ -233,6 +252,9 @@ class CriticalOmega:
     omega_m_stops: bool
     at_lo: StickAvalanche
     confirm_max_slip: float
+    check_rtol: float = math.nan
+    check_omega_c: float = math.nan
+    uncertainty: float = math.nan
 
     @property
     def omega_c(self) -> float:
@@ -249,8 +271,11 @@ class CriticalOmega:
         return _json(
             {
                 "omega_c": self.omega_c,
+                "uncertainty": self.uncertainty,
                 "bracket": [self.lo, self.hi],
                 "rel_width": self.rel_width,
+                "check_rtol": self.check_rtol,
+                "check_omega_c": self.check_omega_c,
                 "rtol": self.rtol,
                 "max_slip": self.max_slip,
                 "confirm_max_slip": self.confirm_max_slip,
@@ -270,8 +295,18 @@ def omega_c(
     rtol: float = SLOWDOWN_RTOL,
     max_slip: float | None = None,
     bracket: tuple[float, float] | None = None,
+    solver_check: bool = True,
 ) -> CriticalOmega:
     """Bracket the largest fixed ``omega`` at which the avalanche from stick at ``theta_m`` stops.
+
+    This is the one computation of the end of the intermittent regime: the steady-flow
+    analysis (:func:`drumflow.analysis.steady.find_cycle_end`), the hysteresis study
+    (:func:`drumflow.analysis.hysteresis.fixed_omega_limit`) and :func:`analyse_slowdown`
+    all call it with its defaults, so they report the same number. Results are cached
+    per argument set (the model is frozen and the runs are deterministic).
+
+    With ``solver_check`` (default) the bisection is repeated with the solver ten times
+    tighter; the difference sets :attr:`CriticalOmega.uncertainty`.
 
     Bisection on "does :func:`avalanche_from_stick` stop". The start bracket comes
     from the paper's bounds: ``hi = omega_m`` (doubled until the flow there is
@@ -301,6 +336,8 @@ def omega_c(
     bracket : (float, float), optional
         Start bracket ``(lo, hi)`` instead of the paper's bounds; it must stop at
         ``lo`` and not at ``hi``.
+    solver_check : bool
+        Repeat at the tighter tolerance for :attr:`CriticalOmega.uncertainty`.
 
     Returns
     -------
@@ -313,6 +350,54 @@ def omega_c(
         ``max_slip`` proves too short.
     """
     model = _check_model(model)
+    rel_tol = check_finite("rel_tol", rel_tol, positive=True)
+    rtol = _check_rtol(rtol)
+    if max_slip is not None:
+        max_slip = check_finite("max_slip", max_slip, positive=True)
+    if bracket is not None:
+        try:
+            bracket = tuple(
+                check_finite(n, x, positive=True) for n, x in zip(("bracket[0]", "bracket[1]"), bracket, strict=True)
+            )
+        except (TypeError, ValueError) as exc:
+            raise ParameterError(f"bracket = {bracket!r} must be two numbers (lo, hi)") from exc
+    return _omega_c_cached(model, rel_tol, rtol, max_slip, bracket, bool(solver_check))
+
+
+@functools.lru_cache(maxsize=64)
+def _omega_c_cached(
+    model: DrumModel,
+    rel_tol: float,
+    rtol: float,
+    max_slip: float | None,
+    bracket: tuple[float, float] | None,
+    solver_check: bool,
+) -> CriticalOmega:
+    crit = _omega_c_once(model, rel_tol, rtol=rtol, max_slip=max_slip, bracket=bracket)
+    if not solver_check:
+        return replace(crit, uncertainty=0.5 * (crit.hi - crit.lo))
+    check_rtol = rtol / 10.0 if rtol >= 1e-13 else rtol * 10.0
+    # the tighter solver moves the end by ~1e-12 relative: start from a bracket around the first one
+    around = (crit.lo * (1.0 - 1e-8), crit.hi * (1.0 + 1e-8))
+    try:
+        chk = _omega_c_once(model, rel_tol, rtol=check_rtol, max_slip=crit.max_slip, bracket=around)
+    except ParameterError:
+        chk = _omega_c_once(model, rel_tol, rtol=check_rtol, max_slip=crit.max_slip, bracket=None)
+    unc = max(0.5 * (crit.hi - crit.lo), abs(chk.omega_c - crit.omega_c))
+    return replace(
+        crit, n_runs=crit.n_runs + chk.n_runs, check_rtol=check_rtol, check_omega_c=chk.omega_c, uncertainty=unc
+    )
+
+
+def _omega_c_once(
+    model: DrumModel,
+    rel_tol: float = 1e-14,
+    *,
+    rtol: float = SLOWDOWN_RTOL,
+    max_slip: float | None = None,
+    bracket: tuple[float, float] | None = None,
+) -> CriticalOmega:
+    """One bisection at one solver tolerance (see :func:`omega_c`)."""
     rel_tol = check_finite("rel_tol", rel_tol, positive=True)
     if not 1e-16 <= rel_tol <= 1e-2:
         raise ParameterError(f"rel_tol = {rel_tol:g} must lie in [1e-16, 1e-2]")
@@ -1178,7 +1263,8 @@ class SlowdownResult:
             "omega_c_bracket": [cr.lo, cr.hi],
             "omega_c_rel_width": cr.rel_width,
             "omega_c_rtol": cr.rtol,
-            "omega_c_fine_rtol": cr.rtol / 10.0,
+            "omega_c_fine_rtol": cr.check_rtol,
+            "omega_c_uncertainty": cr.uncertainty,
             "omega_c_fine": self.omega_c_fine,
             "omega_c_canard": self.omega_c_canard,
             "omega_c_rel_diff_fine": (self.omega_c_fine - self.omega_c) / self.omega_c,
@@ -1197,6 +1283,18 @@ class SlowdownResult:
             "p_paper_omega_plus_stderr": pp.err("p"),
             "p_paper_omega_plus_bootstrap_stderr": pp.bootstrap_stderr[1],
             "A_paper_omega_plus": pp.param("A"),
+            # the two fits of the power law with a free end have distinct names:
+            # "near_end_*" (near omega_c, ranked by AIC) and "window_*" (on the paper's window)
+            "near_end_p": pf.param("p"),
+            "near_end_p_stderr": pf.err("p"),
+            "near_end_omega_end": pf.param("omega_plus"),
+            "near_end_omega_end_stderr": pf.err("omega_plus"),
+            "near_end_omega_end_minus_omega_c": pf.param("omega_plus") - self.omega_c,
+            "fit_names": dict(FIT_NAMES),
+            "aic_n": int(sel.sum()),
+            "aic_k": {k: f.k for k, f in self.near_fits.items()},
+            "aic_canard_k": self.canard_fit.k if self.canard_fit is not None else None,
+            # deprecated aliases of near_end_* (read by `drumflow slowdown` until it uses the new keys)
             "p_fitted": pf.param("p"),
             "p_fitted_stderr": pf.err("p"),
             "omega_plus_fitted": pf.param("omega_plus"),
@@ -1337,7 +1435,6 @@ def analyse_slowdown(
     per_decade = 2 if quick else 8
 
     crit = omega_c(model, rtol=rtol)
-    fine = omega_c(model, rtol=rtol / 10.0 if rtol >= 1e-13 else rtol, max_slip=crit.max_slip)
     wc = crit.omega_c
     wc_canard = canard_omega_c(model, (crit.lo * (1.0 - 1e-6), crit.hi * (1.0 + 1e-6)))
 
@@ -1391,7 +1488,7 @@ def analyse_slowdown(
     return SlowdownResult(
         model=model,
         critical=crit,
-        omega_c_fine=fine.omega_c,
+        omega_c_fine=crit.check_omega_c,
         omega_c_canard=wc_canard,
         omega_plus_paper=omega_plus_paper,
         omega=omegas,

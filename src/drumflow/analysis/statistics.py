@@ -39,6 +39,8 @@ __all__ = [
     "phase_statistics",
     "tail_fit",
     "tail_scan",
+    "scan_verdict",
+    "fit_truncated_lognormal",
     "deterministic_phases",
     "analyse_statistics",
 ]
@@ -309,6 +311,30 @@ class TailFit:
         Whether ``xmin`` was given rather than searched.
     xmin_candidates, xmin_distances : tuple of float
         The searched thresholds and their KS distances (empty if ``xmin`` was fixed).
+    loglik_power_law, loglik_lognormal : float
+        Log-likelihoods of the tail under the fitted power law and under drumflow's own
+        maximum-likelihood lognormal truncated at ``xmin`` (:func:`fit_truncated_lognormal`,
+        ``lognormal_mu``, ``lognormal_sigma``).
+    loglik_lognormal_powerlaw_pkg, powerlaw_pkg_mu, powerlaw_pkg_sigma : float
+        The same for the lognormal fitted by the ``powerlaw`` package.
+    powerlaw_pkg_R_lognormal, powerlaw_pkg_p_lognormal : float
+        The package's (non-nested, Vuong) normalised ratio against its own lognormal.
+    lognormal_powerlaw_pkg_failed : bool
+        The package's lognormal did not converge: its log-likelihood is below drumflow's
+        fit by more than 0.5, or its parameters ran far past the data (``mu`` more than
+        20 below ``ln xmin``: the power-law limit ``mu -> -inf``, ``sigma -> inf``). Its ratio
+        is then an artefact and is not used.
+    lognormal_at_boundary, lognormal_converged : bool
+        drumflow's fit ran to the edge of its box (``mu`` at its lower bound or ``sigma``
+        at its upper one: the power-law limit), or the optimiser did not converge.
+    nested_lr, nested_p : float
+        The power law is the ``mu -> -inf, sigma -> inf`` limit of the truncated
+        lognormal, so the two are nested and the non-nested (Vuong) test does not apply:
+        ``nested_lr = 2 (loglik_lognormal - loglik_power_law)`` is compared with a
+        ``chi^2`` of one degree of freedom (``nested_p``). ``R_lognormal`` and
+        ``p_lognormal`` are the Vuong ratio on drumflow's fit, for reference only.
+    lognormal_verdict : str
+        The lognormal comparison in words.
     """
 
     alpha: float
@@ -332,6 +358,19 @@ class TailFit:
     fixed_xmin: bool = False
     xmin_candidates: tuple[float, ...] = field(default=(), repr=False)
     xmin_distances: tuple[float, ...] = field(default=(), repr=False)
+    loglik_power_law: float = math.nan
+    loglik_lognormal: float = math.nan
+    loglik_lognormal_powerlaw_pkg: float = math.nan
+    lognormal_at_boundary: bool = False
+    lognormal_converged: bool = True
+    lognormal_powerlaw_pkg_failed: bool = False
+    powerlaw_pkg_mu: float = math.nan
+    powerlaw_pkg_sigma: float = math.nan
+    powerlaw_pkg_R_lognormal: float = math.nan
+    powerlaw_pkg_p_lognormal: float = math.nan
+    nested_lr: float = math.nan
+    nested_p: float = math.nan
+    lognormal_verdict: str = ""
 
     @property
     def ks_rejects(self) -> bool:
@@ -381,6 +420,22 @@ class TailFit:
         out["lognormal_degenerate"] = self.lognormal_degenerate
         out["verdict"] = self.verdict
         out["fixed_xmin"] = self.fixed_xmin
+        for k in (
+            "loglik_power_law",
+            "loglik_lognormal",
+            "loglik_lognormal_powerlaw_pkg",
+            "powerlaw_pkg_mu",
+            "powerlaw_pkg_sigma",
+            "powerlaw_pkg_R_lognormal",
+            "powerlaw_pkg_p_lognormal",
+            "nested_lr",
+            "nested_p",
+        ):
+            out[k] = _none_if_nan(getattr(self, k))
+        out["lognormal_at_boundary"] = self.lognormal_at_boundary
+        out["lognormal_converged"] = self.lognormal_converged
+        out["lognormal_powerlaw_pkg_failed"] = self.lognormal_powerlaw_pkg_failed
+        out["lognormal_verdict"] = self.lognormal_verdict
         return out
 
 
@@ -409,35 +464,113 @@ def _clean(data, name: str) -> np.ndarray:
     return np.sort(x)
 
 
-def _verdict(R_ln: float, p_ln: float, R_ex: float, p_ex: float, threshold: float, ln_degenerate: bool = False) -> str:
-    """Words for the two likelihood-ratio tests (Clauset et al. 2009, section 5).
+#: Box of drumflow's truncated-lognormal fit: ``mu`` from ``ln xmin - MU_SPAN`` up, ``sigma`` up to ``SIGMA_MAX``.
+#: A fit on the edge is the power-law limit (``mu -> -inf``, ``sigma -> inf``).
+MU_SPAN = 30.0
+SIGMA_MAX = 30.0
 
-    A lognormal with ``sigma -> inf`` is a power law over any finite range, so the
-    best lognormal can never be much worse than the best power law; when the
-    optimiser has run towards that limit (``ln_degenerate``) a significant ``R > 0``
-    against it is an artefact of the unfinished optimisation and is not counted.
+
+def _lognormal_loglik(lx: np.ndarray, lxmin: float, mu: float, sigma: float) -> np.ndarray:
+    """Pointwise log-density of a lognormal truncated to ``x >= xmin`` (``lx = ln x``)."""
+    from scipy.stats import norm
+
+    z = (lx - mu) / sigma
+    return -lx - math.log(sigma) - 0.5 * math.log(2 * math.pi) - 0.5 * z**2 - float(norm.logsf((lxmin - mu) / sigma))
+
+
+def _power_law_loglik(lx: np.ndarray, lxmin: float, alpha: float) -> np.ndarray:
+    """Pointwise log-density of ``p(x) = (alpha - 1)/xmin (x/xmin)^-alpha``."""
+    return math.log(alpha - 1.0) - lxmin - alpha * (lx - lxmin)
+
+
+def fit_truncated_lognormal(x, xmin: float) -> dict:
+    """Maximum-likelihood lognormal truncated to ``x >= xmin``, independent of ``powerlaw``.
+
+    Maximises ``sum ln p(x_i)`` with ``p(x) = phi((ln x - mu)/sigma) / (x sigma S)``,
+    ``S = 1 - Phi((ln xmin - mu)/sigma)``, over ``mu >= ln xmin - MU_SPAN``,
+    ``0.01 <= sigma <= SIGMA_MAX`` (L-BFGS-B from several starts). A result on the
+    lower ``mu`` or upper ``sigma`` edge is the power-law limit of the family: it is
+    flagged ``at_boundary`` (the fit failed to find an interior lognormal).
+
+    Returns
+    -------
+    dict
+        ``mu, sigma, loglik, at_boundary, converged, n``.
     """
+    from scipy.optimize import minimize
 
-    def one(R: float, p: float, alt: str) -> tuple[int, str]:
-        if not (math.isfinite(R) and math.isfinite(p)):
-            return 0, f"no test against the {alt}"
-        if alt == "lognormal" and ln_degenerate and R > 0:
-            return 0, f"lognormal fit ran to its power-law limit, not distinguished (R = {R:+.2f})"
-        if p >= threshold:
-            return 0, f"power law and {alt} not distinguished (R = {R:+.2f}, p = {p:.2g})"
-        if R > 0:
-            return 1, f"power law favoured over {alt} (R = {R:+.2f}, p = {p:.2g})"
-        return -1, f"{alt} favoured over power law (R = {R:+.2f}, p = {p:.2g})"
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x) & (x >= xmin)]
+    lx = np.log(x)
+    lxmin = math.log(xmin)
+    n = x.size
+    if n < 2:
+        return {"mu": math.nan, "sigma": math.nan, "loglik": math.nan, "at_boundary": False, "converged": False, "n": n}
+    lo_mu, hi_mu = lxmin - MU_SPAN, float(lx.max()) + 10.0
+    bounds = [(lo_mu, hi_mu), (math.log(0.01), math.log(SIGMA_MAX))]
 
-    s_ln, t_ln = one(R_ln, p_ln, "lognormal")
-    s_ex, t_ex = one(R_ex, p_ex, "exponential")
-    if s_ln < 0 or s_ex < 0:
+    def nll(q: np.ndarray) -> float:
+        with np.errstate(all="ignore"):
+            v = -float(np.sum(_lognormal_loglik(lx, lxmin, float(q[0]), math.exp(float(q[1])))))
+        return v if math.isfinite(v) else 1e300
+
+    m, sd = float(lx.mean()), float(max(lx.std(), 1e-3))
+    starts = [(m, math.log(sd)), (lxmin, math.log(2 * sd)), (lxmin - 5.0, math.log(3.0)), (lxmin - 20.0, math.log(8.0))]
+    best = None
+    for q0 in starts:
+        q0 = (min(max(q0[0], lo_mu), hi_mu), min(max(q0[1], bounds[1][0]), bounds[1][1]))
+        r = minimize(nll, np.array(q0), method="L-BFGS-B", bounds=bounds)
+        if best is None or r.fun < best.fun:
+            best = r
+    mu, sig = float(best.x[0]), math.exp(float(best.x[1]))
+    at_b = bool(mu <= lo_mu + 1e-3 or sig >= SIGMA_MAX * (1 - 1e-3))
+    return {
+        "mu": mu,
+        "sigma": sig,
+        "loglik": -float(best.fun),
+        "at_boundary": at_b,
+        "converged": bool(best.success),
+        "n": n,
+    }
+
+
+def _lognormal_words(fit: dict, nested_lr: float, nested_p: float, threshold: float) -> tuple[int, str]:
+    """Score (-1 lognormal favoured, 0 not distinguished) and words for the lognormal comparison."""
+    if not math.isfinite(nested_lr):
+        return 0, "no test against the lognormal"
+    if fit["at_boundary"]:
+        return 0, (
+            "the best lognormal is the power law itself (μ → −∞, σ → ∞, the nested limit): "
+            "no likelihood-ratio test applies, the two are not distinguished"
+        )
+    if not fit["converged"]:
+        return 0, "the lognormal fit did not converge: no test"
+    if nested_p < threshold:
+        return -1, f"lognormal favoured over power law (nested LR 2Δln L = {nested_lr:.3g}, p = {nested_p:.2g})"
+    return 0, f"power law and lognormal not distinguished (nested LR 2Δln L = {nested_lr:.3g}, p = {nested_p:.2g})"
+
+
+def _verdict(ln_score: int, ln_text: str, R_ex: float, p_ex: float, threshold: float) -> str:
+    """Words for the two comparisons (Clauset et al. 2009, section 5).
+
+    The lognormal nests the power law (its ``mu -> -inf, sigma -> inf`` limit), so it is
+    compared by the nested likelihood-ratio test on drumflow's own fit
+    (:func:`_lognormal_words`); the exponential does not, so it is compared by the
+    normalised (Vuong) ratio ``R`` (``R > 0`` favours the power law).
+    """
+    if not (math.isfinite(R_ex) and math.isfinite(p_ex)):
+        s_ex, t_ex = 0, "no test against the exponential"
+    elif p_ex >= threshold:
+        s_ex, t_ex = 0, f"power law and exponential not distinguished (R = {R_ex:+.2f}, p = {p_ex:.2g})"
+    elif R_ex > 0:
+        s_ex, t_ex = 1, f"power law favoured over exponential (R = {R_ex:+.2f}, p = {p_ex:.2g})"
+    else:
+        s_ex, t_ex = -1, f"exponential favoured over power law (R = {R_ex:+.2f}, p = {p_ex:.2g})"
+    if ln_score < 0 or s_ex < 0:
         head = "not a power law"
-    elif s_ln > 0 and s_ex > 0:
-        head = "power law favoured"
     else:
         head = "inconclusive"
-    return f"{head}: {t_ln}; {t_ex}"
+    return f"{head}: {ln_text}; {t_ex}"
 
 
 def _lognormal_degenerate(sigma: float, xmin: float, xmax: float, tol: float = 0.25) -> bool:
@@ -453,6 +586,8 @@ def _lognormal_degenerate(sigma: float, xmin: float, xmax: float, tol: float = 0
 
 def _fit_fixed(x: np.ndarray, xmin: float, p: float, threshold: float, *, compare: bool = True) -> TailFit:
     import powerlaw
+    from scipy.special import erfc
+    from scipy.stats import chi2
 
     with _quiet():
         fit = powerlaw.Fit(x, xmin=xmin, verbose=0, parameter_ranges={"alpha": [1.0, ALPHA_MAX]})
@@ -460,18 +595,61 @@ def _fit_fixed(x: np.ndarray, xmin: float, p: float, threshold: float, *, compar
         # ``standard_err`` is (alpha - 1)/sqrt(n_tail); ``sigma`` is its deprecated name
         alpha, sigma, D = float(pl.alpha), float(getattr(pl, "standard_err", pl.sigma)), float(pl.D)
         nan = float("nan")
-        R_ln = p_ln = R_ex = p_ex = mu = s_ln = lam = nan
+        R_ex = p_ex = lam = nan
+        pk_R = pk_p = pk_mu = pk_s = nan
         if compare:
-            R_ln, p_ln = (float(v) for v in fit.distribution_compare("power_law", "lognormal", normalized_ratio=True))
+            pk_R, pk_p = (float(v) for v in fit.distribution_compare("power_law", "lognormal", normalized_ratio=True))
             R_ex, p_ex = (float(v) for v in fit.distribution_compare("power_law", "exponential", normalized_ratio=True))
-            mu, s_ln = float(fit.lognormal.mu), float(fit.lognormal.sigma)
+            pk_mu, pk_s = float(fit.lognormal.mu), float(fit.lognormal.sigma)
             lam = float(fit.exponential.Lambda)
+    xm = float(fit.xmin)
     n_tail = int(fit.n_tail)
-    ln_deg = _lognormal_degenerate(s_ln, float(fit.xmin), float(x[-1])) if compare else False
+    extra: dict = {}
+    R_ln = p_ln = mu = s_ln = nan
+    verdict = "not tested"
+    if compare:
+        tail = x[x >= xm]
+        lx, lxm = np.log(tail), math.log(xm)
+        ln = fit_truncated_lognormal(tail, xm)
+        mu, s_ln = ln["mu"], ln["sigma"]
+        with np.errstate(all="ignore"):
+            l_pl = _power_law_loglik(lx, lxm, alpha)
+            l_ln = _lognormal_loglik(lx, lxm, mu, s_ln)
+            l_pk = _lognormal_loglik(lx, lxm, pk_mu, pk_s) if pk_s > 0 else np.full(lx.shape, np.nan)
+        ll_pl, ll_ln, ll_pk = float(l_pl.sum()), float(l_ln.sum()), float(np.sum(l_pk))
+        # the family contains the power law as a limit: its maximum cannot lie below it
+        if ll_ln < ll_pl:
+            ln = {**ln, "at_boundary": True}
+        d = l_pl - l_ln
+        sd = float(np.std(d))
+        if sd > 0 and not ln["at_boundary"]:
+            R_ln = float(d.sum() / (math.sqrt(d.size) * sd))
+            p_ln = float(erfc(abs(d.sum()) / math.sqrt(2 * d.size * sd**2)))
+        nested_lr = max(0.0, 2.0 * (ll_ln - ll_pl))
+        nested_p = float(chi2.sf(nested_lr, 1))
+        pk_failed = bool(not math.isfinite(ll_pk) or ll_pk < ll_ln - 0.5 or pk_mu < lxm - 20.0)
+        score, words = _lognormal_words(ln, nested_lr, nested_p, threshold)
+        verdict = _verdict(score, words, R_ex, p_ex, threshold)
+        extra = {
+            "loglik_power_law": ll_pl,
+            "loglik_lognormal": ll_ln,
+            "loglik_lognormal_powerlaw_pkg": ll_pk,
+            "lognormal_at_boundary": bool(ln["at_boundary"]),
+            "lognormal_converged": bool(ln["converged"]),
+            "lognormal_powerlaw_pkg_failed": pk_failed,
+            "powerlaw_pkg_mu": pk_mu,
+            "powerlaw_pkg_sigma": pk_s,
+            "powerlaw_pkg_R_lognormal": pk_R,
+            "powerlaw_pkg_p_lognormal": pk_p,
+            "nested_lr": nested_lr,
+            "nested_p": nested_p,
+            "lognormal_verdict": words,
+        }
+    ln_deg = _lognormal_degenerate(s_ln, xm, float(x[-1])) if compare else False
     return TailFit(
         alpha=alpha,
         sigma=sigma,
-        xmin=float(fit.xmin),
+        xmin=xm,
         n=int(x.size),
         n_tail=n_tail,
         D=D,
@@ -485,10 +663,60 @@ def _fit_fixed(x: np.ndarray, xmin: float, p: float, threshold: float, *, compar
         exponential_lambda=lam,
         paper_p=p,
         one_plus_one_over_p=1.0 + 1.0 / p,
-        verdict=_verdict(R_ln, p_ln, R_ex, p_ex, threshold, ln_deg) if compare else "not tested",
-        lognormal_degenerate=ln_deg,
+        verdict=verdict,
+        lognormal_degenerate=ln_deg or bool(extra.get("lognormal_at_boundary", False)),
         fixed_xmin=True,
+        **extra,
     )
+
+
+def scan_verdict(fits: Sequence[TailFit], threshold: float = LR_SIGNIFICANCE) -> dict:
+    """What a scan over ``x_min`` (:func:`tail_scan`) says about the tail, in numbers and words.
+
+    A power-law tail keeps one exponent at every threshold above its start (``alpha``
+    within a few standard errors), passes the KS test, and no alternative beats it.
+    Returns ``xmin, alpha, alpha_stderr, n_tail, ks_rejects, lognormal_favoured,
+    lognormal_at_limit`` (lists over the thresholds), ``alpha_drift_z`` (the largest
+    ``|alpha_i - alpha_j|`` over the combined standard error), and ``verdict``.
+    """
+    fits = [f for f in fits if math.isfinite(f.alpha)]
+    if not fits:
+        return {"verdict": "no x_min scan", "xmin": [], "alpha": []}
+    a = np.array([f.alpha for f in fits])
+    e = np.array([f.sigma for f in fits])
+    z = 0.0
+    for i in range(len(fits)):
+        for j in range(i + 1, len(fits)):
+            z = max(z, abs(a[i] - a[j]) / math.hypot(e[i], e[j]))
+    ks = [bool(f.ks_rejects) for f in fits]
+    ln_fav = [bool(math.isfinite(f.nested_p) and f.nested_p < threshold and not f.lognormal_at_boundary) for f in fits]
+    ln_lim = [bool(f.lognormal_at_boundary) for f in fits]
+    m = len(fits)
+    parts = [
+        f"α runs from {a.min():.3g} to {a.max():.3g} over x_min = {fits[0].xmin:.3g} … {fits[-1].xmin:.3g}"
+        + (f" ({z:.0f} standard errors apart)" if z >= 3 else " (within 3 standard errors)"),
+        f"the KS test rejects the power law at {sum(ks)} of {m} thresholds",
+        f"the lognormal is favoured (nested LR, p < {threshold:g}) at {sum(ln_fav)} of {m}",
+    ]
+    if any(ln_lim):
+        parts.append(f"at {sum(ln_lim)} of {m} the best lognormal is the power-law limit (no test)")
+    if z >= 3 or sum(ks) > m / 2 or sum(ln_fav) > m / 2:
+        head = "not a power law with one exponent"
+    elif not any(ks) and not any(ln_fav):
+        head = "consistent with a power law"
+    else:
+        head = "inconclusive"
+    return {
+        "xmin": [f.xmin for f in fits],
+        "alpha": a.tolist(),
+        "alpha_stderr": e.tolist(),
+        "n_tail": [f.n_tail for f in fits],
+        "ks_rejects": ks,
+        "lognormal_favoured": ln_fav,
+        "lognormal_at_limit": ln_lim,
+        "alpha_drift_z": z,
+        "verdict": f"{head}: " + "; ".join(parts),
+    }
 
 
 def tail_fit(
@@ -743,6 +971,7 @@ class StatsResult:
             out[name] = self.phases[name].to_dict()
         out["tail"] = self.tail.to_dict() if self.tail is not None else dict.fromkeys(_TAIL_KEYS)
         out["tail_scan"] = [f.to_dict() for f in self.tail_scan]
+        out["xmin_scan"] = scan_verdict(self.tail_scan) if self.tail_scan else None
         out["tau_A_check"] = self.tau_A_check
         out["deterministic"] = self.deterministic
         out["frac_above_deterministic"] = self.frac_above_deterministic()

@@ -704,43 +704,55 @@ def _max_slip(model: DrumModel, max_slip: float | None) -> float:
     return check_finite("max_slip", max_slip, positive=True)
 
 
-def _stops(model: DrumModel, omega: float, n_avalanches: int, max_slip: float | None) -> bool:
-    run = simulate(model, omega, avalanches=n_avalanches, max_slip=_max_slip(model, max_slip))
-    return run.regime == "intermittent" and len(run.avalanches) >= n_avalanches
-
-
 def find_cycle_end(
     model: DrumModel | None = None,
     lo: float | None = None,
     hi: float | None = None,
     *,
-    tol: float = 1e-9,
-    n_avalanches: int = 3,
+    tol: float | None = None,
+    n_avalanches: int | None = None,
     max_slip: float | None = None,
 ) -> float:
-    """Largest fixed ``omega`` at which a run from rest still stops ``n_avalanches`` times.
+    """Largest fixed ``omega`` at which the noise-free avalanches still stop: ``omega_c``.
 
-    Bisection on ``simulate(model, omega, avalanches=n_avalanches).regime`` between
-    ``lo`` (stops; default ``0.99 omega_r``) and ``hi`` (continuous; default
-    ``1.01 omega_r``) to an absolute ``tol``. Returns the midpoint of the last bracket.
+    The one computation of :func:`drumflow.analysis.slowdown.omega_c` (bisection to a
+    relative ``1e-14`` on the avalanche from stick at ``theta_m``, which at ``D0 = 0`` is
+    every avalanche of a run from rest), so that ``drumflow steady``, ``drumflow ramp``
+    and ``drumflow slowdown`` report the same number; its absolute uncertainty is
+    ``omega_c(model).uncertainty`` (about ``2e-16`` at the defaults).
+
+    Parameters
+    ----------
+    lo, hi : float, optional
+        If given, ``omega_c`` must lie in ``(lo, hi)`` (a check, not a start bracket).
+    tol, n_avalanches : optional
+        Accepted for compatibility and ignored: the value no longer depends on them.
+    max_slip : float, optional
+        Continuous-flow criterion, passed to ``omega_c``.
 
     Raises
     ------
     ParameterError
-        If the bracket is not intermittent at ``lo`` and continuous at ``hi``.
+        If ``lo >= hi`` or ``omega_c`` lies outside ``(lo, hi)``.
     """
+    from .slowdown import omega_c
+
     model = _check_model(model)
-    lo = 0.99 * model.omega_r if lo is None else check_finite("lo", lo, positive=True)
-    hi = 1.01 * model.omega_r if hi is None else check_finite("hi", hi, positive=True)
-    tol = check_finite("tol", tol, positive=True)
-    if not lo < hi:
+    if lo is not None:
+        lo = check_finite("lo", lo, positive=True)
+    if hi is not None:
+        hi = check_finite("hi", hi, positive=True)
+    if lo is not None and hi is not None and not lo < hi:
         raise ParameterError(f"need lo < hi, got lo = {lo:g}, hi = {hi:g}")
-    if not _stops(model, lo, n_avalanches, max_slip):
-        raise ParameterError(f"lo = {lo:g}: the run from rest does not stop {n_avalanches} times")
-    if _stops(model, hi, n_avalanches, max_slip):
-        raise ParameterError(f"hi = {hi:g}: the run from rest still stops {n_avalanches} times")
-    lo, hi = bisect_predicate(lambda w: _stops(model, w, n_avalanches, max_slip), lo, hi, atol=tol)
-    return 0.5 * (lo + hi)
+    if tol is not None:
+        check_finite("tol", tol, positive=True)
+    wc = omega_c(model, max_slip=max_slip).omega_c
+    if (lo is not None and not wc > lo) or (hi is not None and not wc < hi):
+        raise ParameterError(
+            f"the end of the intermittent regime omega_c = {wc:.6g} lies outside [lo, hi] = "
+            f"[{lo if lo is not None else 0:g}, {hi if hi is not None else math.inf:g}]"
+        )
+    return wc
 
 
 @dataclass(frozen=True, eq=False)
@@ -939,7 +951,8 @@ class SteadyResult:
         Keys: ``omega_hopf, theta_hopf, v_hopf, hopf_frequency, hopf_period, hopf_det,
         hopf_trace_slope, hopf_on_rising_branch, omega_r_minus_hopf, lyapunov_coefficient,
         hopf_kind, flow_exponent, flow_exponent_stderr, flow_prefactor,
-        flow_prefactor_theory, flow_window, omega_cycle_end, coexistence_window,
+        flow_prefactor_theory, flow_window, omega_cycle_end, omega_cycle_end_uncertainty
+        (absolute, from :func:`drumflow.analysis.slowdown.omega_c`), coexistence_window,
         coexistence_width, omega_r, omega_m, theta_r, v_r, branch_omega, branch_theta,
         branch_v, branch_stable, branch_rising, branch_trace, branch_det, diagram,
         model, quick``.
@@ -963,6 +976,7 @@ class SteadyResult:
             "flow_prefactor_theory": f.prefactor_theory,
             "flow_window": [float(f.delta[0]), float(f.delta[-1])],
             "omega_cycle_end": d.omega_cycle_end,
+            "omega_cycle_end_uncertainty": self.meta.get("cycle_end_uncertainty"),
             "coexistence_window": None if d.window is None else list(d.window),
             "coexistence_width": 0.0 if d.window is None else d.window[1] - d.window[0],
             "omega_r": self.model.omega_r,
@@ -990,9 +1004,9 @@ def analyse_steady(model: DrumModel | None = None, quick: bool = False) -> Stead
     model : DrumModel, optional
         Parameters (the paper's defaults if omitted).
     quick : bool
-        Fewer drives in the diagram and branch, and a coarser cycle-end bisection:
-        to ``0.02 (omega_r - omega_hopf)`` instead of ``0.001 (omega_r - omega_hopf)``
-        (``7e-9`` and ``4e-10`` at the defaults).
+        Fewer drives in the diagram and branch. The end of the cycle is
+        :func:`drumflow.analysis.slowdown.omega_c` either way (the same number as
+        ``drumflow slowdown``, to its uncertainty of about ``2e-16``).
 
     Returns
     -------
@@ -1015,9 +1029,11 @@ def analyse_steady(model: DrumModel | None = None, quick: bool = False) -> Stead
         )
     )
     branch = steady_branch(model, w_branch)
-    # the window scales like rho^2 (omega_r - omega_hopf = 3.7e-7 at the defaults): a relative tolerance
-    tol = (2e-2 if quick else 1e-3) * max(hopf.omega_r_minus_hopf, 1e-12)
-    oc = find_cycle_end(model, 0.999 * hopf.omega_hopf, 1.01 * model.omega_r, tol=tol)
+    # the end of the cycle: the one omega_c of the package (slowdown.omega_c), to ~2e-16
+    from .slowdown import omega_c as _omega_c
+
+    crit = _omega_c(model)
+    oc = crit.omega_c
     n_diag = 12 if quick else 40
     w_diag = np.concatenate(
         [
@@ -1035,5 +1051,5 @@ def analyse_steady(model: DrumModel | None = None, quick: bool = False) -> Stead
         flow=flow,
         diagram=diagram,
         quick=bool(quick),
-        meta={"cycle_end_tol": tol},
+        meta={"cycle_end_uncertainty": crit.uncertainty},
     )

@@ -24,6 +24,7 @@ from . import ramp as _ramp
 from . import reproduce as _reproduce
 from . import simulate as _simulate
 from . import slowdown as _slowdown
+from . import spatial as _spatial
 from . import stats as _stats
 from . import steady as _steady
 from . import sweep as _sweep
@@ -51,12 +52,19 @@ for _command in (
     _stats.stats,
     _reproduce.reproduce,
     _sweep.sweep,
+    _spatial.spatial,
 ):
     cli.add_command(_command)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: one line and exit code 2 for bad input, no traceback."""
+    import warnings
+
+    from ..model import NoiseWarning
+
+    # the commands print their own one-line noise warning (_common.warn_noise), in option names
+    warnings.filterwarnings("ignore", category=NoiseWarning)
     try:
         rv = cli.main(args=argv, prog_name="drumflow", standalone_mode=False)
     except ParameterError as exc:

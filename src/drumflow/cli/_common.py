@@ -14,6 +14,7 @@ from dataclasses import MISSING, fields
 
 import click
 
+from .. import model as _model
 from ..friction import LAWS
 from ..model import DrumModel, ParameterError
 
@@ -30,7 +31,14 @@ __all__ = [
     "fmt",
     "num",
     "save_figure",
+    "check_figure_path",
     "check_output_path",
+    "seed_option",
+    "noise_ratio",
+    "noise_warning",
+    "NOISE_RATIO_LIMIT",
+    "warn",
+    "warn_noise",
     "translate",
 ]
 
@@ -104,14 +112,66 @@ def check_output_path(path, *, table: bool = True):
     return check(path, table=table)
 
 
-def save_figure(fig, path) -> None:
-    """Save a figure (format from the suffix), failing with one line if the path is bad."""
+def check_figure_path(path):
+    """Fail early (before computing) for a figure path that cannot be written or has another suffix."""
     from pathlib import Path
 
+    from ..io import FIGURE_FORMATS
+
     p = check_output_path(path, table=False)
-    if Path(p).suffix.lower() not in (".png", ".pdf", ".svg"):
+    if Path(p).suffix.lower() not in FIGURE_FORMATS:
         raise OptionError(f"figure file {str(path)!r}: use a .png, .pdf or .svg suffix")
-    fig.savefig(p, dpi=150)
+    return p
+
+
+def save_figure(fig, path) -> None:
+    """Save a figure atomically (:func:`drumflow.io.save_figure`, format from the suffix), failing
+    with one line if the path is bad."""
+    from ..io import save_figure as save
+
+    check_figure_path(path)
+    save(fig, path, dpi=150)
+
+
+seed_option = click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the noise (an integer >= 0)."
+)
+
+
+# ------------------------------------------------------------------ noise that swamps the model
+
+NOISE_RATIO_LIMIT = _model.NOISE_RATIO_LIMIT
+
+
+def noise_ratio(model: DrumModel, omega: float, noise: float) -> float:
+    """:meth:`drumflow.DrumModel.noise_ratio` (kept here for the commands that import it)."""
+    return model.noise_ratio(omega, noise)
+
+
+def noise_warning(model: DrumModel, omega: float, noise: float, option: str = "--noise") -> str | None:
+    """One line of warning when :func:`noise_ratio` exceeds :data:`NOISE_RATIO_LIMIT`, else ``None``."""
+    r = noise_ratio(model, omega, noise)
+    if not r > NOISE_RATIO_LIMIT:
+        return None
+    span = model.theta_m - model.theta_r
+    return (
+        f"{option} {num(noise)} swamps the model at omega = {num(omega)}: within one loading time "
+        f"(theta_m - theta_r)/omega = {num(span / omega)} the noise alone spreads theta by "
+        f"sqrt(D0 (theta_m - theta_r)/omega) = {num(math.sqrt(noise * span / omega))}, {r:.3g} times "
+        f"theta_m - theta_r = {num(span)} (above {NOISE_RATIO_LIMIT:g} the stick-slip cycle is lost in the noise)"
+    )
+
+
+def warn(message: str) -> None:
+    """One line on stderr: ``drumflow: warning: ...``."""
+    click.echo(f"drumflow: warning: {message}", err=True)
+
+
+def warn_noise(model: DrumModel, omega: float, noise: float, option: str = "--noise") -> None:
+    """:func:`noise_warning` on stderr, if there is one."""
+    msg = noise_warning(model, omega, noise, option)
+    if msg is not None:
+        warn(msg)
 
 
 # ------------------------------------------------------------------ errors in the command line's words
@@ -122,7 +182,8 @@ API_NAMES = frozenset(
     {
         "avalanches", "t_end", "omega", "noise", "dt", "sample_every", "max_slip", "theta0", "v0", "chains",
         "method", "rtol", "atol", "microslip_threshold", "t_max", "seed", "omega_stop", "omega_low",
-        "omega_high", "offset", "offsets", "threads", "observe", "perturbation", "rel_tol", "hist_bins",
+        "omega_high", "offset", "offsets", "threads", "observe", "perturbation", "rel_tol", "hist_bins", "rate",
+        "cells", "kappa",
     }
 )  # fmt: skip
 

@@ -11,7 +11,7 @@ from .. import paper
 from ._common import (
     DrumCommand,
     OptionError,
-    check_output_path,
+    check_figure_path,
     emit_json,
     figure_option,
     fmt,
@@ -20,6 +20,8 @@ from ._common import (
     model_options,
     num,
     save_figure,
+    seed_option,
+    warn_noise,
 )
 
 
@@ -27,7 +29,7 @@ from ._common import (
 @model_options
 @click.option("--rate", type=float, default=1e-9, show_default=True, help="Ramp rate |d omega/dt| (the paper's units).")
 @click.option("--noise", type=float, default=0.0, show_default=True, help="D0.")
-@click.option("--seed", type=int, default=0, show_default=True)
+@seed_option
 @click.option(
     "--omega-low", type=float, default=paper.RAMP_LOW, show_default=True, help="Start and end of the up-down ramp."
 )
@@ -54,7 +56,8 @@ from ._common import (
 )
 @figure_option
 @json_option
-def ramp_cmd(alpha, alpha1, beta, rho, law, rate, noise, seed, omega_low, omega_high, offset, offsets, dt, rtol, sweep, quick, loop_figure, rate_figure, figure, as_json):  # fmt: skip
+@click.pass_context
+def ramp_cmd(ctx, alpha, alpha1, beta, rho, law, rate, noise, seed, omega_low, omega_high, offset, offsets, dt, rtol, sweep, quick, loop_figure, rate_figure, figure, as_json):  # fmt: skip
     """Hysteresis: ramp omega up through the transition and back down (Fig. 1).
 
     omega_+ is omega at the onset of the first avalanche that does not stop on the way up,
@@ -66,11 +69,36 @@ def ramp_cmd(alpha, alpha1, beta, rho, law, rate, noise, seed, omega_low, omega_
     model = make_model(alpha, alpha1, beta, rho, law)
     for path in (figure, loop_figure, rate_figure):
         if path is not None:
-            check_output_path(path, table=False)
+            check_figure_path(path)
     if rate_figure is not None and not sweep:
         raise OptionError("--rate-figure needs --sweep")
     if offsets < 1:
         raise OptionError(f"--offsets {offsets} must be >= 1")
+    if sweep:
+        ignored = [f"--{k.replace('_', '-')}" for k in _SINGLE_RAMP if _given(ctx, k)]
+        if ignored:
+            raise OptionError(
+                f"{', '.join(ignored)}: not used by --sweep, which runs its own rates, noises and offsets "
+                "(drop them, or run one ramp without --sweep)"
+            )
+    else:
+        from ..model import check_finite
+
+        rate = check_finite("rate", rate, positive=True)  # before 1/rate below
+        if quick:
+            raise OptionError("--quick needs --sweep (one ramp has no smaller size)")
+        if omega_low == 0:
+            raise OptionError(
+                "--omega-low 0 must be > 0: the ramp starts at rest at --omega-low, and at omega = 0 "
+                "no avalanche starts"
+            )
+        if noise == 0 and dt is not None:
+            raise OptionError("--dt is the step of the stochastic scheme: not used with --noise 0 (give --rtol)")
+        if noise > 0 and rtol is not None:
+            raise OptionError(
+                "--rtol is the tolerance of the deterministic scheme: not used with --noise > 0 (give --dt)"
+            )
+        warn_noise(model, omega_high, noise)
     if sweep:
         res = hy.analyse_hysteresis(model, quick=quick)
         d = res.to_dict()
@@ -103,8 +131,10 @@ def ramp_cmd(alpha, alpha1, beta, rho, law, rate, noise, seed, omega_low, omega_
         emit_json(d)
         return
     click.echo(f"rate = {fmt(d['rate'], '.3g')}   D0 = {fmt(d['noise'], '.3g')}")
-    click.echo(f"omega_+ = {fmt(d['omega_plus'], '.8g')}   (paper: {num(paper.OMEGA_PLUS)})")
-    click.echo(f"omega_- = {fmt(d['omega_minus'], '.8g')}   (paper: {num(paper.OMEGA_MINUS)})")
+    click.echo(
+        f"omega_+ = {fmt(d['omega_plus'], '.8g')}   (this run, start offset {fmt(d.get('offset', 0.0), '.4g')}; paper: {num(paper.OMEGA_PLUS)})"
+    )
+    click.echo(f"omega_- = {fmt(d['omega_minus'], '.8g')}   (this run; paper: {num(paper.OMEGA_MINUS)})")
     if "offset_spread" in d:
         sp = d["offset_spread"]
         click.echo(
@@ -112,3 +142,13 @@ def ramp_cmd(alpha, alpha1, beta, rho, law, rate, noise, seed, omega_low, omega_
         )
     if sweep:
         click.echo(json.dumps(to_jsonable(d.get("paper")), indent=1)[:2000])
+
+
+#: Options of one ramp, which --sweep does not use.
+_SINGLE_RAMP = ("rate", "noise", "seed", "omega_low", "omega_high", "offset", "offsets", "dt", "rtol")
+
+
+def _given(ctx: click.Context, name: str) -> bool:
+    from click.core import ParameterSource
+
+    return ctx.get_parameter_source(name) == ParameterSource.COMMANDLINE

@@ -19,7 +19,7 @@ from ._common import DrumCommand, emit_json, json_option, quiet_option
     help="Output folder.",
 )
 @click.option("--quick", is_flag=True, help="Smaller sizes (under two minutes).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noisy runs.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the noisy runs (>= 0).")
 @json_option
 @quiet_option
 def reproduce(out_dir, quick, seed, as_json, quiet):

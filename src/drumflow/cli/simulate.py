@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import click
 
@@ -17,6 +18,8 @@ from ._common import (
     make_model,
     model_options,
     quiet_option,
+    seed_option,
+    warn_noise,
 )
 
 #: Options passed to :func:`drumflow.simulate` only when the user gives them: the API
@@ -32,15 +35,15 @@ ONLY_IF_GIVEN = ("dt", "method", "rtol", "atol", "chains")
 )
 @click.option("--avalanches", "-n", type=int, default=None, help="Stop after N avalanches.")
 @click.option("--t-end", type=float, default=None, help="Stop at this time instead.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
-@click.option("--dt", type=float, default=None, help=f"Step of the stochastic schemes [default: {D.DEFAULT_DT:g}].")
+@seed_option
+@click.option("--dt", type=float, default=None, help=f"Fixed step of --method heun [default: {D.DEFAULT_DT:g}].")
 @click.option(
     "--method",
     type=click.Choice(["auto", "dopri5", "heun", "fast"]),
     default=None,
-    help="auto: adaptive Dormand-Prince without noise, stochastic Heun with noise; "
-    "fast: exact loading and adaptive slip steps on parallel chains (noisy statistics, constant omega). "
-    "[default: auto]",
+    help="auto: dopri5 without noise; fast for noisy statistics at constant omega with -n; heun otherwise "
+    "(a ramp, --t-end, --sample-every, --v0). dopri5: adaptive Dormand-Prince; fast: exact loading and "
+    "adaptive slip steps on parallel chains; heun: stochastic Heun at a fixed --dt. [default: auto]",
 )
 @click.option(
     "--rtol", type=float, default=None, help=f"Relative tolerance (deterministic) [default: {D.DEFAULT_RTOL:g}]."
@@ -49,7 +52,10 @@ ONLY_IF_GIVEN = ("dt", "method", "rtol", "atol", "chains")
     "--atol", type=float, default=None, help=f"Absolute tolerance (deterministic) [default: {D.DEFAULT_ATOL:g}]."
 )
 @click.option(
-    "--chains", type=int, default=None, help=f"Independent chains (--method fast) [default: {D.DEFAULT_CHAINS}]."
+    "--chains",
+    type=int,
+    default=None,
+    help=f"Independent trajectories (noisy runs; 1: one continuous trajectory) [default: {D.DEFAULT_CHAINS} for fast, 1 for heun].",
 )
 @click.option(
     "--rate", type=float, default=None, help="Ramp omega at |d omega/dt| = RATE from --omega to --omega-stop."
@@ -107,11 +113,17 @@ def simulate_cmd(
         raise OptionError("give --avalanches N or --t-end T")
     if samples_out is not None and sample_every is None:
         raise OptionError("--samples-out needs --sample-every")
+    if t_max is not None and math.isfinite(t_max) and not t_max > 0:
+        raise OptionError(f"--t-max {t_max:g} must be > 0 (the hard time limit of the run)")
+    if out is not None and samples_out is not None and Path(out).resolve() == Path(samples_out).resolve():
+        raise OptionError(f"--out and --samples-out are the same file {out!r}: give two")
     # fail before computing anything, so that nothing computed is lost to a bad path
     for path in (out, samples_out):
         if path is not None:
             check_output_path(path)
     proto = constant(omega) if rate is None else ramp(omega, omega_stop, rate)
+    # the fastest drive of the run: if even there the noise swamps the loading, it does everywhere
+    warn_noise(model, omega if rate is None else max(omega, omega_stop), noise)
     given = {"dt": dt, "method": method, "rtol": rtol, "atol": atol, "chains": chains}
     extra = {k: given[k] for k in ONLY_IF_GIVEN if given[k] is not None}
     from ..simulate import simulate

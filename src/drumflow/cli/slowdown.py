@@ -7,10 +7,9 @@ import click
 from .. import paper
 from ._common import (
     DrumCommand,
-    check_output_path,
+    check_figure_path,
     emit_json,
     figure_option,
-    fmt,
     json_option,
     make_model,
     model_options,
@@ -34,7 +33,7 @@ def slowdown(alpha, alpha1, beta, rho, law, quick, rtol, figure, as_json):
 
     model = make_model(alpha, alpha1, beta, rho, law)
     if figure is not None:
-        check_output_path(figure, table=False)
+        check_figure_path(figure)
     res = analyse_slowdown(model, quick=quick, rtol=rtol)
     if figure is not None:
         from ..plotting.slowdown import plot_slowdown
@@ -44,14 +43,23 @@ def slowdown(alpha, alpha1, beta, rho, law, quick, rtol, figure, as_json):
     if as_json:
         emit_json(d)
         return
-    lo, hi = d["omega_c_bracket"]
-    click.echo(f"omega_c = {d['omega_c']:.14g}  (bracket [{lo:.15g}, {hi:.15g}])")
+    from ..report.numbers import format_pm
+
+    names = d["fit_names"]
+    click.echo(f"omega_c = {format_pm(d['omega_c'], d['omega_c_uncertainty'])}")
     click.echo(
         f"paper's law, omega_+ = {num(paper.OMEGA_PLUS)}:  p = {d['p_paper_omega_plus']:.4f} "
         f"+- {d['p_paper_omega_plus_stderr']:.2g} (paper: {num(paper.P)})"
     )
     click.echo(
-        f"power law, omega_+ fitted:        p = {d['p_fitted']:.4g} +- {fmt(d['p_fitted_stderr'], '.2g')}, omega_+ = {d['omega_plus_fitted']:.12g}"
+        f"{names['window_p_fitted']}: "
+        f"p = {format_pm(d['window_p_fitted'], d['window_p_fitted_stderr'], style='f')}, "
+        f"end = {format_pm(d['window_omega_plus_fitted'], d['window_omega_plus_fitted_stderr'])}"
+    )
+    click.echo(
+        f"{names['near_end_p']}: "
+        f"p = {format_pm(d['near_end_p'], d['near_end_p_stderr'], style='f')}, "
+        f"end = {format_pm(d['near_end_omega_end'], d['near_end_omega_end_stderr'])}"
     )
     click.echo(
         f"logarithmic law: tau_D = -a ln(omega_c - omega) + b,  a = {d['log_coefficient']:.4g} +- {d['log_coefficient_stderr']:.2g}"

@@ -12,6 +12,7 @@ from .._version import __version__
 from ._common import (
     DrumCommand,
     OptionError,
+    check_figure_path,
     check_output_path,
     emit_json,
     figure_option,
@@ -22,6 +23,9 @@ from ._common import (
     num,
     quiet_option,
     save_figure,
+    seed_option,
+    warn,
+    warn_noise,
 )
 
 
@@ -42,7 +46,7 @@ from ._common import (
 @click.option(
     "--avalanches", "-n", type=int, default=None, help="Avalanches to simulate [default: 10000, --quick: 500]."
 )
-@click.option("--seed", type=int, default=0, show_default=True)
+@seed_option
 @click.option("--dt", type=float, default=None, help=f"Step of the heun scheme [default: {D.DEFAULT_DT:g}].")
 @click.option(
     "--method",
@@ -94,9 +98,11 @@ def stats(
     from ..io import FORMATS, read_table, write_table
 
     model = make_model(alpha, alpha1, beta, rho, law)
-    for path in (out, figure, tail_figure):
+    if out is not None:
+        check_output_path(out)
+    for path in (figure, tail_figure):
         if path is not None:
-            check_output_path(path, table=path is out)
+            check_figure_path(path)
     table = meta = None
     if from_file is not None:
         if avalanches is not None or out is not None:
@@ -107,7 +113,9 @@ def stats(
                 f"input file {from_file!r} (--from): unknown format {suffix or '(no suffix)'!r}; "
                 "read .csv or .parquet tables"
             )
-        table, meta = read_table(from_file)
+        table, meta = read_table(from_file, warn=warn)
+    else:
+        warn_noise(model, paper.FIG3_OMEGA if omega is None else omega, paper.STATS_NOISE if noise is None else noise)
 
     from ..analysis.statistics import analyse_statistics
 
@@ -116,18 +124,7 @@ def stats(
         metadata=meta, dt=dt, method=method, progress=not quiet,
     )  # fmt: skip
     if out is not None and res.table is not None:
-        write_table(
-            out,
-            res.table,
-            {
-                "drumflow_version": __version__,
-                "model": model.params(),
-                "omega": res.omega,
-                "noise": res.noise,
-                "seed": seed,
-                "dt": dt or D.DEFAULT_DT,
-            },
-        )
+        write_table(out, res.table, table_metadata(model, res.omega, res.noise, seed, method, dt))
     if figure is not None:
         from ..plotting.statistics import plot_fig3
 
@@ -154,3 +151,26 @@ def stats(
         f"R(exponential) = {fmt(t['R_exponential'], '.3g')} (p = {fmt(t['p_exponential'], '.2g')});  "
         f"paper: p = {p:g}, its argument: 1 + 1/p = {1 + 1 / p:.3g}"
     )
+
+
+def table_metadata(model, omega: float, noise: float, seed: int, method: str, dt) -> dict:
+    """The metadata of a table that ``drumflow stats`` simulated: what :func:`drumflow.simulate`
+    records for the integrator it ran (``method`` and its step control, not an unused ``dt``)."""
+    meta = {
+        "drumflow_version": __version__,
+        "model": model.params(),
+        "omega": omega,
+        "noise": noise,
+        "seed": seed,
+    }
+    if not noise:
+        meta.update(method="dopri5", rtol=D.DEFAULT_RTOL, atol=D.DEFAULT_ATOL)
+    elif method == "heun":
+        meta.update(method="heun", dt=D.DEFAULT_DT if dt is None else dt)
+    else:
+        from dataclasses import asdict
+
+        from ..fast import FastSteps
+
+        meta.update(method="fast", chains=D.DEFAULT_CHAINS, step_control=asdict(FastSteps()))
+    return meta

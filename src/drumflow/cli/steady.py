@@ -7,7 +7,7 @@ import click
 from .. import paper
 from ._common import (
     DrumCommand,
-    check_output_path,
+    check_figure_path,
     emit_json,
     figure_option,
     fmt,
@@ -46,7 +46,7 @@ def steady(alpha, alpha1, beta, rho, law, quick, bifurcation_figure, friction_fi
     model = make_model(alpha, alpha1, beta, rho, law)
     for path in (figure, bifurcation_figure, friction_figure):
         if path is not None:
-            check_output_path(path, table=False)
+            check_figure_path(path)
     res = analyse_steady(model, quick=quick)
     if figure or bifurcation_figure or friction_figure:
         from ..plotting import steady as ps
@@ -61,11 +61,14 @@ def steady(alpha, alpha1, beta, rho, law, quick, bifurcation_figure, friction_fi
     if as_json:
         emit_json(d)
         return
+    from ..report.numbers import format_value
+
     click.echo(f"Hopf point: omega = {d['omega_hopf']:.10g}, theta = {d['theta_hopf']:.10g}, v = {d['v_hopf']:.10g}")
     click.echo(f"  first Lyapunov coefficient l1 = {d['lyapunov_coefficient']:.4g}: {d['hopf_kind']}")
     click.echo(f"  paper's bounds: omega_r = {d['omega_r']:.6g}, omega_m = {d['omega_m']:.6g}")
     click.echo(
-        f"avalanche cycle ends at omega = {fmt(d['omega_cycle_end'], '.10g')}; bistable window width {fmt(d['coexistence_width'], '.4g')}"
+        f"avalanche cycle ends at omega = {format_value(d['omega_cycle_end'], d.get('omega_cycle_end_uncertainty'))}; "
+        f"bistable window width {fmt(d['coexistence_width'], '.4g')}"
     )
     click.echo(
         f"flow exponent x = {d['flow_exponent']:.6f} +- {d['flow_exponent_stderr']:.2g} (Eq. 7: {num(paper.FLOW_EXPONENT)})"

@@ -8,7 +8,6 @@ line and exits with code 2.
 
 from __future__ import annotations
 
-import functools
 import json
 from pathlib import Path
 
@@ -19,7 +18,7 @@ from .. import paper
 from ..friction import LAWS
 from ..io import to_jsonable
 from ..model import ParameterError
-from ._common import MODEL_DEFAULTS, num
+from ._common import MODEL_DEFAULTS, noise_ratio, num, translate, warn_noise
 
 __all__ = ["sweep"]
 
@@ -86,7 +85,9 @@ def run_options(f):
             help="Add N omega points across the window where intermittent and continuous flow coexist "
             "(from the Hopf point to the end of stick-slip, D0 = 0, computed for the model).",
         ),
-        click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sweep."),
+        click.option(
+            "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the sweep (>= 0)."
+        ),
         click.option("--chunk-size", type=int, default=None, help="Work per task [stats: 10000 avalanches]."),
         click.option("--chunks", type=int, default=None, help="Tasks per grid point [stats: 1; ramp: 4 offsets]."),
     ]
@@ -132,6 +133,8 @@ def build_config(kw: dict):
     notes: dict = {}
     win = kw.get("omega_window")
     if win is not None:
+        if not 2 <= win <= 10_000:
+            raise ParameterError(f"--omega-window {win} must be an integer in [2, 10000]")
         if measure not in ("stats", "regime"):
             raise ParameterError("--omega-window places omega points: it needs --measure stats or regime")
         model = _single_model(axes, MODEL_DIMS, law=kw.get("law"))
@@ -182,23 +185,82 @@ def _single_model(axes: dict, model_dims, required: bool = True, law: str | None
     return DrumModel(**vals) if law is None else DrumModel(**vals, law=law)
 
 
+#: API names in the messages of the configuration's checks -> the options of ``drumflow sweep``.
+SWEEP_NAMES = {
+    **{key: f"--{name}" for name, key, _typ, _ in _MEASURE_OPTIONS if key is not None},
+    "hist_min": "--hist-range LO",
+    "hist_max": "--hist-range HI",
+    "chunk_size": "--chunk-size",
+    "chunks": "--chunks",
+    "seed": "--seed",
+    "workers": "--workers/-w",
+    "connect_timeout": "--connect-timeout",
+    "omega window points": "--omega-window",
+    "law": "--law",
+}
+
+
+def _in_options(fn, *args, **kwargs):
+    """``fn(*args, **kwargs)``, its :class:`ParameterError` messages in the command's option names."""
+    try:
+        return fn(*args, **kwargs)
+    except ParameterError as exc:
+        raise ParameterError(translate(str(exc), SWEEP_NAMES)) from None
+
+
+def _warn_noise(config) -> None:
+    """One warning for the grid point where the noise swamps the model most (see ``noise_ratio``)."""
+    from ..sweep.measurements import model_of
+
+    opts = config.options_dict
+    worst = None
+    for idx in config.grid.indices():
+        c = config.grid.coords(idx)
+        noise = c.get("noise") or 0.0
+        omega = c.get("omega") if c.get("omega") is not None else opts.get("omega_high")
+        if noise > 0 and omega:
+            model = model_of(c, opts)
+            r = noise_ratio(model, omega, noise)
+            if worst is None or r > worst[0]:
+                worst = (r, model, omega, noise)
+    if worst is not None:
+        warn_noise(*worst[1:])
+
+
 def _run(kw: dict) -> None:
+    from ..model import check_finite
     from ..sweep import run_sweep
+    from ..sweep.engine import SweepInterrupted
 
     if not kw.get("out"):
         raise ParameterError("give --out RESULTS.nc (where the results go)")
-    config = build_config(kw)
-    info = functools.partial(click.echo, err=True)
-    res = run_sweep(
-        config,
-        kw["out"],
-        scheduler=kw["scheduler"],
-        workers=kw["workers"],
-        overwrite=kw["overwrite"],
-        progress=not kw["quiet"] and not kw["as_json"],
-        connect_timeout=kw["connect_timeout"],
-        log=None if kw["as_json"] else info,
-    )
+    if kw["workers"] is not None and kw["workers"] < 1:
+        raise ParameterError(f"--workers/-w {kw['workers']} must be >= 1")
+    if kw["scheduler"] is not None and kw["workers"] is not None:
+        raise ParameterError("give only one of --scheduler and --workers (the scheduler's cluster has its workers)")
+    _in_options(check_finite, "connect_timeout", kw["connect_timeout"], positive=True)
+    config = _in_options(build_config, kw)
+    if not kw["as_json"]:
+        _warn_noise(config)
+
+    def info(line: str) -> None:
+        if not line.startswith("interrupted:"):  # reported once, below
+            click.echo(line, err=True)
+
+    try:
+        res = run_sweep(
+            config,
+            kw["out"],
+            scheduler=kw["scheduler"],
+            workers=kw["workers"],
+            overwrite=kw["overwrite"],
+            progress=not kw["quiet"] and not kw["as_json"],
+            connect_timeout=kw["connect_timeout"],
+            log=None if kw["as_json"] else info,
+        )
+    except SweepInterrupted as exc:
+        click.echo(f"drumflow: {exc}", err=True)
+        raise click.exceptions.Exit(130) from None
     if kw["as_json"]:
         click.echo(json.dumps(to_jsonable(res.to_dict()), indent=2, allow_nan=False))
         return
@@ -249,23 +311,51 @@ def run_cmd(**kw) -> None:
 @click.argument("results", type=click.Path(dir_okay=False))
 @click.option("--out", "-o", type=click.Path(dir_okay=False), default=None, help="Figure file [RESULTS.png].")
 @click.option("--dpi", type=int, default=130, show_default=True)
-def plot_cmd(results: str, out: str | None, dpi: int) -> None:
+@click.option("--overwrite", is_flag=True, help="Replace an existing figure file.")
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON summary (the figure written, the sweep) on stdout.")
+def plot_cmd(results: str, out: str | None, dpi: int, overwrite: bool, as_json: bool) -> None:
     """Draw a sweep's figure: the phase diagram (regime), omega_+- against the ramp rate (ramp),
-    the mean phase durations (stats) or omega_c (slowdown)."""
-    from ..io import check_output_path
+    the mean phase durations (stats) or omega_c (slowdown).
+
+    An existing figure file is kept unless --overwrite is given.
+    """
+    from ..io import FIGURE_FORMATS, check_output_path, save_figure
+
+    if not Path(results).is_file():
+        raise ParameterError(f"results file {results!r} does not exist")
+    target = Path(out) if out else Path(results).with_suffix(".png")
+    if target.suffix.lower() not in FIGURE_FORMATS:
+        raise ParameterError(f"--out {str(target)!r}: use .png, .pdf or .svg")
+    if not (isinstance(dpi, int) and 20 <= dpi <= 1200):
+        raise ParameterError(f"--dpi {dpi} must lie in [20, 1200]")
+    if Path(results).resolve() == target.resolve():
+        raise ParameterError(f"--out {str(target)!r} is the results file itself")
+    check_output_path(target, table=False)
+    if target.exists() and not overwrite:
+        raise ParameterError(f"figure file {str(target)!r} exists: give --overwrite to replace it, or another --out")
     from ..plotting.sweep import plot_sweep
     from ..sweep import load_sweep
 
-    ds, _config = load_sweep(results)
-    target = Path(out) if out else Path(results).with_suffix(".png")
-    if target.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise ParameterError(f"--out {str(target)!r}: use .png, .pdf or .svg")
-    check_output_path(target, table=False)
-    if not (isinstance(dpi, int) and 20 <= dpi <= 1200):
-        raise ParameterError(f"--dpi {dpi} must lie in [20, 1200]")
+    ds, config = load_sweep(results)
     fig = plot_sweep(ds)
-    try:
-        fig.savefig(target, dpi=dpi)
-    except OSError as exc:
-        raise ParameterError(f"could not write {str(target)!r}: {exc.strerror or exc}") from None
+    save_figure(fig, target, dpi=dpi)
+    if as_json:
+        click.echo(
+            json.dumps(
+                to_jsonable(
+                    {
+                        "figure": str(target),
+                        "results": str(results),
+                        "measurement": config.measurement,
+                        "dims": list(config.grid.dims),
+                        "shape": list(config.grid.shape),
+                        "n_points": config.grid.size,
+                        "n_points_done": int(ds.attrs.get("n_points_done", int(ds["done"].sum()))),
+                    }
+                ),
+                indent=2,
+                allow_nan=False,
+            )
+        )
+        return
     click.echo(f"wrote {target}")

@@ -15,14 +15,16 @@ from .. import paper
 from ..analysis.slowdown import SlowdownResult
 from ..model import ParameterError
 from ._figure import new_figure as _new_figure
+from ._figure import place_legend
 
 __all__ = ["plot_slowdown"]
 
 _STYLE = {
     "power_law_paper": {"color": "C3", "ls": "--", "label": r"power law, $\omega_+$ fixed (paper)"},
-    "power_law_fitted": {"color": "C1", "ls": "-.", "label": r"power law, $\omega_+$ fitted"},
+    # the near-end fit (panels b, c); panel (a)'s fit on the paper's window is the "window power law"
+    "power_law_fitted": {"color": "C1", "ls": "-.", "label": "near-end power law (end fitted)"},
     "logarithmic": {"color": "C0", "ls": "-", "label": r"$-a\ln(\omega_c-\omega)+b$"},
-    "canard": {"color": "k", "ls": ":", "label": r"canard: $\Lambda^{-1}(\ln 1/\delta + C) + T_0$"},
+    "canard": {"color": "C4", "ls": (0, (1, 1)), "label": r"canard: $\Lambda^{-1}(\ln 1/\delta + C) + T_0$"},
 }
 
 
@@ -84,7 +86,7 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
         pf.predict(w),
         color="C1",
         ls="-.",
-        label=rf"$\omega_+$ fitted: ${_sci(pf.param('omega_plus'))}$, $p = {pf.param('p'):.3f}$",
+        label=rf"window power law, end fitted: ${_sci(pf.param('omega_plus'))}$, $p = {pf.param('p'):.3f}$",
     )
     ax_a.axvline(wc / u, color="C0", lw=1.2, label=rf"$\omega_c = {_sci(wc, 8)}$ (exact end)")
     ax_a.axvline(result.omega_plus_paper / u, color="C3", lw=0.8, ls=":", label=r"paper's $\omega_+$")
@@ -96,7 +98,18 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
     # (b) against the distance to the end
     d = result.distance / wc
     okn = np.isfinite(result.tau_D_near)
-    ax_b.plot(d[okn], result.tau_D_near[okn], "o", color="k", ms=3.5, label=r"$\tau_D$ near the end")
+    # open markers under the curves: every law stays visible across the points
+    ax_b.plot(
+        d[okn],
+        result.tau_D_near[okn],
+        "o",
+        mfc="none",
+        mec="k",
+        mew=0.8,
+        ms=4.5,
+        zorder=2,
+        label=r"$\tau_D$ near the end",
+    )
     ax_b.plot(
         (wc - result.omega[ok]) / wc, result.tau_D[ok], "s", mfc="none", color="0.5", ms=4, label="paper's window"
     )
@@ -108,19 +121,19 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
         lab = st["label"] + f", AIC {f.aic:.0f}"
         if law == "logarithmic":
             lab += rf" ($a = {f.param('a'):.2f} \pm {f.err('a'):.2f}$)"
-        ax_b.plot(dd, f.predict(ww), color=st["color"], ls=st["ls"], lw=1.4, label=lab)
+        ax_b.plot(dd, f.predict(ww), color=st["color"], ls=st["ls"], lw=1.4, label=lab, zorder=3)
     if result.canard_fit is not None and result.canard is not None:
         cf = result.canard_fit
         tc = result.canard.exit_time(np.log(1.0 / dd) + cf.param("C")) + cf.param("T0")
         st = _STYLE["canard"]
-        ax_b.plot(dd, tc, color=st["color"], ls=st["ls"], lw=1.6, label=st["label"] + f", AIC {cf.aic:.0f}")
+        ax_b.plot(dd, tc, color=st["color"], ls=st["ls"], lw=2.2, label=st["label"] + f", AIC {cf.aic:.0f}", zorder=4)
     ax_b.axvspan(d[sel].min(), d[sel].max(), color="C0", alpha=0.07, label=f"fitted range (best: {result.best_law})")
     ax_b.set_xscale("log")
     ax_b.set_ylim(0.0, 1.15 * np.nanmax(result.tau_D_near))
     ax_b.set_xlabel(r"distance to the end $\delta/\omega_c = (\omega_c - \omega)/\omega_c$")
     ax_b.set_ylabel(r"$\tau_D$ (time units)")
     ax_b.set_title("(b) close to the end: a logarithm is a straight line here", fontsize=10)
-    ax_b.legend(fontsize=7, loc="upper right")
+    place_legend(ax_b, locs=("lower left", "upper right", "lower center"), outside="below", fontsize=7)
 
     # (c) residuals on the fitted range
     for law, f in result.near_fits.items():
@@ -150,7 +163,15 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
     m = np.isfinite(a_loc)
     ax_d.plot(d[m], a_loc[m], "o", color="k", ms=3.5, label=r"measured $-d\tau_D/d\ln\delta$")
     m2 = np.isfinite(a_can)
-    ax_d.plot(d[m2], a_can[m2], color="k", ls=":", lw=1.6, label=r"canard $1/\lambda_n$ at the exit (no fit of slope)")
+    st = _STYLE["canard"]
+    ax_d.plot(
+        d[m2],
+        a_can[m2],
+        color=st["color"],
+        ls=st["ls"],
+        lw=2.0,
+        label=r"canard $1/\lambda_n$ at the exit (no fit of slope)",
+    )
     lg = result.near_fits["logarithmic"]
     ax_d.axhline(lg.param("a"), color="C0", lw=1.2, label=rf"fitted constant $a = {lg.param('a'):.2f}$")
     re = result.steady[2]
@@ -175,7 +196,8 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
 
     fig.suptitle(
         rf"Critical slowing down (paper Fig. 4(a)), $D_0 = 0$: end of the intermittent regime "
-        rf"$\omega_c \in [{_sci(result.critical.lo, 14)}, {_sci(result.critical.hi, 14)}]$",
+        rf"$\omega_c = {_sci(0.5 * (result.critical.lo + result.critical.hi), 12)}$ "
+        rf"(bisection bracket of width ${_sci(result.critical.hi - result.critical.lo, 2)}$)",
         fontsize=11,
     )
     return fig

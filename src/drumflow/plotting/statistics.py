@@ -118,15 +118,17 @@ def _far_tail(result: StatsResult):
 
 
 def plot_fig4b(result: StatsResult, fig: Figure | None = None, bins: int = 60) -> Figure:
-    """Fig. 4(b): the distribution of ``tau_D`` in linear, semi-log and log-log scales.
+    """Fig. 4(b): the distribution of ``tau_D`` in linear, semi-log and log-log scales, and the ``x_min`` scan.
 
-    Left: histogram (density). Middle: the same on a logarithmic density axis, with
-    the exponential ``N ~ exp(-lambda tau_D)`` fitted (by ``powerlaw``) to the far
-    tail, above the threshold of ``result.tail_scan`` nearest the 95th percentile.
-    Right: log-log on logarithmic bins, with the fitted power law
-    ``N ~ tau_D^-alpha`` from ``xmin`` and, for reference, the paper's slope ``-p``
-    and ``-(1 + 1/p)`` (the exponent the paper's argument gives), drawn through the
-    fitted law at ``xmin``.
+    (a) Histogram (density) up to the 98th percentile (the few larger values are
+    counted in the caption). (b) The same on a logarithmic density axis over the whole
+    range, with the exponential ``N ~ exp(-lambda tau_D)`` fitted to the far tail (above
+    the threshold of ``result.tail_scan`` nearest the 95th percentile). (c) Log-log on
+    logarithmic bins with the fitted power law ``N ~ tau_D^-alpha`` from ``x_min`` and,
+    for reference, the paper's slope ``-p`` and ``-(1 + 1/p)`` (the exponent the paper's
+    argument gives), drawn through the fitted law at ``x_min``. (d) The fitted ``alpha``
+    against ``x_min`` (:func:`drumflow.analysis.statistics.tail_scan`), marked by the
+    KS test and the lognormal comparison at each threshold, with the scan's verdict.
 
     Parameters
     ----------
@@ -136,58 +138,63 @@ def plot_fig4b(result: StatsResult, fig: Figure | None = None, bins: int = 60) -
     fig : matplotlib.figure.Figure, optional
         Figure to draw on (cleared first); a new one if omitted.
     bins : int
-        Bins of the linear histograms.
+        Bins of the semi-log histogram.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
+    from matplotlib.ticker import FuncFormatter, LogLocator
+
+    from ..analysis.statistics import scan_verdict
+
     result = _check_result(result)
-    fig = _new_figure(fig, (15.0, 4.8))
-    ax_lin, ax_semi, ax_log = fig.subplots(1, 3)
+    fig = _new_figure(fig, (19.0, 5.2))
+    ax_lin, ax_semi, ax_log, ax_scan = fig.subplots(1, 4)
     x = _finite(result.table["tau_D"])
     x = x[x > 0]
     n = x.size
     tail = result.tail
     det = result.deterministic
     if n == 0:
-        for ax in (ax_lin, ax_semi, ax_log):
+        for ax in (ax_lin, ax_semi, ax_log, ax_scan):
             ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes)
         fig.suptitle(r"Distribution of $\tau_D$ (paper Fig. 4(b)): " + _title(result))
         return fig
 
-    # the linear panel resolves the peak (Freedman-Diaconis bins); the semi-log one uses
-    # fewer, wider bins so that the sparse far tail is not all empty bins
-    edges_lin = np.histogram_bin_edges(x, bins="fd") if n > 1 and np.ptp(x) > 0 else bins
-    if not np.isscalar(edges_lin) and len(edges_lin) > 301:
-        edges_lin = 300
-    for ax, b in ((ax_lin, edges_lin), (ax_semi, bins)):
-        ax.hist(x, bins=b, density=True, color="C0", alpha=0.75, label="simulation")
+    # (a) linear: the bulk, up to the 99.5th percentile, on Freedman-Diaconis bins
+    x_hi = float(np.quantile(x, 0.98)) if n > 20 else float(x.max())
+    bulk = x[x <= x_hi]
+    edges_lin = np.histogram_bin_edges(bulk, bins="fd") if bulk.size > 1 and np.ptp(bulk) > 0 else bins
+    if not np.isscalar(edges_lin) and len(edges_lin) > 121:
+        edges_lin = 120
+    counts, e = np.histogram(bulk, bins=edges_lin)
+    ax_lin.bar(
+        e[:-1], counts / (n * np.diff(e)), width=np.diff(e), align="edge", color="C0", alpha=0.75, label="simulation"
+    )
+    ax_lin.set_xlim(float(x.min()) - 0.02 * (x_hi - float(x.min())), x_hi)
+    ax_lin.set_title(f"(a) linear, up to the 98th percentile ({n - bulk.size} of {n} beyond)", fontsize=10)
+    ax_semi.hist(x, bins=bins, density=True, color="C0", alpha=0.75, label="simulation")
+    ax_semi.set_yscale("log")
+    ax_semi.set_title("(b) semi-log (an exponential is straight)", fontsize=10)
+    dens_min = 1.0 / (n * np.ptp(x) / bins) if np.ptp(x) > 0 else 1.0
+    ax_semi.set_ylim(dens_min / 3, None)
+    for ax in (ax_lin, ax_semi):
         if det is not None:
             ax.axvline(det["tau_D"], color="C3", ls="--", lw=1.2, label=rf"$D_0 = 0$: $\tau_D$ = {det['tau_D']:.4g}")
         ax.set_xlabel(r"$\tau_D$ (time units)")
         ax.set_ylabel(r"density $N(\tau_D)$")
-    ax_lin.set_title("linear", fontsize=10)
-    ax_semi.set_yscale("log")
-    ax_semi.set_title("semi-log (an exponential is straight)", fontsize=10)
-    dens_min = 1.0 / (n * np.ptp(x) / bins) if np.ptp(x) > 0 else 1.0
-    ax_semi.set_ylim(dens_min / 3, None)
 
     c, d = _log_hist(x, n)
     ax_log.loglog(c, d, "o", ms=4, color="C0", label="simulation (log bins)")
     ax_log.set_xlabel(r"$\tau_D$ (time units)")
     ax_log.set_ylabel(r"density $N(\tau_D)$")
-    ax_log.set_title("log-log (a power law is straight)", fontsize=10)
-
+    ax_log.set_title("(c) log-log (a power law is straight)", fontsize=10)
     if tail is not None:
         xs = np.geomspace(tail.xmin, x.max(), 100)
         pl = tail.pdf(xs, n_total=n)
         ax_log.loglog(
-            xs,
-            pl,
-            "k-",
-            lw=1.8,
-            label=rf"power-law fit $\alpha = {tail.alpha:.2f} \pm {tail.sigma:.2f}$ from $x_{{min}}$",
+            xs, pl, "k-", lw=1.8, label=rf"power law $\alpha = {tail.alpha:.2f} \pm {tail.sigma:.2f}$ from $x_{{min}}$"
         )
         y0 = pl[0]
         for expo, style, lab in (
@@ -196,26 +203,12 @@ def plot_fig4b(result: StatsResult, fig: Figure | None = None, bins: int = 60) -
         ):
             ax_log.loglog(xs, y0 * (xs / tail.xmin) ** (-expo), style, lw=1.5, label=lab)
         ax_log.axvline(tail.xmin, color="0.5", lw=0.8, ls=":")
-        # the paper's slope is far shallower than the data: keep the data in view
+        # room above the data for the paper's (shallow) slope, which starts at the top left
         ax_log.set_ylim(d.min() / 3, d.max() * 3)
-        ks = "rejects" if tail.ks_rejects else "does not reject"
-        text = (
-            f"$x_{{min}}$ = {tail.xmin:.3g} ({tail.n_tail} of {n})\n"
-            f"KS D = {tail.D:.3f} vs {tail.D_crit:.3f} (5%): {ks}\n"
-            f"R(lognormal) = {tail.R_lognormal:+.2f}, p = {tail.p_lognormal:.2g}\n"
-            f"R(exponential) = {tail.R_exponential:+.2f}, p = {tail.p_exponential:.2g}\n"
-            f"{tail.verdict.split(':')[0]}"
-        )
-        ax_log.text(
-            0.03,
-            0.03,
-            text,
-            transform=ax_log.transAxes,
-            fontsize=7.5,
-            va="bottom",
-            ha="left",
-            bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9},
-        )
+    # the range spans about one decade: label 1, 2, 5 x 10^k, as plain numbers
+    ax_log.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    ax_log.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax_log.xaxis.set_minor_formatter(NullFormatter())
     far = _far_tail(result)
     if far is not None:
         lam = far.exponential_lambda
@@ -228,9 +221,52 @@ def plot_fig4b(result: StatsResult, fig: Figure | None = None, bins: int = 60) -
             label=rf"exponential fit above {far.xmin:.3g}: $1/\lambda = {1 / lam:.3g}$",
         )
         ax_semi.axvline(far.xmin, color="0.5", lw=0.8, ls=":")
-    # after all loglog calls (each resets the scale's formatters): label decades only
-    ax_log.xaxis.set_minor_formatter(NullFormatter())
-    for ax in (ax_lin, ax_semi, ax_log):
-        ax.legend(fontsize=8, loc="upper right")
+
+    # (d) the x_min scan
+    fits = [f for f in result.tail_scan if math.isfinite(f.alpha)]
+    ax_scan.set_title(r"(d) fitted $\alpha$ against $x_{min}$", fontsize=10)
+    if fits:
+        xm = np.array([f.xmin for f in fits])
+        al = np.array([f.alpha for f in fits])
+        er = np.array([f.sigma for f in fits])
+        ax_scan.errorbar(xm, al, yerr=er, fmt="-", color="0.5", lw=0.8, capsize=2, zorder=1)
+        for f in fits:
+            ln_fav = math.isfinite(f.nested_p) and f.nested_p < 0.1 and not f.lognormal_at_boundary
+            mk = "s" if f.lognormal_at_boundary else ("v" if ln_fav else "o")
+            col = "C3" if f.ks_rejects else "C2"
+            ax_scan.plot(f.xmin, f.alpha, mk, color=col, ms=7, zorder=2)
+        if tail is not None:
+            ax_scan.axhline(tail.one_plus_one_over_p, color="C1", ls="--", lw=1.2, label=r"$1 + 1/p$")
+        for mk, lab in (
+            ("o", "lognormal not better"),
+            ("v", "lognormal favoured"),
+            ("s", "lognormal = power-law limit"),
+        ):
+            ax_scan.plot([], [], mk, color="0.3", label=lab)
+        ax_scan.plot([], [], "o", color="C3", label="KS rejects (red) / accepts (green)")
+        ax_scan.set_xscale("log")
+        ax_scan.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        ax_scan.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax_scan.xaxis.set_minor_formatter(NullFormatter())
+        words = scan_verdict(fits)["verdict"].split(":")[0]
+        ax_scan.text(
+            0.03,
+            0.03,
+            f"paper's p = {fits[0].paper_p:.2g} is off the scale\nscan: {words}",
+            transform=ax_scan.transAxes,
+            fontsize=8,
+            va="bottom",
+            ha="left",
+            bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9},
+        )
+        ax_scan.legend(fontsize=7, loc="upper right")
+    else:
+        ax_scan.text(0.5, 0.5, "no scan", ha="center", va="center", transform=ax_scan.transAxes)
+    ax_scan.set_xlabel(r"$x_{min}$ (time units)")
+    ax_scan.set_ylabel(r"$\alpha$")
+    ax_lin.legend(fontsize=8, loc="upper right")
+    ax_semi.legend(fontsize=8, loc="upper right")
+    # the paper's slope runs along the top from x_min: keep the legend at the bottom left
+    ax_log.legend(fontsize=8, loc="lower left")
     fig.suptitle(r"Distribution of $\tau_D$ (paper Fig. 4(b)): " + _title(result))
     return fig

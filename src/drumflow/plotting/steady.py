@@ -19,6 +19,7 @@ from .. import paper
 from ..analysis.steady import SteadyResult
 from ..model import DrumModel, ParameterError, check_finite
 from ..simulate import simulate
+from ._figure import free_region, place_legend
 
 __all__ = ["plot_flow_curve", "plot_bifurcation", "plot_friction_loop"]
 
@@ -61,11 +62,12 @@ def plot_flow_curve(result: SteadyResult, ax: Axes | None = None) -> Figure:
     """Flow curve ``v*(theta*)`` on the rising branch near ``theta_r`` with the fitted power law.
 
     Main panel: ``v*`` against ``theta* - theta_r`` (linear axes), the computed
-    steady states and the fit ``v_r + A (theta - theta_r)^x``; inset: log-log of
-    ``v - v_r`` against ``theta - theta_r`` with the fit and Eq. 7's slope 1/2.
+    steady states and the fit ``v_r + A (theta - theta_r)^x``; inset (placed clear of the
+    data): log-log of ``v - v_r`` against ``theta - theta_r`` with the fit and Eq. 7's
+    leading order ``A_0 delta^(1/2)``, whose symbols a caption under the axes defines.
     """
     result = _check_result(result)
-    fig, ax = _axes(ax, (6.4, 4.6))
+    fig, ax = _axes(ax, (6.6, 5.2))
     f = result.flow
     d = f.delta
     dd = np.geomspace(d[0], d[-1], 200)
@@ -84,19 +86,37 @@ def plot_flow_curve(result: SteadyResult, ax: Axes | None = None) -> Figure:
     ax.set_xlabel(r"$\theta^* - \theta_r$  ($10^{-3}$ rad)")
     ax.set_ylabel(r"$v^*$  (units of $\sqrt{dg}$)")
     ax.set_title(rf"Flow curve near the angle of repose $\theta_r = {f.theta_r:.4f}$ (Eq. 7)")
-    ax.legend(loc="lower right", fontsize=8)
     ax.set_xlim(-0.02 * d[-1] * 1e3, 1.02 * d[-1] * 1e3)
 
-    ins = ax.inset_axes((0.15, 0.50, 0.36, 0.42))
+    # the inset where it hides no data (below the rising curve), the legend where it hides
+    # neither data nor the inset
+    size = (0.40, 0.40)
+    box = free_region(
+        ax, size, [(0.55, 0.15), (0.55, 0.10), (0.50, 0.10), (0.15, 0.52)], margin=(0.09, 0.10, 0.01, 0.01)
+    ) or (0.55, 0.10, *size)
+    ins = ax.inset_axes(box)
     ins.loglog(d, f.v - f.v_r, "o", ms=2.5, color="C0")
     ins.loglog(dd, fit, "-", color="C1", lw=1)
-    ins.loglog(
-        dd, f.prefactor_theory * dd**0.5, "--", color="C2", lw=1, label=r"$\sqrt{2G_\theta/F_{vv}}\,\delta^{1/2}$"
-    )
-    ins.set_xlabel(r"$\delta = \theta - \theta_r$", fontsize=8)
-    ins.set_ylabel(r"$v - v_r$", fontsize=8)
+    ins.loglog(dd, f.prefactor_theory * dd**0.5, "--", color="C2", lw=1, label=r"Eq. 7: $A_0\,\delta^{1/2}$")
+    ins.set_xlabel(r"$\delta = \theta - \theta_r$", fontsize=8, labelpad=1)
+    ins.set_ylabel(r"$v - v_r$", fontsize=8, labelpad=1)
     ins.tick_params(labelsize=7)
-    ins.legend(fontsize=7, loc="lower right")
+    ins.legend(fontsize=7, loc="upper left")
+    ins.set_title("log-log", fontsize=8, pad=2)
+    place_legend(ax, locs=("upper left", "center left", "upper center"), avoid=[ins], fontsize=8)
+    # the symbols of Eq. 7, defined (the figure stands alone)
+    ax.annotate(
+        rf"Eq. 7, leading order: $v - v_r = A_0\,\delta^{{1/2}}$, $A_0 = \sqrt{{2 G_\theta / F_{{vv}}}}$ "
+        rf"$= {f.prefactor_theory:.4f}$, with $G = \sin\theta - F(\theta, v)$," + "\n"
+        r"$G_\theta = \partial G/\partial\theta$ and $F_{vv} = \partial^2 F/\partial v^2$ at the fold "
+        r"$(\theta_r, v_r)$ where $\partial F/\partial v = 0$.",
+        (0.0, 0.0),
+        xycoords="axes fraction",
+        xytext=(0, -34),
+        textcoords="offset points",
+        va="top",
+        fontsize=8,
+    )
     return fig
 
 
@@ -119,8 +139,9 @@ def plot_bifurcation(result: SteadyResult, axes: Sequence[Axes] | None = None) -
         In the order v-full, v-zoom, theta-full, theta-zoom.
     """
     result = _check_result(result)
+    own = axes is None
     if axes is None:
-        fig = Figure(figsize=(11.5, 7.6), layout="constrained")
+        fig = Figure(figsize=(11.5, 8.4), layout="constrained")
         axs = fig.subplots(2, 2, gridspec_kw={"width_ratios": [1.25, 1.0]})
         axes = [axs[0, 0], axs[0, 1], axs[1, 0], axs[1, 1]]
     else:
@@ -135,6 +156,21 @@ def plot_bifurcation(result: SteadyResult, axes: Sequence[Axes] | None = None) -
     width = max(oc - oh, 1e-9)
     zlo, zhi = oh - 1.5 * width, max(oh + 3.0 * width, m.omega_r + 0.5 * width)
     scale_full, scale_zoom = 1e4, 1e7
+
+    # the zoom's y-range: the branch and the unstable cycle, not the whole avalanche
+    in_zoom = (b.omega >= zlo) & (b.omega <= zhi)
+    zoom_ylim = []
+    for lo_arr, hi_arr, y_b in [
+        (dg.ucycle_v_min, dg.ucycle_v_max, b.v),
+        (dg.ucycle_theta_min, dg.ucycle_theta_max, b.theta),
+    ]:
+        vals = np.concatenate([y_b[in_zoom], lo_arr[np.isfinite(lo_arr)], hi_arr[np.isfinite(hi_arr)]])
+        if vals.size:
+            lo, hi = float(vals.min()), float(vals.max())
+            pad = 0.12 * (hi - lo) + 1e-9
+            zoom_ylim.append((lo - pad, hi + 2.0 * pad))
+        else:
+            zoom_ylim.append(None)
 
     def x_full(w):
         return np.asarray(w) * scale_full
@@ -183,16 +219,51 @@ def plot_bifurcation(result: SteadyResult, axes: Sequence[Axes] | None = None) -
                     xf(od[has]), cyc_lo[sel_d][has], "v", color="C3", ms=4, mfc="none", label="avalanche cycle: min"
                 )
             else:
-                # the cycle spans far beyond the zoom's range: mark where it exists along the top edge
-                ax.plot(
-                    xf(od[has]),
-                    np.full(int(has.sum()), 0.96),
-                    "^",
-                    color="C3",
-                    ms=4,
-                    transform=ax.get_xaxis_transform(),
-                    label=f"avalanche cycle stops (its {label} range is off scale)",
-                )
+                # the avalanche cycle spans far beyond the zoom's range: what lies inside is drawn
+                # as data, what lies outside as arrows on the edge it is beyond, labelled "off scale"
+                ylo, yhi = zoom_ylim[row] if zoom_ylim[row] is not None else (-np.inf, np.inf)
+                sym = "v" if row == 0 else r"\theta"
+                for arr, name, mk_in, fill in ((cyc_hi, "max", "^", "full"), (cyc_lo, "min", "v", "none")):
+                    yv = arr[sel_d][has]
+                    xv = xf(od[has])
+                    inside = (yv >= ylo) & (yv <= yhi)
+                    if inside.any():
+                        ax.plot(
+                            xv[inside],
+                            yv[inside],
+                            mk_in,
+                            color="C3",
+                            ms=4,
+                            fillstyle=fill,
+                            label=f"avalanche cycle: {name}",
+                        )
+                    for beyond, edge, arrow in ((yv > yhi, 1.0, r"$\Uparrow$"), (yv < ylo, 0.0, r"$\Downarrow$")):
+                        if not beyond.any():
+                            continue
+                        ax.plot(
+                            xv[beyond],
+                            np.full(int(beyond.sum()), edge),
+                            ls="none",
+                            marker=arrow,
+                            color="C3",
+                            ms=9,
+                            transform=ax.get_xaxis_transform(),
+                            clip_on=False,
+                            zorder=6,
+                            label=f"avalanche cycle: {name}, off the zoom's scale "
+                            f"({'above' if edge == 1.0 else 'below'} the edge)",
+                        )
+                        ax.annotate(
+                            f"cycle {name} off scale: ${sym} \\approx {np.nanmedian(yv[beyond]):.3g}$",
+                            (float(np.nanmax(xv[beyond])), edge),
+                            xycoords=ax.get_xaxis_transform(),
+                            xytext=(10, -12 if edge == 1.0 else 12),
+                            textcoords="offset points",
+                            fontsize=7.5,
+                            color="C3",
+                            va="center",
+                            bbox={"fc": "white", "ec": "none", "pad": 0.5, "alpha": 0.9},
+                        )
             uh = np.isfinite(ucyc_hi[sel_d])
             if np.any(uh):
                 ax.plot(xf(od[uh]), ucyc_hi[sel_d][uh], ".:", color="C4", ms=5, label="unstable cycle: max / min")
@@ -223,19 +294,18 @@ def plot_bifurcation(result: SteadyResult, axes: Sequence[Axes] | None = None) -
         rf"Zoom: $\omega_H = {oh:.6e}$, window width ${(oc - oh) * 1e7:.3f}\times10^{{-7}}$",
         fontsize=10,
     )
-    axes[0].legend(fontsize=7, loc="lower right")
-    axes[3].legend(fontsize=7, loc="upper right", bbox_to_anchor=(1.0, 0.92))
-    # the zoom's y-range: the branch and the unstable cycle, not the whole avalanche
-    for ax, lo_arr, hi_arr, y_b in [
-        (axes[1], dg.ucycle_v_min, dg.ucycle_v_max, b.v),
-        (axes[3], dg.ucycle_theta_min, dg.ucycle_theta_max, b.theta),
-    ]:
-        in_zoom = (b.omega >= zlo) & (b.omega <= zhi)
-        vals = np.concatenate([y_b[in_zoom], lo_arr[np.isfinite(lo_arr)], hi_arr[np.isfinite(hi_arr)]])
-        if vals.size:
-            lo, hi = float(vals.min()), float(vals.max())
-            pad = 0.12 * (hi - lo) + 1e-9
-            ax.set_ylim(lo - pad, hi + 2.0 * pad)
+    for ax, lim in zip((axes[1], axes[3]), zoom_ylim, strict=True):
+        if lim is not None:
+            ax.set_ylim(*lim)
+    # one legend for the four panels, outside them: inside it would hide the branches
+    seen: dict[str, object] = {}
+    for ax in axes:
+        for hnd, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            seen.setdefault(lab, hnd)
+    if own:
+        fig.legend(list(seen.values()), list(seen.keys()), loc="outside lower center", ncols=4, fontsize=7.5)
+    else:
+        place_legend(axes[0], handles=list(seen.values()), labels=list(seen.keys()), fontsize=7)
     return fig
 
 
@@ -254,7 +324,9 @@ def plot_friction_loop(
     ``F(theta_A, 0) = alpha cos(theta_A)`` exceeds ``sin(theta_A)``; on sticking it
     drops to the static value, which the loop shows as a vertical step on ``v = 0``
     down to A. Points: B = ``t_B``, C = B + ``tau_B``,
-    D = C + ``tau_C``, A = D + ``tau_D`` (interpolated in the samples).
+    D = C + ``tau_C``, A = D + ``tau_D`` (interpolated in the samples); arrows give the
+    direction A -> B -> C -> D -> A; the fold ``(v_r, sin theta_r)``, next to D, is a
+    large open square drawn over D.
     """
     model = DrumModel() if model is None else model
     if not isinstance(model, DrumModel):
@@ -284,9 +356,44 @@ def plot_friction_loop(
     for theta, name, col in [(model.theta_m, r"\theta_m", "C0"), (model.theta_r, r"\theta_r", "C2")]:
         ax.plot(vv, model.friction(theta, vv), color=col, lw=1.4, label=rf"$F({name}, v)$, ${name} = {theta:.4f}$")
         ax.axhline(math.sin(theta), color=col, ls="--", lw=0.9, label=rf"$\sin {name} = {math.sin(theta):.4f}$")
-    ax.plot(v, f_eff(v, th), color="C3", lw=1.6, label=rf"avalanche at $\omega = {omega:g}$, $D_0 = 0$")
+    # the loop, closed: the last slip sample is a hair above v = 0; at the stop (v = 0) the
+    # dynamic friction F(theta_A, 0) = alpha cos(theta_A) drops to the static sin(theta_A) = A
+    th_stop = float(np.interp(tA, t, th))
+    f_loop = np.concatenate([f_eff(v, th), [float(model.friction(th_stop, 0.0)), math.sin(th_stop)]])
+    v_loop = np.concatenate([v, [0.0, 0.0]])
+    t_loop = np.concatenate([t, [tA, tA]])
+    ax.plot(v_loop, f_loop, color="C3", lw=1.6, label=rf"avalanche at $\omega = {omega:g}$, $D_0 = 0$")
+    # arrows of direction: one per phase, and one on the drop at the stop
+    arrow = {"arrowstyle": "-|>", "color": "C3", "lw": 1.6, "mutation_scale": 16, "shrinkA": 0, "shrinkB": 0}
+
+    def arrow_at(t_mid: float, dt_frac: float) -> None:
+        i = int(np.clip(np.searchsorted(t_loop, t_mid), 1, len(t_loop) - 2))
+        j = int(np.clip(np.searchsorted(t_loop, t_mid + dt_frac), i + 1, len(t_loop) - 1))
+        ax.annotate("", xy=(v_loop[j], f_loop[j]), xytext=(v_loop[i], f_loop[i]), arrowprops=arrow, zorder=6)
+
+    for a, b in ((tB, tC), (tC, tD), (tD, tA)):
+        arrow_at(a + 0.5 * (b - a), 0.02 * (b - a))
+    s_b, s_a = math.sin(float(np.interp(tB, t, th))), math.sin(th_stop)
+    f_a0 = float(model.friction(th_stop, 0.0))
+    # A -> B: loading at rest, up; then the drop at the stop, down to A
+    ax.annotate(
+        "", xy=(0.0, s_a + 0.62 * (s_b - s_a)), xytext=(0.0, s_a + 0.38 * (s_b - s_a)), arrowprops=arrow, zorder=6
+    )
+    ax.annotate(
+        "", xy=(0.0, s_b + 0.3 * (f_a0 - s_b)), xytext=(0.0, s_b + 0.7 * (f_a0 - s_b)), arrowprops=arrow, zorder=6
+    )
+    ax.annotate(
+        r"stop at $v = 0$: $F$ drops from $\alpha\cos\theta_A$ to $\sin\theta_A$",
+        (0.0, 0.55 * s_b + 0.45 * f_a0),
+        xytext=(14, 36),
+        textcoords="offset points",
+        fontsize=8,
+        va="bottom",
+        color="C3",
+        arrowprops={"arrowstyle": "->", "color": "C3", "lw": 0.8},
+    )
     pts = {"B": tB, "C": tC, "D": tD, "A": tA}
-    offs = {"B": (8, 4), "C": (6, 6), "D": (-14, -14), "A": (8, -12)}
+    offs = {"B": (8, 4), "C": (6, 6), "D": (-6, -20), "A": (8, -12)}
     for name, tp in pts.items():
         vp = float(np.interp(tp, t, v))
         thp = float(np.interp(tp, t, th))
@@ -295,7 +402,19 @@ def plot_friction_loop(
         fp = float(f_eff(vp, thp))
         ax.plot(vp, fp, "o", color="k", ms=5, zorder=5)
         ax.annotate(name, (vp, fp), textcoords="offset points", xytext=offs[name], fontsize=12, fontweight="bold")
-    ax.plot(model.v_r, math.sin(model.theta_r), "s", color="C2", ms=5, mfc="none", label=r"fold $(v_r, \sin\theta_r)$")
+    # the fold: D lies on it (D is where the slow branch crosses the fold), so a large open
+    # marker drawn over D's dot keeps both in sight
+    ax.plot(
+        model.v_r,
+        math.sin(model.theta_r),
+        "s",
+        color="C2",
+        ms=13,
+        mfc="none",
+        mew=1.6,
+        zorder=7,
+        label=r"fold $(v_r, \sin\theta_r)$, next to D",
+    )
     ax.set_xlim(-0.03 * vmax, vmax)
     ax.set_xlabel(r"$v$  (units of $\sqrt{dg}$)")
     ax.set_ylabel(r"friction $F$  (static: $\sin\theta$ on $v = 0$)")

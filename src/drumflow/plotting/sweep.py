@@ -28,6 +28,7 @@ from matplotlib.patches import Patch
 
 from .. import paper
 from ..model import ParameterError
+from ._figure import loop_closes_note
 
 __all__ = ["plot_phase_diagram", "plot_hysteresis", "plot_stats", "plot_slowdown", "plot_sweep"]
 
@@ -141,10 +142,14 @@ def plot_phase_diagram(ds, axes=None) -> Figure:
 
     # (a) the whole range: cells, the noise as rows (0 has no place on a log axis)
     ax0.pcolormesh(_edges(omega) * scale, _edges(rows.astype(float)), reg, cmap=cmap, norm=norm, shading="flat")
+    # the computed points: a cell's edges are only halfway to the next point, not a measured boundary
+    done = np.asarray(_by_noise(ds, "done")[1], dtype=bool) if "done" in ds else np.ones(reg.shape, bool)
+    gx, gy = np.meshgrid(omega * scale, rows.astype(float))
+    ax0.plot(gx[done], gy[done], "o", ms=2.5, color="k", ls="none", label="computed point")
     ax0.set_yticks(rows, [_noise_label(d) for d in noises])
     ax0.set_xlabel(r"$\omega\ [10^{-4}]$")
     ax0.set_ylabel("noise $D_0$")
-    ax0.set_title("(a) regime in the $(\\omega, D_0)$ plane")
+    ax0.set_title("(a) regime in the $(\\omega, D_0)$ plane\n(each cell: its computed point, the dot)", fontsize=10)
     wh = ds.attrs.get("omega_hopf")
     we = ds.attrs.get("omega_cycle_end")
     for w, ls in ((wh, ":"), (we, "--")):
@@ -154,10 +159,15 @@ def plot_phase_diagram(ds, axes=None) -> Figure:
     handles = [
         Patch(facecolor=_REGIME_COLOURS[c][1], edgecolor="k", lw=0.5, label=_REGIME_COLOURS[c][0]) for c in present
     ]
+    handles.append(Line2D([], [], color="k", marker="o", ms=2.5, ls="none", label="computed point"))
     if wh is not None:
         handles.append(Line2D([], [], color="k", ls=":", lw=0.8, label=r"Hopf point $\omega_H$"))
     if we is not None:
         handles.append(Line2D([], [], color="k", ls="--", lw=0.8, label=r"end of stick-slip ($D_0=0$)"))
+    if wh is not None and we is not None:
+        handles.append(
+            Line2D([], [], ls="none", label=rf"($\omega_H$, end: ${_sci(float(we) - float(wh))}$ apart, see (b))")
+        )
     # below the map: inside it would hide cells
     ax0.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, fontsize=8, frameon=False)
 
@@ -192,6 +202,39 @@ def plot_phase_diagram(ds, axes=None) -> Figure:
     ax1.set_xlabel(rf"$(\omega - {ref_name})\ [{_sci(unit)}]$")
     ax1.set_title(f"(b) coexistence window ({int(sel.sum())} $\\omega$ points)")
     ax1.grid(axis="x", alpha=0.3)
+    if wh is not None and we is not None:
+        ax1.annotate(
+            r"$\omega_H$",
+            (0.0, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(2, -2),
+            textcoords="offset points",
+            ha="left",
+            va="top",
+            fontsize=8,
+        )
+        ax1.annotate(
+            "end of\nstick-slip",
+            ((float(we) - ref) / unit, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(2, -2),
+            textcoords="offset points",
+            ha="left",
+            va="top",
+            fontsize=8,
+        )
+    if not sel.any():
+        ax1.text(
+            0.5,
+            0.5,
+            "no grid point in this window:\nrerun with --omega-window N",
+            transform=ax1.transAxes,
+            ha="center",
+            va="center",
+            fontsize=9,
+            color="0.3",
+            bbox={"fc": "white", "ec": "0.6", "boxstyle": "round"},
+        )
 
     # (c) <tau_D> from stick
     _, tau = _by_noise(ds, "tau_D_mean")
@@ -222,14 +265,17 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
 
     Markers are the means over the ramps of a point (start offsets spread over an
     avalanche period, and noise seeds); bars span their smallest to largest value.
-    The paper's values (:data:`drumflow.paper.OMEGA_PLUS`, :data:`~drumflow.paper.OMEGA_MINUS`; its rate is not given) and, when recorded,
-    the Hopf point and the end of stick-slip at fixed ``omega`` are drawn for reference.
+    The paper's values (:data:`drumflow.paper.OMEGA_PLUS`, :data:`~drumflow.paper.OMEGA_MINUS`;
+    its rate is not given) and, when recorded, the Hopf point and the end of stick-slip at
+    fixed ``omega`` are drawn for reference (their distance is stated: on this scale they
+    are one line). Points where ``omega_- > omega_+`` (strong noise) are circled, and a
+    note under the legend says what that means.
     """
     _measurement(ds, "ramp")
     if "rate" not in ds["done"].dims:
         raise ParameterError("the hysteresis figure needs a rate axis in the results")
     ds = _reduce(ds, ("noise", "rate"))
-    fig, (ax,) = _figure(ax, 1, (9.0, 5.0))
+    fig, (ax,) = _figure(ax, 1, (10.5, 5.4))
     rate = np.asarray(ds["rate"].values, dtype=float)
     noises, _ = _by_noise(ds, "omega_plus_mean")
     colours = [f"C{i % 10}" for i in range(noises.size)]
@@ -244,6 +290,14 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
             err = np.vstack([mean[i][ok] - lo[i][ok], hi[i][ok] - mean[i][ok]]) * 1e4
             ax.errorbar(rate[ok], mean[i][ok] * 1e4, yerr=err, color=colours[i], marker=marker, ls=ls, ms=5, lw=1,
                         capsize=2)  # fmt: skip
+    # omega_- > omega_+ (strong noise): circled and explained
+    _, mp = _by_noise(ds, "omega_plus_mean")
+    _, mm = _by_noise(ds, "omega_minus_mean")
+    with np.errstate(invalid="ignore"):
+        closes = np.isfinite(mp) & np.isfinite(mm) & (mm > mp)
+    for i in range(noises.size):
+        if closes[i].any():
+            ax.plot(rate[closes[i]], mm[i][closes[i]] * 1e4, "o", ms=13, mfc="none", mec="C3", mew=1.2, zorder=5)
     ax.axhline(paper.OMEGA_PLUS * 1e4, color="0.4", lw=0.8, ls="-.")
     ax.axhline(paper.OMEGA_MINUS * 1e4, color="0.4", lw=0.8, ls=(0, (1, 3)))
     wh, we = ds.attrs.get("omega_hopf"), ds.attrs.get("omega_cycle_end")
@@ -266,8 +320,56 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
         Line2D([], [], color="0.4", lw=0.8, ls=(0, (1, 3)), label=rf"paper $\omega_- = {_sci(paper.OMEGA_MINUS)}$"),
         *ref,
     ]
-    ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    if closes.any():
+        handles.append(
+            Line2D(
+                [],
+                [],
+                marker="o",
+                ms=9,
+                mfc="none",
+                mec="C3",
+                mew=1.2,
+                ls="none",
+                label=r"$\omega_- > \omega_+$: see below",
+            )
+        )
+    leg = ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     ax.grid(alpha=0.3, which="both")
+    n = np.asarray(ds["n_ramps"].values, float) if "n_ramps" in ds else np.array([np.nan])
+    n_txt = (
+        f"{int(np.nanmin(n))}"
+        if np.isfinite(n).any() and np.nanmin(n) == np.nanmax(n)
+        else (f"{int(np.nanmin(n))}-{int(np.nanmax(n))}" if np.isfinite(n).any() else "the")
+    )
+    notes = [f"Markers: mean over {n_txt} ramps per point\n(start offsets x noise seeds); bars: min to max."]
+    if wh is not None and we is not None:
+        notes.append(
+            f"Hopf point and end of stick-slip: ${_sci(float(we) - float(wh))}$\napart, one line on this scale."
+        )
+    never = [d for i, d in enumerate(noises) if not np.isfinite(mp[i]).any()]
+    if never:
+        notes.append(
+            ", ".join(_noise_label(d) for d in never) + ": the flow never\nbecame continuous (no $\\omega_\\pm$)."
+        )
+    if closes.any():
+        notes.append(
+            loop_closes_note(
+                ", ".join("0" if d == 0 else f"${_sci(d)}$" for i, d in enumerate(noises) if closes[i].any())
+            )
+        )
+    ax.annotate(
+        "\n\n".join(notes),
+        (0.0, 0.0),
+        xycoords=leg,
+        xytext=(0, -6),
+        textcoords="offset points",
+        ha="left",
+        va="top",
+        fontsize=7.5,
+        color="0.15",
+        annotation_clip=False,
+    )
     return fig
 
 
@@ -286,8 +388,20 @@ def plot_stats(ds, axes=None) -> Figure:
         for i, d0 in enumerate(noises):
             ok = np.isfinite(mean[i])
             if ok.any():
-                ax.errorbar(omega[ok] * 1e4, mean[i][ok], yerr=np.nan_to_num(std[i][ok]), marker="o", ms=3, lw=1,
-                            capsize=2, label=_noise_label(d0))  # fmt: skip
+                # one marker and line style per noise, open and larger first: curves that
+                # coincide (D0 = 0 and weak noise) stay visible under one another
+                ax.errorbar(
+                    omega[ok] * 1e4,
+                    mean[i][ok],
+                    yerr=np.nan_to_num(std[i][ok]),
+                    marker="osD^v<>"[i % 7],
+                    ms=max(3.0, 8.0 - 1.5 * i),
+                    mfc="none",
+                    lw=1,
+                    ls=("-", "--", "-.", ":")[i % 4],
+                    capsize=2,
+                    label=_noise_label(d0),
+                )
         finite = mean[np.isfinite(mean) & (mean > 0)]
         if finite.size and finite.max() > 10 * finite.min():  # log only where tau spans decades (near the end)
             ax.set_yscale("log")

@@ -7,10 +7,80 @@ those numbers, and the paper's values and settings come from :mod:`drumflow.pape
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from .. import paper as _paper
+from .numbers import format_pm, format_value
 
-__all__ = ["make_report"]
+__all__ = ["make_report", "derived_numbers", "table_sources", "GLOSSARY"]
+
+#: Every symbol and term ``report.md`` uses, defined in its "Symbols" section.
+GLOSSARY = {
+    "v, θ": "avalanche velocity and surface angle of the pile",
+    "α, α_1, β, ρ": "the model's friction parameters (α: static friction, θ_m = arctan α) and ρ, the rate at which flow lowers θ",
+    "c": "α α_1/β (4 at the defaults); the friction falls with v at small v only if c > 1",
+    "θ_m": "maximum angle of stability, arctan α: an avalanche starts (B) when θ reaches it",
+    "θ_r": "angle of repose, where the steady branch meets the fold of the friction curve",
+    "v_r, v_m": "velocity at the fold (at θ_r) and at θ_m on the rising branch",
+    "ω": "rotation rate of the drum (the drive)",
+    "D0": "noise strength, ⟨η(t) η(t')⟩ = D0 δ(t − t')",
+    "A, B, C, D": "the stop, the onset, the velocity peak and the fold crossing of an avalanche",
+    "τ_A, τ_B, τ_C, τ_D": "durations of loading (A→B), rise (B→C), slow decrease (C→D) and final decrease (D→A)",
+    "θ_A": "angle at which an avalanche stops",
+    "ω_+": "ω at B of the first avalanche that does not stop on the way up a ramp",
+    "ω_−": "ω at the first stop on the way down",
+    "ω_+^f, ω_−^f": "the noise-robust transitions from the time stuck: ω_low + ∫ s/g |dω| over each branch "
+    "(s = 1 while stuck, g the stuck fraction of the noise-free cycle)",
+    "start offset": "time spent at ω_low before the ramp starts, spread over one avalanche period",
+    "ω_c": "end of the intermittent regime: largest fixed ω at which an avalanche from stick at θ_m stops (D0 = 0)",
+    "ω_H": "Hopf point: where the steady continuous flow changes stability",
+    "ω_e": "the end ω fitted by the near-end power law",
+    "p": "exponent of τ_D ~ (ω_+ − ω)^−p (the paper's Eq. 6)",
+    "a, b": "coefficients of the logarithmic law τ_D = −a ln(ω_c − ω) + b",
+    "canard": "an orbit that follows the repelling branch of the slow manifold sin θ = F(θ, v) before leaving it",
+    "canard law": "τ_D from the canard's own growth rate, with two fitted constants (`docs/theory/slowdown.md`)",
+    "AIC": "Akaike information criterion n ln(RSS/n) + 2k on the residuals in ln τ_D (n points, k parameters); smaller is better",
+    "x": "flow exponent of v − v_r ~ (θ − θ_r)^x (the paper's Eq. 7)",
+    "α (tail)": "exponent of the fitted power-law density N(τ_D) ~ τ_D^−α above x_min",
+    "x_min": "start of the fitted tail",
+    "KS": "Kolmogorov–Smirnov distance between the tail and its fit; it rejects at 5% above 1.358/√n_tail",
+    "R": "normalised log-likelihood ratio (power law vs exponential, Vuong's test): R > 0 favours the power law",
+    "nested LR": "2Δln L = 2(ln L_lognormal − ln L_power law), against χ² with 1 degree of freedom: "
+    "the power law is the μ → −∞, σ → ∞ limit of the lognormal",
+    "μ, σ": "parameters of the lognormal fitted to the tail",
+    "σ (z)": "standard deviations (z-score of a difference)",
+    "s.e.m.": "standard error of the mean, s/√n",
+}
+
+
+def _get(r: dict, path: tuple) -> Any:
+    x: Any = r
+    for k in path:
+        x = x[k]
+    return x
+
+
+class _Row:
+    """Numbers of one table row: each printed from a ``results.json`` path, recorded for the tests."""
+
+    def __init__(self, r: dict, label: str, sources: dict | None):
+        self.r = r
+        self.items: list = []
+        if sources is not None:
+            sources[label] = self.items
+
+    def __call__(self, path: tuple, spec: str = ".4g", *, scale: float = 1.0, unc: tuple | None = None) -> str:
+        v = _get(self.r, path)
+        if unc is not None:
+            text = format_value(v * scale, _get(self.r, unc) * scale)
+        elif spec == "w":
+            text = _w(v)
+        elif spec == "e":
+            text = _e(v)
+        else:
+            text = _g(None if v is None else (v * scale if scale != 1.0 else v), spec)
+        self.items.append({"path": list(path), "text": text, "scale": scale})
+        return text
 
 
 def _g(x, spec=".4g") -> str:
@@ -35,36 +105,47 @@ def _e(x: float) -> str:
     return f"{x / 10.0**k:.6g}e{k}"
 
 
-def _hyst_at_rate(h: dict, rate: float) -> dict | None:
-    for row in h.get("summary") or []:
-        if row.get("noise") == 0.0 and row.get("rate") is not None and abs(row["rate"] - rate) <= 1e-9 * rate:
-            return row
-    return None
+def derived_numbers(r: dict) -> dict:
+    """The numbers ``report.md`` prints that are not stored elsewhere in ``results.json``."""
+    hy = r["hysteresis"]
+    rows = [x for x in hy.get("tolerance") or [] if x.get("noise") == 0.0 and x.get("omega_minus") is not None]
+    rate = (hy.get("paper") or {}).get("rate")
+    out: dict = {"window_points": len(r["slowdown"].get("omega") or [])}
+    if rows and rate:
+        near = min({x["rate"] for x in rows}, key=lambda q: abs(math.log(q / rate)))
+        sel = [x for x in rows if x["rate"] == near]
+        rt = [x["rtol"] for x in sel if x.get("rtol") is not None]
+        out["tolerance_omega_minus"] = {
+            "rate": near,
+            "min": min(x["omega_minus"] for x in sel),
+            "max": max(x["omega_minus"] for x in sel),
+            "rtol_min": min(rt) if rt else None,
+            "rtol_max": max(rt) if rt else None,
+        }
+    return out
 
 
-def _spread_at_rate(h: dict, rate: float) -> dict | None:
-    for row in h.get("spreads") or []:
-        if row.get("rate") is not None and abs(row["rate"] - rate) <= 1e-9 * rate:
-            return row
-    return None
+def table_sources(r: dict) -> dict:
+    """``{row label: [{"path", "text", "scale"}, ...]}``: where each number of the table comes from.
+
+    The numbers of the *paper*, *drumflow* and *note* columns of each row, in the order
+    printed; ``tests/test_reproduce.py`` parses ``report.md`` and checks every one
+    against ``results.json``.
+    """
+    sources: dict = {}
+    make_report(r, sources=sources)
+    return sources
 
 
-def _tolerance_range(h: dict, rate: float | None) -> str:
-    """Spread of omega_- at D0 = 0 over solver settings, at the sensitivity-study rate nearest ``rate``."""
-    rows = [x for x in h.get("tolerance") or [] if x.get("noise") == 0.0 and x.get("omega_minus") is not None]
-    if not rows or rate is None:
-        return "n/a"
-    near = min({x["rate"] for x in rows}, key=lambda q: abs(math.log(q / rate)))
-    w = [x["omega_minus"] for x in rows if x["rate"] == near]
-    return f"{min(w):.5e} … {max(w):.5e} over rtol 1e-8…1e-12 and Heun dt at rate {near:.2g}"
-
-
-def make_report(r: dict) -> str:
-    """``report.md`` from ``results``: the side-by-side table and a paragraph per figure.
+def make_report(r: dict, sources: dict | None = None) -> str:
+    """``report.md`` from ``results``: the side-by-side table, a paragraph per figure and the symbols.
 
     Every number comes from ``r`` (computed by the model); the verdicts are computed
-    from those numbers, not written in advance.
+    from those numbers, not written in advance. ``sources``, if given, is filled with
+    the ``results.json`` path of every number of the table (:func:`table_sources`).
     """
+    if "derived" not in r:
+        r = {**r, "derived": derived_numbers(r)}
     c, sd, sl, hy, s3, s4 = (
         r["constants"],
         r["steady"],
@@ -76,69 +157,153 @@ def make_report(r: dict) -> str:
     paper = r["paper"]
     pm = hy.get("paper") or {}
     rate = pm.get("rate")
-    row = _hyst_at_rate(hy, rate) if rate else None
-    spread = _spread_at_rate(hy, rate) if rate else None
+    i_row = _hyst_index(hy, rate) if rate else None
+    i_spread = _spread_index(hy, rate) if rate else None
     lim0 = (hy.get("limits") or {}).get("0.0", {})
-    lim_plus = lim0.get("plus") or {}
-    lim_minus = lim0.get("minus_sqrt") or lim0.get("minus") or {}
+    minus_key = "minus_sqrt" if lim0.get("minus_sqrt") else "minus"
     tail = s4["tail"]
-    tac = s3["tau_A_check"]
+    scan = s4.get("xmin_scan") or {}
     p_fit = sl["p_paper_omega_plus"]
     one_plus = 1 + 1 / paper["p"]
+    wc_txt = format_pm(sl["omega_c"], sl.get("omega_c_uncertainty"))
     # the settings each figure was computed at, as results.json records them
     w_plus = _e(paper["omega_plus"])
-    win = sl.get("omega") or list(_paper.WINDOW)
-    window = f"{len(sl.get('omega') or []) or _paper.WINDOW_POINTS} ω in [{_e(win[0])}, {_e(win[-1])}]"
     f1 = hy.get("fig1") or {}
     ramp = f"{_e(f1.get('omega_low', _paper.RAMP_LOW))} to {_e(f1.get('omega_high', _paper.RAMP_HIGH))}"
     fig3 = f"ω = {_e(s3['omega'])}, D0 = {_e(s3['noise'])}"
     fig4b = f"ω = {_e(s4['omega'])}, D0 = {_e(s4['noise'])}"
-    flow_win = sd.get("flow_window") or [math.nan, math.nan]
+    n_off = hy.get("n_offsets")
+    aic_n = sl.get("aic_n", sl.get("n_selected"))
 
+    H = ("hysteresis",)
+    S = ("hysteresis", "summary", i_row) if i_row is not None else None
     lines = [
         "# drumflow: the paper reproduced",
         "",
         f"drumflow {r['drumflow_version']}, `{r['options']['command']}`, model {r['model']}. "
         f"Total time {r['timings_s'].get('total', float('nan')):.0f} s. All numbers below are computed by the model "
-        "(`results.json` has every one, with its inputs); ± are standard errors (fits: covariance; means: s/√n).",
+        "(`results.json` has every one, with its inputs); ± are standard errors (fits: covariance; means: s/√n), "
+        "except for ω_c, whose ± is its numerical uncertainty. Symbols are defined at the end.",
         "",
         "| quantity | paper | drumflow | note |",
         "|---|---|---|---|",
-        f"| θ_m | ≈ {paper['theta_m']} | {c['theta_m']:.6f} | arctan α |",
-        f"| θ_r | ≈ {paper['theta_r']} | {c['theta_r']:.6f} | arctan(α(2√c − 1)/c) |",
-        f"| ω_+ (D0 = 0) | {paper['omega_plus']:.2e} (rate not given) | {_w(row and row['omega_plus'])} at rate {_g(rate, '.2g')} "
-        f"(offsets: {_w(row and row['omega_plus_min'])} … {_w(row and row['omega_plus_max'])}) | spread over start offsets "
-        f"{_g(spread and spread['spread'], '.2g')} ≈ rate × period; rate → 0: {_pm(lim_plus.get('omega0'), lim_plus.get('omega0_err'), '.5e')}; "
-        f"residual to paper {_g(pm.get('residual_plus'), '.2g')} |",
-        f"| ω_− (D0 = 0) | {paper['omega_minus']:.2e} | {_w(row and row['omega_minus'])} at the same rate | set by a delayed loss of "
-        f"stability past the Hopf point; solver sensitivity {_tolerance_range(hy, rate)}; rate → 0: "
-        f"{_pm(lim_minus.get('omega0'), lim_minus.get('omega0_err'), '.5e')}; residual {_g(pm.get('residual_minus'), '.2g')} |",
-        f"| p in τ_D ~ (ω_+ − ω)^−p | {paper['p']} | {_pm(p_fit, sl['p_paper_omega_plus_stderr'])} | paper's ω_+ = {w_plus}, {window}; "
-        f"close to the true end the best law (AIC) is **{sl['best_law']}**, "
-        f"τ_D = −a ln(ω_c − ω) + b with a = {_pm(sl['log_coefficient'], sl['log_coefficient_stderr'])} |",
-        f"| τ_D tail exponent at {fig4b} | N ~ τ_D^−p, p = {paper['p']} | α = {_pm(tail['alpha'], tail.get('sigma'))} "
-        f"(x_min = {_g(tail['xmin'])}) | the paper's argument gives 1 + 1/p = {one_plus:.3g}; KS {'rejects' if tail.get('ks_rejects') else 'accepts'} "
-        f"the power law; R(lognormal) = {_g(tail['R_lognormal'], '.3g')} (p = {_g(tail['p_lognormal'], '.2g')}), "
-        f"R(exponential) = {_g(tail['R_exponential'], '.3g')} (p = {_g(tail['p_exponential'], '.2g')}) |",
-        f"| flow exponent x, v − v_r ~ (θ − θ_r)^x | {paper['flow_exponent']} | {_pm(sd['flow_exponent'], sd['flow_exponent_stderr'], '.5f')} | "
-        f"fit for θ − θ_r in [{_e(flow_win[0])}, {_e(flow_win[1])}]; → 1/2 as the window shrinks |",
-        f"| ⟨τ_A⟩ at {fig3} | (θ_m − θ_r)/ω = {tac['paper']:.2f} | {_pm(tac['measured_mean'], tac['measured_sem'], '.2f')} | "
-        f"off by {100 * tac['paper_rel_dev']:.1f}% ({tac['paper_z']:.0f} σ): the pile stops at ⟨θ_A⟩ = {tac['theta_A_mean']:.5f}, "
-        f"not θ_r; (θ_m − ⟨θ_A⟩)/ω = {tac['stop_angle']:.2f} agrees ({tac['stop_angle_z']:.1f} σ) |",
-        f"| stability change of the steady branch | — | ω_H = {sd['omega_hopf']:.7e} | Hopf, first Lyapunov coefficient "
-        f"{sd['lyapunov_coefficient']:.3g}: **{sd['hopf_kind']}**; {sd['omega_r_minus_hopf']:.3g} below ρ v_r tan θ_r |",
-        f"| end of the intermittent regime ω_c | — | {sl['omega_c']:.11e} | largest fixed ω at which an avalanche from stick at θ_m "
-        f"stops (bracket width {sl['omega_c_rel_width']:.1g} rel.); bistable with the stable branch on "
-        f"[ω_H, ω_c], width {sd['coexistence_width']:.3g} |",
-        f"| paper's bound ρ v_r tan θ_r | intermittent for ω ≪ this | {c['omega_r']:.7e} | ω_c lies "
-        f"{'below' if sl['omega_c'] < c['omega_r'] else 'above'} it: at ω = ρ v_r tan θ_r the flow is "
-        f"{'continuous' if not sl.get('omega_r_stops') else 'intermittent'} |",
-        f"| paper's bound ρ v_m tan θ_m | continuous above | {c['omega_m']:.7e} | a loose bound: continuous flow is the only state "
-        f"from ω_c = {_w(sl['omega_c'])} on |",
-        "",
     ]
+    t = _Row(r, "θ_m", sources)
+    lines.append(f"| θ_m | ≈ {t(('paper', 'theta_m'), 'g')} | {t(('constants', 'theta_m'), '.6f')} | arctan α |")
+    t = _Row(r, "θ_r", sources)
+    lines.append(
+        f"| θ_r | ≈ {t(('paper', 'theta_r'), 'g')} | {t(('constants', 'theta_r'), '.6f')} | arctan(α(2√c − 1)/c) |"
+    )
+    t = _Row(r, "ω_+", sources)
+    if S is not None:
+        plus_cell = (
+            f"{t((*S, 'omega_plus'), 'w')} (mean over {t(('hysteresis', 'n_offsets'), 'd')} start offsets) at rate "
+            f"{t(('hysteresis', 'paper', 'rate'), '.2g')}; the run from offset 0 (`fig1.png`): "
+            f"{t((*H, 'omega_plus_offset0'), 'w')}"
+        )
+    else:
+        plus_cell = "no deterministic ramp at the best rate"
+    note = []
+    if i_spread is not None:
+        note.append(
+            f"offsets give {t(('hysteresis', 'spreads', i_spread, 'threshold_hi'), 'w')} … "
+            f"{t((*S, 'omega_plus_max'), 'w')}, spread {t(('hysteresis', 'spreads', i_spread, 'spread'), '.2g')} ≈ rate × period"
+        )
+    if lim0.get("plus"):
+        note.append(
+            f"rate → 0: {t((*H, 'limits', '0.0', 'plus', 'omega0'), 'w')} ± {t((*H, 'limits', '0.0', 'plus', 'omega0_err'), '.2g')}"
+        )
+    note.append(f"mean minus paper {t((*H, 'paper', 'residual_plus'), '.2g')}")
+    lines.append(
+        f"| ω_+ (D0 = 0) | {t(('paper', 'omega_plus'), '.2e')} (rate not given) | {plus_cell} | {'; '.join(note)} |"
+    )
+    t = _Row(r, "ω_−", sources)
+    tol = r["derived"].get("tolerance_omega_minus")
+    minus_cell = (
+        f"{t((*S, 'omega_minus'), 'w')} (mean over the same offsets); offset 0: {t((*H, 'omega_minus_offset0'), 'w')}"
+        if S is not None
+        else "n/a"
+    )
+    note = ["set by a delayed loss of stability past the Hopf point"]
+    if tol:
+        note.append(
+            f"solver sensitivity {t(('derived', 'tolerance_omega_minus', 'min'), 'w')} … "
+            f"{t(('derived', 'tolerance_omega_minus', 'max'), 'w')} over rtol "
+            f"{t(('derived', 'tolerance_omega_minus', 'rtol_max'), 'e')} … {t(('derived', 'tolerance_omega_minus', 'rtol_min'), 'e')} "
+            f"and Heun's step, at rate {t(('derived', 'tolerance_omega_minus', 'rate'), '.2g')}"
+        )
+    if lim0.get(minus_key):
+        note.append(
+            f"rate → 0: {t((*H, 'limits', '0.0', minus_key, 'omega0'), 'w')} ± "
+            f"{t((*H, 'limits', '0.0', minus_key, 'omega0_err'), '.2g')}"
+        )
+    note.append(f"mean minus paper {t((*H, 'paper', 'residual_minus'), '.2g')}")
+    lines.append(f"| ω_− (D0 = 0) | {t(('paper', 'omega_minus'), '.2e')} | {minus_cell} | {'; '.join(note)} |")
+    t = _Row(r, "p in τ_D", sources)
+    lines.append(
+        f"| p in τ_D ~ (ω_+ − ω)^−p | {t(('paper', 'p'), 'g')} | {t(('slowdown', 'p_paper_omega_plus'), '.4g')} ± "
+        f"{t(('slowdown', 'p_paper_omega_plus_stderr'), '.2g')} | the paper's law with its ω_+ = "
+        f"{t(('slowdown', 'omega_plus_paper'), 'e')}, on {t(('derived', 'window_points'), 'd')} ω in "
+        f"[{t(('slowdown', 'omega', 0), 'e')}, {t(('slowdown', 'omega', -1), 'e')}]; close to the true end the best law (AIC, n = "
+        f"{t(('slowdown', 'aic_n'), 'd')} points) is **{sl['best_law']}**, τ_D = −a ln(ω_c − ω) + b with a = "
+        f"{t(('slowdown', 'log_coefficient'), '.4g')} ± {t(('slowdown', 'log_coefficient_stderr'), '.2g')} |"
+    )
+    t = _Row(r, "τ_D tail exponent", sources)
+    lines.append(
+        f"| τ_D tail exponent at {fig4b} | N ~ τ_D^−p, p = {t(('paper', 'p'), 'g')} | α = "
+        f"{t(('stats_fig4b', 'tail', 'alpha'), '.4g')} ± {t(('stats_fig4b', 'tail', 'sigma'), '.2g')} (x_min = "
+        f"{t(('stats_fig4b', 'tail', 'xmin'), '.4g')}); over the x_min scan α runs from "
+        f"{t(('stats_fig4b', 'xmin_scan', 'alpha', _argext(scan.get('alpha'), min)), '.3g')} to "
+        f"{t(('stats_fig4b', 'xmin_scan', 'alpha', _argext(scan.get('alpha'), max)), '.3g')} | "
+        f"the paper's argument gives 1 + 1/p = {t(('stats_fig4b', 'tail', 'one_plus_one_over_p'), '.3g')}; "
+        f"KS {'rejects' if tail.get('ks_rejects') else 'accepts'} the power law at x_min; "
+        f"{_lognormal_phrase(tail, t)}; x_min scan: {_scan_head(scan)} |"
+    )
+    t = _Row(r, "flow exponent", sources)
+    lines.append(
+        f"| flow exponent x, v − v_r ~ (θ − θ_r)^x | {t(('paper', 'flow_exponent'), 'g')} | "
+        f"{t(('steady', 'flow_exponent'), '.5f')} ± {t(('steady', 'flow_exponent_stderr'), '.2g')} | fit for θ − θ_r in "
+        f"[{t(('steady', 'flow_window', 0), 'e')}, {t(('steady', 'flow_window', 1), 'e')}]; → 1/2 as the window shrinks |"
+    )
+    t = _Row(r, "⟨τ_A⟩", sources)
+    A = ("stats_fig3", "tau_A_check")
+    lines.append(
+        f"| ⟨τ_A⟩ at {fig3} | (θ_m − θ_r)/ω = {t((*A, 'paper'), '.2f')} | {t((*A, 'measured_mean'), '.2f')} ± "
+        f"{t((*A, 'measured_sem'), '.2g')} | off by {t((*A, 'paper_rel_dev'), '.1f', scale=100.0)}% "
+        f"({t((*A, 'paper_z'), '.0f')} σ): the pile stops at ⟨θ_A⟩ = {t((*A, 'theta_A_mean'), '.5f')}, not θ_r; "
+        f"(θ_m − ⟨θ_A⟩)/ω = {t((*A, 'stop_angle'), '.2f')} agrees ({t((*A, 'stop_angle_z'), '.1f')} σ) |"
+    )
+    t = _Row(r, "stability change", sources)
+    lines.append(
+        f"| stability change of the steady branch | — | ω_H = {t(('steady', 'omega_hopf'), '.7e')} | Hopf, first "
+        f"Lyapunov coefficient {t(('steady', 'lyapunov_coefficient'), '.3g')}: **{sd['hopf_kind']}**; "
+        f"{t(('steady', 'omega_r_minus_hopf'), '.3g')} below ρ v_r tan θ_r |"
+    )
+    t = _Row(r, "end of the intermittent regime ω_c", sources)
+    unc = ("slowdown", "omega_c_uncertainty")
+    lines.append(
+        f"| end of the intermittent regime ω_c | — | {t(('slowdown', 'omega_c'), unc=unc)} ± "
+        f"{t(unc, '.1g')} | largest fixed ω at which an avalanche from stick at θ_m stops; ± is the change "
+        f"between solver tolerances {t(('slowdown', 'omega_c_rtol'), 'e')} and {t(('slowdown', 'omega_c_fine_rtol'), 'e')} "
+        f"(bisection bracket {t(('slowdown', 'omega_c_rel_width'), '.1g')} relative); the same value in `drumflow steady`, "
+        f"`ramp` and `slowdown`; bistable with the stable branch on [ω_H, ω_c], width "
+        f"{t(('steady', 'coexistence_width'), '.3g')} |"
+    )
+    t = _Row(r, "paper's bound ρ v_r tan θ_r", sources)
+    lines.append(
+        f"| paper's bound ρ v_r tan θ_r | intermittent for ω ≪ this | {t(('constants', 'omega_r'), '.7e')} | ω_c lies "
+        f"{'below' if sl['omega_c'] < c['omega_r'] else 'above'} it: at ω = ρ v_r tan θ_r the flow is "
+        f"{'continuous' if not sl.get('omega_r_stops') else 'intermittent'} |"
+    )
+    t = _Row(r, "paper's bound ρ v_m tan θ_m", sources)
+    lines.append(
+        f"| paper's bound ρ v_m tan θ_m | continuous above | {t(('constants', 'omega_m'), '.7e')} | a loose bound: "
+        f"continuous flow is the only state from ω_c = {t(('slowdown', 'omega_c'), unc=unc)} on |"
+    )
+    lines.append("")
 
     # ------------------------------------------------------------------ paragraphs
+    row = hy["summary"][i_row] if i_row is not None else None
     agrees_plus = row is not None and abs(row["omega_plus"] - paper["omega_plus"]) < 0.5 * abs(
         paper["omega_plus"] - paper["omega_minus"]
     )
@@ -147,16 +312,20 @@ def make_report(r: dict) -> str:
         "",
         f"Ramping ω from {ramp} and back at D0 = 0 reproduces the paper's picture: periodic avalanches whose "
         f"period grows towards the transition, continuous flow above ω_+, and a return to avalanches at ω_− < ω_+. "
-        f"No rate reproduces both of the paper's values: the best match (rate {_g(rate, '.2g')}) gives ω_+ = "
-        f"{_w(row and row['omega_plus'])} and ω_− = {_w(row and row['omega_minus'])} (residuals {_g(pm.get('residual_plus'), '.2g')}, "
-        f"{_g(pm.get('residual_minus'), '.2g')}); ω_+ {'is' if agrees_plus else 'is not'} within half the paper's loop width of "
-        f"{w_plus}. At D0 = 0 every avalanche starts from the same state, so ω_+ is set by the first onset past a "
-        f"threshold just below ω_c = {_w(sl['omega_c'])}: it tends to ω_c as the rate goes to 0 "
-        f"({_pm(lim_plus.get('omega0'), lim_plus.get('omega0_err'), '.5e')}) and scatters by about rate × period with the "
-        f"start offset. ω_− is set by the slow passage through the subcritical Hopf point ω_H = {_w(sd['omega_hopf'])}: the "
-        "continuous flow stays on the now unstable branch until the smallest perturbation present has grown (round-off "
-        "and solver error at D0 = 0, which is why ω_− moves with the tolerance, see `results.json` → hysteresis → "
-        "tolerance). " + _noise_sentence(hy),
+        f"No rate reproduces both of the paper's values: the best match (rate {_g(rate, '.2g')}) gives, as the mean over "
+        f"{n_off} start offsets, ω_+ = {_w(row and row['omega_plus'])} and ω_− = {_w(row and row['omega_minus'])} "
+        f"(minus the paper's: {_g(pm.get('residual_plus'), '.2g')}, {_g(pm.get('residual_minus'), '.2g')}); the run from "
+        f"offset 0 drawn in `fig1.png` and `fig1_loop.png` has ω_+ = {_w(hy.get('omega_plus_offset0'))} and ω_− = "
+        f"{_w(hy.get('omega_minus_offset0'))}. The mean ω_+ {'is' if agrees_plus else 'is not'} within half the paper's "
+        f"loop width of {w_plus}. At D0 = 0 every avalanche starts from the same state, so ω_+ is set by the first onset "
+        f"past a threshold just below ω_c = {wc_txt}: it tends to ω_c as the rate goes to 0 "
+        f"({_pm(lim0.get('plus', {}).get('omega0'), lim0.get('plus', {}).get('omega0_err'), '.5e')}) and scatters by "
+        f"about rate × period with the start offset. ω_− is set by the slow passage through the subcritical Hopf point "
+        f"ω_H = {_w(sd['omega_hopf'])}: the continuous flow stays on the now unstable branch until the smallest "
+        "perturbation present has grown (round-off and solver error at D0 = 0, which is why ω_− moves with the "
+        "tolerance, see `results.json` → hysteresis → tolerance).",
+        "",
+        _noise_paragraph(hy),
         "",
         "## Fig. 2(a) — the friction loop (`fig2.png`)",
         "",
@@ -172,9 +341,11 @@ def make_report(r: dict) -> str:
         f"{s3['n_avalanches']} avalanches. Means (± s.e.m.): τ_A = {_pm(s3['tau_A']['mean'], s3['tau_A'].get('sem'), '.5g')}, "
         f"τ_B = {_pm(s3['tau_B']['mean'], s3['tau_B'].get('sem'), '.5g')}, τ_C = {_pm(s3['tau_C']['mean'], s3['tau_C'].get('sem'), '.5g')}, "
         f"τ_D = {_pm(s3['tau_D']['mean'], s3['tau_D'].get('sem'), '.5g')}; the noise-free values are "
-        + ", ".join(f"{k} = {v:.5g}" for k, v in (s3.get("deterministic") or {}).items() if k.startswith("tau"))
+        + ", ".join(f"{_SYM[k]} = {v:.5g}" for k, v in (s3.get("deterministic") or {}).items() if k.startswith("tau"))
         + ". Relative widths std/mean: "
-        + ", ".join(f"{k} {100 * s3[k]['std'] / s3[k]['mean']:.2g}%" for k in ("tau_A", "tau_B", "tau_C", "tau_D"))
+        + ", ".join(
+            f"{_SYM[k]} {100 * s3[k]['std'] / s3[k]['mean']:.2g}%" for k in ("tau_A", "tau_B", "tau_C", "tau_D")
+        )
         + f": at D0 = {_e(s3['noise'])} the distributions are narrow and centred on the noise-free values (the paper shows broad ones but "
         "gives no numbers to compare). The loading time is the first passage of θ (Brownian motion with drift ω) from θ_A "
         "to θ_m, whose mean is (θ_m − θ_A)/ω, not the (θ_m − θ_r)/ω of the paper's caption (table).",
@@ -182,22 +353,19 @@ def make_report(r: dict) -> str:
         "## Fig. 4 — critical slowing down and the τ_D distribution (`fig4.png`, `fig4a.png`, `fig4b.png`)",
         "",
         f"(a) On the paper's window the paper's law with ω_+ = {w_plus} fits with p = {_pm(p_fit, sl['p_paper_omega_plus_stderr'])} "
-        f"(paper {paper['p']}); with ω_+ free on the window it gives ω_+ = {_w(sl['window_omega_plus_fitted'])}, a fake end above the true "
-        f"one, ω_c = {sl['omega_c']:.10e}. Close to ω_c (distances down to 1e-12 ω_c) AIC prefers the **{sl['best_law']}** law "
-        f"(AIC: paper power law {sl['aic_power_law_paper']:.0f}, fitted power law {sl['aic_power_law_fitted']:.0f}, logarithmic "
-        f"{sl['aic_logarithmic']:.0f}); the fitted power law needs p = {sl['p_fitted']:.3g}, an exponent going to zero, which is "
-        "the signature of a logarithm. The coefficient of the logarithm drifts slowly because the orbit follows the repelling "
-        "branch of the slow manifold (a canard) whose repulsion rate grows along it; a law built on that rate fits better "
-        f"still (AIC {sl.get('aic_canard', float('nan')):.0f}). τ_C does not diverge (→ {sl['tau_C_near_end']['nearest']:.4g}).",
+        f"(paper {paper['p']}). The same law with ω_+ free, fitted on the paper's window (the *window power law*), gives "
+        f"p = {_pm(sl.get('window_p_fitted'), sl.get('window_p_fitted_stderr'))} and ω_+ = {_w(sl['window_omega_plus_fitted'])}, "
+        f"a fake end above the true one, ω_c = {wc_txt}. Close to ω_c (distances down to 1e-12 ω_c; the "
+        f"n = {aic_n} points with ω_c − ω ≤ {_g(sl.get('select_max_distance'), 'g')} ω_c) AIC prefers the **{sl['best_law']}** law "
+        f"(AIC, n = {aic_n}: paper's power law {sl['aic_power_law_paper']:.0f} (k = 2), near-end power law "
+        f"{sl['aic_power_law_fitted']:.0f} (k = 3), logarithmic {sl['aic_logarithmic']:.0f} (k = 2)); the *near-end power "
+        f"law*, the same law with its end ω_e fitted on those points, needs p = {_pm(sl.get('near_end_p'), sl.get('near_end_p_stderr'))}, "
+        "an exponent going to zero, which is the signature of a logarithm. The coefficient of the logarithm drifts slowly "
+        "because the orbit follows the repelling branch of the slow manifold (a canard) whose repulsion rate grows along it; "
+        f"a law built on that rate (the canard law, k = 2) fits better still (AIC {_g(sl.get('aic_canard'), '.0f')}, "
+        f"n = {aic_n}). τ_C does not diverge (→ {sl['tau_C_near_end']['nearest']:.4g}).",
         "",
-        f"(b) At {fig4b} ({s4['n_avalanches']} avalanches) the τ_D distribution has a long tail, but not the "
-        f"paper's N ~ τ_D^−{paper['p']}: the best power law from x_min = {_g(tail['xmin'])} has α = {_pm(tail['alpha'], tail.get('sigma'))}, "
-        f"the KS test {'rejects' if tail.get('ks_rejects') else 'does not reject'} it, and the paper's own argument would give "
-        f"1 + 1/p = {one_plus:.3g} (with the measured p: {s4['one_plus_one_over_p_measured']:.3g}). "
-        f"Likelihood ratios against lognormal R = {_g(tail['R_lognormal'], '.3g')} (p = {_g(tail['p_lognormal'], '.2g')}) and "
-        f"exponential R = {_g(tail['R_exponential'], '.3g')} (p = {_g(tail['p_exponential'], '.2g')}) (R > 0 favours the power law); "
-        f"verdict: {tail.get('verdict', 'n/a')}. The fitted exponent also depends on x_min (`results.json` → stats_fig4b → "
-        "tail_scan), which a true power law would not.",
+        _tail_paragraph(s4, fig4b, paper, one_plus),
         "",
         "## What holds and what does not",
         "",
@@ -207,31 +375,144 @@ def make_report(r: dict) -> str:
     lines += [
         "- Does not hold: " + "; ".join(fails) + "." if fails else "- Does not hold: none of the checked claims.",
         "",
+        "## Symbols",
+        "",
     ]
+    lines += [f"- {k}: {v}." for k, v in GLOSSARY.items()]
+    lines.append("")
     return "\n".join(lines)
 
 
-def _noise_sentence(hy: dict) -> str:
-    """How the loop width omega_+ - omega_- changes with the noise, at the rates run with noise."""
-    rows = [x for x in hy.get("summary") or [] if x.get("omega_plus") is not None and x.get("omega_minus") is not None]
-    by_rate: dict[float, dict[float, float]] = {}
-    for x in rows:
-        by_rate.setdefault(x["rate"], {})[x["noise"]] = x["omega_plus"] - x["omega_minus"]
+_SYM = {"tau_A": "τ_A", "tau_B": "τ_B", "tau_C": "τ_C", "tau_D": "τ_D"}
+
+
+def _argext(values, fn) -> int:
+    """Index of the smallest (``fn=min``) or largest value of a list (0 if empty)."""
+    if not values:
+        return 0
+    return (
+        max(range(len(values)), key=lambda i: values[i])
+        if fn is max
+        else min(range(len(values)), key=lambda i: values[i])
+    )
+
+
+def _scan_head(scan: dict) -> str:
+    v = scan.get("verdict") or "no x_min scan"
+    return v.split(":")[0]
+
+
+def _lognormal_phrase(tail: dict, t: _Row | None = None) -> str:
+    """The lognormal comparison of the tail fit, with the ``powerlaw`` package's diverged fit named as such."""
+
+    def num(key: str, spec: str) -> str:
+        if t is not None:
+            return t(("stats_fig4b", "tail", key), spec)
+        return _g(tail.get(key), spec)
+
     parts = []
-    for rate, widths in sorted(by_rate.items()):
-        if 0.0 in widths and len(widths) > 1:
-            parts.append(f"rate {rate:.2g}: " + ", ".join(f"D0 = {n:.2g}: {w:.3g}" for n, w in sorted(widths.items())))
+    if tail.get("lognormal_powerlaw_pkg_failed"):
+        parts.append(
+            f"the powerlaw package's lognormal fit diverged towards its power-law limit (μ = "
+            f"{num('powerlaw_pkg_mu', '.3g')}), so its likelihood ratio is not used"
+        )
+    if tail.get("lognormal_at_boundary"):
+        parts.append(
+            "drumflow's own lognormal fit also runs to that limit: the two are not distinguished and no LR test applies"
+        )
+    elif tail.get("nested_p") is not None:
+        parts.append(
+            f"nested LR against drumflow's lognormal fit: 2Δln L = {num('nested_lr', '.3g')}, p = {num('nested_p', '.2g')}"
+        )
+    parts.append(f"R(exponential) = {num('R_exponential', '+.3g')} (p = {num('p_exponential', '.2g')})")
+    return "; ".join(parts)
+
+
+def _tail_paragraph(s4: dict, fig4b: str, paper: dict, one_plus: float) -> str:
+    tail = s4["tail"]
+    scan = s4.get("xmin_scan") or {}
+    if tail.get("alpha") is None:
+        return f"(b) At {fig4b} too few avalanches for a tail fit."
+    xs, al = scan.get("xmin") or [], scan.get("alpha") or []
+    table = ", ".join(f"x_min = {x:.3g}: α = {a:.3g}" for x, a in zip(xs, al, strict=False))
+    return (
+        f"(b) At {fig4b} ({s4['n_avalanches']} avalanches) the τ_D distribution has a long tail, but not the "
+        f"paper's N ~ τ_D^−{paper['p']}: the best power law (x_min chosen by the smallest KS distance) starts at "
+        f"x_min = {_g(tail['xmin'])} with α = {_pm(tail['alpha'], tail.get('sigma'))}, the KS test "
+        f"{'rejects' if tail.get('ks_rejects') else 'does not reject'} it, and the paper's own argument would give "
+        f"1 + 1/p = {one_plus:.3g} (with the measured p: {s4['one_plus_one_over_p_measured']:.3g}). Against the lognormal: "
+        f"{_lognormal_phrase(tail)} (R > 0 favours the power law). The lognormal contains the power law as its "
+        "μ → −∞, σ → ∞ limit, so the two are nested: the normalised (Vuong) ratio, which assumes non-nested models, is "
+        "not a valid comparison, and a lognormal fit that runs to that limit is a power law, not evidence for or against "
+        f"one. Verdict at x_min: {tail.get('verdict', 'n/a')}. The scan over x_min ({table}; `results.json` → stats_fig4b → "
+        f"xmin_scan, panel (d) of `fig4b.png`) decides: {scan.get('verdict', 'n/a')}."
+    )
+
+
+def _hyst_index(h: dict, rate: float) -> int | None:
+    for i, row in enumerate(h.get("summary") or []):
+        if row.get("noise") == 0.0 and row.get("rate") is not None and abs(row["rate"] - rate) <= 1e-9 * rate:
+            return i
+    return None
+
+
+def _spread_index(h: dict, rate: float) -> int | None:
+    for i, row in enumerate(h.get("spreads") or []):
+        if row.get("rate") is not None and abs(row["rate"] - rate) <= 1e-9 * rate:
+            return i
+    return None
+
+
+def _noise_paragraph(hy: dict) -> str:
+    """The loop width omega_+ - omega_- against the noise, in both forms, and what the noise does to it."""
+    rows = hy.get("summary") or []
+    by_rate: dict[float, list[dict]] = {}
+    for x in rows:
+        by_rate.setdefault(x["rate"], []).append(x)
+    parts = []
+    for rate, xs in sorted(by_rate.items()):
+        if len(xs) < 2 or not any(x["noise"] == 0.0 for x in xs):
+            continue
+        cells = []
+        for x in sorted(xs, key=lambda q: q["noise"]):
+            if x.get("width") is None or not x.get("n_plus"):
+                ev = "no transition within the ramp"
+            else:
+                ev = _pm(x["width"], x.get("width_sem"), ".2e")
+                if x.get("n_plus", 0) < x.get("n", 0):
+                    ev += f" ({x['n_plus']} of {x['n']} ramps with a transition)"
+            if x.get("width_frac") is None:
+                rb = "n/a"
+            elif not x.get("frac_transition", True):
+                rb = "no transition resolved within the ramp"
+            else:
+                rb = _pm(x["width_frac"], x.get("width_frac_sem"), ".2e")
+            cells.append(f"D0 = {_e(x['noise'])}: {ev} (from the time stuck: {rb})")
+        parts.append(f"rate {_e(rate)}: " + "; ".join(cells))
     if not parts:
         return "No rate was run both with and without noise, so the effect of noise on the loop is not measured here."
-    shrinks = all(
-        all(w < widths[0.0] for n, w in widths.items() if n > 0)
-        for widths in by_rate.values()
-        if 0.0 in widths and len(widths) > 1
+    ne = hy.get("noise_effect") or {}
+    eff, k = ne.get("overall"), ne.get("n_compared", 0)
+    where = f"at each of the {k} (rate, D0) pairs where both transitions are resolved with and without noise"
+    verdict = {
+        "reduces": f"{where}, the noise-robust width is smaller than at D0 = 0: noise reduces the hysteresis, as the paper says",
+        "enlarges": f"{where}, the noise-robust width is larger than at D0 = 0: noise enlarges the loop, against the paper",
+        "mixed": f"{where}, the noise-robust width is not smaller in every case: the paper's statement that noise "
+        "reduces the hysteresis holds only in part",
+        None: "no comparison of the noise-robust widths with and without noise is possible here",
+    }[eff]
+    return (
+        "Loop width ω_+ − ω_− (mean ± s.e.m. over ramps: start offsets at D0 = 0, seeds with noise), from the first "
+        "events and, in brackets, from the noise-robust ω_+^f − ω_−^f: " + " | ".join(parts) + ". "
+        "With noise the event-based width can be negative: ω_+ (the first slip on the way up that does not stop) and "
+        "ω_− (the first stop on the way down) are then single first-passage events of a flow that switches at random "
+        "between sliding and sticking, each taken at the earliest switch on its branch; ω_− > ω_+ means the flow, "
+        "once continuous, was knocked out of it on the way down at a larger ω than the one at which it first caught on "
+        "the way up: no bistability is being measured, and when it never catches within the ramp there is no ω_+ at all. "
+        "The noise-robust form ω_±^f uses all the time the pile spends stuck on each branch (`docs/theory/hysteresis.md`); "
+        "it equals the event-based one at D0 = 0 to within about rate × period, and its difference is the area of the "
+        f"loop. Conclusion, computed from these numbers: {verdict}."
     )
-    verdict = (
-        "noise reduces the hysteresis, as the paper says" if shrinks else "noise does not reduce the loop at every rate"
-    )
-    return f"Loop width ω_+ − ω_− ({'; '.join(parts)}): {verdict}."
 
 
 def _verdicts(r: dict, row: dict | None) -> tuple[list[str], list[str]]:
@@ -271,7 +552,7 @@ def _verdicts(r: dict, row: dict | None) -> tuple[list[str], list[str]]:
     check(
         sl["best_law"] != "logarithmic",
         "a power-law divergence of τ_D at the end of the intermittent regime",
-        f"a power-law divergence of τ_D at the true end ω_c: the data close to it prefer the {sl['best_law']} law (AIC)",
+        f"a power-law divergence of τ_D at the true end ω_c: the data close to it prefer the {sl['best_law']} law (AIC, n = {sl.get('aic_n', sl.get('n_selected'))} points)",
     )
     x, xe = sd["flow_exponent"], sd["flow_exponent_stderr"]
     check(
@@ -288,7 +569,8 @@ def _verdicts(r: dict, row: dict | None) -> tuple[list[str], list[str]]:
     check(
         sl["omega_c"] >= c["omega_r"],
         "avalanches stop for every ω below ρ v_r tan θ_r",
-        f"avalanches surely stop below ρ v_r tan θ_r = {c['omega_r']:.5e}: they stop only below ω_c = {sl['omega_c']:.5e}",
+        f"avalanches surely stop below ρ v_r tan θ_r = {c['omega_r']:.5e}: they stop only below ω_c = "
+        f"{format_value(sl['omega_c'], sl.get('omega_c_uncertainty'))}",
     )
     t = s4["tail"]
     alpha = t.get("alpha")

@@ -18,9 +18,30 @@ from .. import paper
 from .._version import __version__
 from ..io import to_jsonable, write_json_atomic
 from ..model import DrumModel, ParameterError
-from .markdown import make_report
+from .markdown import derived_numbers, make_report
 
 __all__ = ["reproduce", "ReproduceResult"]
+
+#: Deprecated aliases in the analyses' dictionaries, kept there for the command line but left
+#: out of ``results.json``, where every name says which number it is.
+_SLOWDOWN_ALIASES = (
+    "p_fitted",
+    "p_fitted_stderr",
+    "omega_plus_fitted",
+    "omega_plus_fitted_stderr",
+    "omega_plus_fitted_minus_omega_c",
+    "p_fitted_data",
+)
+_HYSTERESIS_ALIASES = ("omega_plus", "omega_minus")
+
+
+def _drop(d: dict, keys) -> dict:
+    return {k: v for k, v in d.items() if k not in keys}
+
+
+#: How the figures name the marked omega_+ and omega_-: the report's table gives the mean over
+#: start offsets, the figures mark the run from start offset 0.
+OFFSET0_NOTE = " (run from offset 0)"
 
 
 @dataclass
@@ -66,9 +87,14 @@ class _Stages:
 
 
 def _save(fig, out: Path, stem: str, files: list[Path]) -> None:
+    from ..io import save_figure
+
     for ext in ("png", "pdf"):
         p = out / f"{stem}.{ext}"
-        fig.savefig(p, dpi=130 if ext == "png" else None)
+        if ext == "png":
+            save_figure(fig, p, dpi=130)
+        else:
+            save_figure(fig, p)
         files.append(p)
     import matplotlib.pyplot as plt
 
@@ -161,13 +187,13 @@ def reproduce(
 
         t = st.start(names[2])
         slow = analyse_slowdown(model, quick=quick)
-        results["slowdown"] = slow.to_dict()
+        results["slowdown"] = _drop(slow.to_dict(), _SLOWDOWN_ALIASES)
         results["timings_s"][names[2]] = st.done(names[2], t)
         checkpoint()
 
         t = st.start(names[3])
         hyst = analyse_hysteresis(model, quick=quick)
-        results["hysteresis"] = hyst.to_dict()
+        results["hysteresis"] = _drop(hyst.to_dict(), _HYSTERESIS_ALIASES)
         results["timings_s"][names[3]] = st.done(names[3], t)
         checkpoint()
 
@@ -203,8 +229,9 @@ def reproduce(
             "omega": paper.FIG3_OMEGA,
             **{k: float(det[k]) for k in ("tau_A", "tau_B", "tau_C", "tau_D", "theta_A", "v_peak")},
         }
-        _save(ph.plot_fig1(hyst.fig1), out, "fig1", files)
-        _save(ph.plot_loop(hyst.fig1), out, "fig1_loop", files)
+        # the figures mark the run from start offset 0; the report's table gives the mean over offsets
+        _save(ph.plot_fig1(hyst.fig1, mark_note=OFFSET0_NOTE), out, "fig1", files)
+        _save(ph.plot_loop(hyst.fig1, mark_note=OFFSET0_NOTE), out, "fig1_loop", files)
         _save(ph.plot_rate_dependence(hyst), out, "hysteresis_rate", files)
         _save(pss.plot_friction_loop(model, omega=paper.FIG3_OMEGA), out, "fig2", files)
         _save(pss.plot_bifurcation(steady), out, "bifurcation", files)
@@ -220,6 +247,7 @@ def reproduce(
         results["timings_s"][names[6]] = time.perf_counter() - t
         results["timings_s"]["total"] = sum(v for k, v in results["timings_s"].items() if k != "total")
         results["figures"] = [p.name for p in files]
+        results["derived"] = derived_numbers(results)
         checkpoint()
         files.append(out / "results.json")
         report = make_report(results)

@@ -40,7 +40,23 @@ from .grid import chunk_seed, point_key
 from .measurements import get_measurement
 from .store import Store, assemble
 
-__all__ = ["SweepResult", "run_sweep", "default_workers"]
+__all__ = ["SweepResult", "SweepInterrupted", "run_sweep", "default_workers"]
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`run_sweep`: the points finished so far are saved.
+
+    ``str(exc)`` is the one-line report (points saved, how to resume); ``saved`` and
+    ``total`` count grid points.
+    """
+
+    def __init__(self, message: str, saved: int, total: int) -> None:
+        super().__init__(message)
+        self.saved = saved
+        self.total = total
+
+    def __str__(self) -> str:
+        return str(self.args[0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,7 +172,9 @@ def _connect(scheduler: str | None, workers: int | None, timeout: float):
             threads_per_worker=1,  # the kernels are serial; one process per core avoids the GIL
             processes=True,
             dashboard_address=":0",  # any free port: several sweeps may run on one machine
-            silence_logs=logging.ERROR,
+            # a failed task is reported once, as one line, by the client (_task_failure): the
+            # workers' own log of it (a traceback) would only repeat it
+            silence_logs=logging.CRITICAL,
             preload=["drumflow.sweep._worker"],  # workers leave Ctrl-C to the client
         )
         client = Client(cluster, set_as_default=False)
@@ -211,7 +229,7 @@ def run_sweep(
     overwrite : bool
         Replace results of a different configuration found at ``out``.
     progress : bool
-        A progress bar over grid points (stderr).
+        A progress bar over grid points (stderr, and only when it is a terminal).
     connect_timeout : float
         Seconds to wait for ``scheduler``.
     log : callable, optional
@@ -227,8 +245,11 @@ def run_sweep(
     ------
     ParameterError
         Bad output path, a different configuration at ``out`` (without
-        ``overwrite``), an unreachable scheduler, a failed write (points saved
-        before it are kept) or a task that failed.
+        ``overwrite``), an unreachable scheduler (nothing is left at ``out``), a
+        failed write (points saved before it are kept) or a task that failed.
+    SweepInterrupted
+        Ctrl-C (a :class:`KeyboardInterrupt`): the finished points are saved and
+        the merged file is written; the same call resumes.
     """
     t_start = time.perf_counter()
     log = log or (lambda s: None)
@@ -243,18 +264,21 @@ def run_sweep(
     todo = [idx for idx in config.grid.indices() if idx not in done]
     g = config.grid
     shape = " x ".join(f"{d} ({n})" for d, n in zip(g.dims, g.shape, strict=True))
-    log(
+    plan = (
         f"sweep: {config.measurement} over {shape} = {g.size} points, {config.n_tasks()} tasks; "
         f"{n_reused} saved, {len(todo)} to compute"
     )
+    if not todo:
+        log(plan)
     n_tasks = 0
     n_workers = 0
     dash = None
     if todo:
-        _warm_kernels()
         ctx = _connect(scheduler, workers, connect_timeout) if client is None else _given(client)
         try:
+            _warm_kernels()
             with ctx as (cl, cluster):
+                log(plan)  # once connected: an unreachable scheduler is one line, the error
                 n_workers = len(cl.scheduler_info().get("workers", {}))
                 dash = _dashboard(cl, cluster)
                 if dash:
@@ -264,14 +288,24 @@ def run_sweep(
                 n_tasks = _compute(cl, config, store, todo, done, progress, on_point)
         except KeyboardInterrupt:
             saved = store.done()
-            log(
-                f"interrupted: {len(saved)} of {config.grid.size} points are saved in {str(store.parts)!r}; "
-                "run the same command again to compute the rest"
-            )
-            try:
-                store.write_dataset(assemble(config, saved))
-            except ParameterError:
-                pass
+            if store.discard_if_empty():
+                msg = (
+                    f"interrupted: 0 of {config.grid.size} points are saved (none had finished, nothing was "
+                    "written); run the same command again to start"
+                )
+            else:
+                msg = (
+                    f"interrupted: {len(saved)} of {config.grid.size} points are saved in {str(store.parts)!r}; "
+                    "run the same command again to compute the rest"
+                )
+                try:
+                    store.write_dataset(assemble(config, saved))
+                except ParameterError:
+                    pass
+            log(msg)
+            raise SweepInterrupted(msg, len(saved), config.grid.size) from None
+        except BaseException:
+            store.discard_if_empty()  # e.g. an unreachable scheduler: leave nothing behind
             raise
         done = store.done()
     ds = assemble(config, done)
@@ -288,6 +322,13 @@ def run_sweep(
         workers=n_workers,
         dashboard=dash,
     )
+
+
+def _isatty(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):  # closed or replaced stream
+        return False
 
 
 @contextmanager
@@ -338,7 +379,12 @@ def _compute(client, config: SweepConfig, store: Store, todo, done, progress: bo
             ac.add(fut)
 
     bar = tqdm(
-        total=grid.size, initial=len(done), unit="point", disable=not progress, dynamic_ncols=True, file=sys.stderr
+        total=grid.size,
+        initial=len(done),
+        unit="point",
+        disable=not (progress and _isatty(sys.stderr)),  # a bar only on a terminal, not in a log file
+        dynamic_ncols=True,
+        file=sys.stderr,
     )
     try:
         submit_more()

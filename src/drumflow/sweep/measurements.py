@@ -129,7 +129,13 @@ class Measurement:
                     f"option {k!r} is not used by the {self.name!r} measurement (its options: {known})"
                 )
             opts[k] = v
-        return _CHECKS[self.name](opts)
+        opts = _CHECKS[self.name](opts)
+        if self.name == "stats" and "dt" in (options or {}) and opts["method"] != "heun":
+            raise ParameterError(
+                f"dt = {opts['dt']:g} is not used by method {opts['method']!r} (its slip steps are "
+                "error-controlled); dt is the step of method 'heun'"
+            )
+        return opts
 
 
 def model_of(coords: Mapping[str, float | None], opts: Mapping[str, Any] | None = None) -> DrumModel:
@@ -417,6 +423,10 @@ def _vars_regime(opts) -> dict[str, tuple[tuple[str, ...], dict]]:
 # ======================================================================= ramp
 def _check_ramp(opts: dict[str, Any]) -> dict[str, Any]:
     lo = check_finite("omega_low", opts["omega_low"], nonneg=True)
+    if lo == 0:
+        raise ParameterError(
+            "omega_low = 0 must be > 0: the ramp starts at rest at omega_low, and at omega = 0 no avalanche starts"
+        )
     hi = check_finite("omega_high", opts["omega_high"], positive=True)
     if not hi > lo:
         raise ParameterError(f"omega_high = {hi:g} must be > omega_low = {lo:g}")

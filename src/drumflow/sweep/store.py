@@ -7,8 +7,9 @@ Layout for ``--out RESULTS.nc``::
         config.json            the configuration (its identity guards against mixing sweeps)
         p0003-0001.json        one finished grid point (indices into the grid's axes)
 
-Every file is written to a temporary file in the same folder and renamed over
-its target (``os.replace`` is atomic on POSIX), so a killed process leaves
+Every file is written by :func:`drumflow.io.atomic_write`: to a temporary file in
+the same folder, renamed over its target (``os.replace`` is atomic on POSIX) with
+the usual mode (or the replaced file's), so a killed process leaves
 either the old file or the new one, never half of one. Point files are JSON:
 ``float.__repr__`` round-trips float64 exactly, and one file per point costs
 nothing next to the point's computing.
@@ -16,19 +17,17 @@ nothing next to the point's computing.
 
 from __future__ import annotations
 
-import errno
 import importlib.util
 import json
 import os
 import shutil
-import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..io import to_jsonable
+from ..io import atomic_write, to_jsonable, write_error
 from ..model import ParameterError
 from .config import SweepConfig
 from .grid import DIMS, point_key
@@ -48,50 +47,14 @@ def netcdf_engine() -> str:
     return "scipy"
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-_UMASK = _umask()
-
-
-def _oserror(what: str, path: Path, exc: OSError) -> ParameterError:
-    reason = exc.strerror or str(exc)
-    if exc.errno == errno.ENOSPC:
-        reason = "no space left on device"
-    return ParameterError(f"could not write {what} {str(path)!r}: {reason}")
-
-
-def atomic_write(path: Path, write: Callable[[str], None], what: str = "file") -> None:
-    """Write ``path`` through ``write(tmp)`` on a temporary file in the same folder, then rename it over."""
-    tmp = None
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        os.close(fd)
-        write(tmp)
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600 files; give the usual permissions
-        os.replace(tmp, path)
-        tmp = None
-    except OSError as exc:
-        raise _oserror(what, path, exc) from None
-    finally:
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
+#: One writer for the whole package (:func:`drumflow.io.atomic_write`); the names stay for callers.
+_oserror = write_error
 
 
 def _write_json(path: Path, obj: Any, what: str) -> None:
     text = json.dumps(to_jsonable(obj), allow_nan=False, sort_keys=True)
 
-    def w(tmp: str) -> None:
-        with open(tmp, "w") as fh:
-            fh.write(text)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-
-    atomic_write(path, w, what)
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text + "\n"), what)
 
 
 def _differences(a: Mapping, b: Mapping) -> list[str]:
@@ -111,6 +74,7 @@ class Store:
         self.out = out
         self.parts = out.with_name(out.name + ".parts")
         self.identity = config.identity
+        self.fresh = False
         #: Overridable for tests of a failing disk: ``writer(path, obj, what)``.
         self.writer: Callable[[Path, Any, str], None] = _write_json
 
@@ -150,6 +114,9 @@ class Store:
                 )
             store._remove_all()
             old = None
+        #: Whether this call starts the results from nothing (then a failure before any point
+        #: is saved removes what it made, see :meth:`discard_if_empty`).
+        store.fresh = not store.parts.exists() and not p.exists()
         try:
             store.parts.mkdir(exist_ok=True)
         except OSError as exc:
@@ -182,6 +149,14 @@ class Store:
             d = json.loads(text)
             return {"identity": SweepConfig.from_dict(d).identity, "config": d}
         return None
+
+    def discard_if_empty(self) -> bool:
+        """Remove the parts folder made by :meth:`open` if this sweep started from nothing and
+        saved no point (an unreachable scheduler, say): nothing is left behind. Returns whether it did."""
+        if self.fresh and not self.out.exists() and not any(self.parts.glob("p*.json")):
+            shutil.rmtree(self.parts, ignore_errors=True)
+            return True
+        return False
 
     def _remove_all(self) -> None:
         if self.parts.is_dir():
@@ -330,4 +305,7 @@ def read_dataset(path: str | os.PathLike):
         with xr.open_dataset(p) as ds:  # the engine is detected: netCDF4 or netCDF3
             return ds.load()
     except (OSError, ValueError) as exc:
-        raise ParameterError(f"could not read {str(p)!r} as netCDF: {exc}") from None
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        if "match in any of xarray's" in first:
+            first = "not a netCDF file"
+        raise ParameterError(f"could not read {str(p)!r} as netCDF: {first}") from None

@@ -1,0 +1,186 @@
+"""Sphinx configuration of the drumflow documentation.
+
+Build (warnings are errors, as in CI)::
+
+    pip install -e ".[docs]" && sphinx-build -W -b html docs docs/_build/html
+
+The stack and why it was chosen: ``docs/README.md``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import drumflow
+
+HERE = Path(__file__).resolve().parent
+
+
+project = "drumflow"
+author = "The drumflow developers"
+copyright = "the drumflow developers"  # noqa: A001
+release = drumflow.__version__
+version = release
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.doctest",
+    "numpydoc",
+    "myst_nb",
+    "sphinx_click",
+]
+
+source_suffix = {".rst": "restructuredtext", ".md": "myst-nb"}
+root_doc = "index"
+# README.md is the docs' own README (for people reading the folder on GitHub), not a page.
+exclude_patterns = ["_build", "README.md", "**/.ipynb_checkpoints", "jupyter_execute"]
+templates_path = ["_templates"]
+html_static_path = ["_static"]
+
+# ---------------------------------------------------------------- MyST and MyST-NB
+myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
+myst_heading_anchors = 3
+# Text notebooks (MyST .md with a kernelspec) run at every build; cached by jupyter-cache
+# in docs/_build/.jupyter_cache, so an unchanged notebook is not run again locally.
+# CI builds from a clean clone, so there every notebook runs.
+nb_execution_mode = "cache"
+nb_execution_cache_path = str(HERE / "_build" / ".jupyter_cache")
+nb_execution_timeout = 600
+nb_execution_raise_on_error = True  # a failing cell fails the build
+nb_execution_show_tb = True
+nb_merge_streams = True
+nb_render_markdown_format = "myst"  # Markdown outputs (the report's tables) parsed as MyST
+nb_output_stderr = "remove"  # progress bars and numba chatter
+nb_render_image_options = {"align": "center"}
+
+# ---------------------------------------------------------------- autodoc, autosummary, numpydoc
+autosummary_generate = True
+autosummary_imported_members = False
+autosummary_ignore_module_all = False  # a module's public members are its __all__
+autodoc_default_options = {"member-order": "bysource"}
+autodoc_typehints = "none"  # the numpydoc "Parameters" sections carry the types
+
+numpydoc_show_class_members = False  # the class template lists members itself
+numpydoc_class_members_toctree = False
+numpydoc_xref_param_type = False
+numpydoc_attributes_as_param_list = True
+# Checked on every documented object; a failure is a warning, so -W fails the build.
+# A small, explicit set of checks that every public docstring passes: structure (sections
+# known and in order, a summary that is a sentence, a docstring at all) and parameters
+# that exist. Not checked: the sections a short docstring may leave out (See Also,
+# Examples, Extended Summary, one entry per parameter), which would be noise.
+numpydoc_validation_checks = {
+    "GL06",  # unknown section name
+    "GL07",  # sections in the wrong order
+    "GL08",  # a public object without a docstring
+    "GL10",  # reST directive with one colon
+    "SS01",  # no summary
+    "SS03",  # summary does not end with a period
+    "PR02",  # a documented parameter the signature does not have
+    "PR06",  # type "integer"/"boolean"/"string" instead of int/bool/str
+    "PR10",  # "name: type" without the space before the colon
+    "RT02",  # the first line of a Returns entry is the type, not a name
+}
+numpydoc_validation_exclude: set[str] = set()
+if os.environ.get("DRUMFLOW_DOCS_ALLCHECKS"):
+    numpydoc_validation_checks = {"all"}
+
+# ---------------------------------------------------------------- HTML
+html_theme = "pydata_sphinx_theme"
+html_title = f"drumflow {release}"
+html_theme_options = {
+    "navigation_with_keys": False,
+    "show_toc_level": 2,
+    "navbar_align": "left",
+    "footer_start": ["copyright"],
+    "footer_end": ["sphinx-version", "theme-version"],
+    "secondary_sidebar_items": ["page-toc"],
+}
+html_context = {"default_mode": "light"}
+html_css_files = ["drumflow.css"]
+html_show_sourcelink = False
+
+# ---------------------------------------------------------------- doctest builder
+doctest_global_setup = "import drumflow as df"
+
+
+# ---------------------------------------------------------------- sphinx-click
+# The commands' help texts are written for a terminal (click's own conventions: `code`,
+# \b blocks), not as reStructuredText. Read as RST, "|d omega/dt|" would be a substitution,
+# "omega_" a link target and "tau_A..tau_D" emphasis; so the text is escaped here, and
+# `code` becomes a literal. The directive lines sphinx-click adds are left alone.
+_RST_KEEP = re.compile(r"^\s*(\.\. |:default:|:options:)")
+_LINE = re.compile(r"^(?P<indent>\s*)(?P<bar>\| )?(?P<text>.*)$")
+_CODE = re.compile(r"`([^`]+)`")
+
+
+def _escape_rst(text: str) -> str:
+    parts = _CODE.split(text)  # even: plain text, odd: `code`
+    out = []
+    for i, part in enumerate(parts):
+        if i % 2:
+            out.append(f"``{part}``")
+        else:
+            part = part.replace("\\", "\\\\")
+            part = re.sub(r"([|*`])", r"\\\1", part)
+            part = re.sub(r"(?<=\w)_(?=\W|$)", r"\\_", part)
+            out.append(part)
+    return "".join(out)
+
+
+def _plain_help(app, ctx, lines: list[str]) -> None:
+    for k, line in enumerate(lines):
+        if not line.strip() or _RST_KEEP.match(line):
+            continue
+        m = _LINE.match(line)
+        lines[k] = m["indent"] + (m["bar"] or "") + _escape_rst(m["text"])
+
+
+def _skip_namedtuple_fields(app, what, name, obj, skip, options):
+    """The field descriptors of a NamedTuple ("Alias for field number 0"): the class says what they are."""
+    if (getattr(obj, "__doc__", None) or "").startswith("Alias for field number"):
+        return True
+    return None
+
+
+#: Docstrings of modules this site does not own that do not parse as reStructuredText yet,
+#: fixed here object by object until their owners fix them (docs/README.md lists them):
+#: an indented formula block after a paragraph that does not end with "::" becomes a
+#: literal block, as it was meant to be.
+_LITERAL_BLOCK_FIXES: set[str] = set()  # objects whose indented formula blocks need "::" (none at present)
+
+
+def _fix_literal_blocks(app, what, name, obj, options, lines: list[str]) -> None:
+    if name not in _LITERAL_BLOCK_FIXES:
+        return
+    k = 2
+    while k < len(lines):
+        para, blank, block = lines[k - 2], lines[k - 1], lines[k]
+        if (
+            block.startswith("    ")
+            and not blank.strip()
+            and para.strip()
+            and not para.startswith(" ")
+            and not para.rstrip().endswith("::")
+        ):
+            lines[k:k] = ["::", ""]
+            k += 2
+            while k < len(lines) and (lines[k].startswith(" ") or not lines[k].strip()):
+                k += 1
+        k += 1
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _fix_literal_blocks, priority=400)
+    app.connect("autodoc-skip-member", _skip_namedtuple_fields)
+    for event in (
+        "sphinx-click-process-description",
+        "sphinx-click-process-options",
+        "sphinx-click-process-arguments",
+        "sphinx-click-process-epilog",
+    ):
+        app.connect(event, _plain_help)

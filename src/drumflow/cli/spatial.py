@@ -1,0 +1,112 @@
+"""``drumflow spatial simulate``: the spatially extended drum (``drumflow.spatial``)."""
+
+from __future__ import annotations
+
+import click
+
+from .. import defaults as D
+from ._common import (
+    DrumCommand,
+    OptionError,
+    check_output_path,
+    emit_json,
+    fmt,
+    json_option,
+    make_model,
+    model_options,
+    save_figure,
+)
+
+__all__ = ["spatial"]
+
+
+@click.group("spatial", context_settings={"help_option_names": ["-h", "--help"]})
+def spatial() -> None:
+    """The spatially extended drum, theta(x, t): N columns with local stick-slip (docs/spatial.md)."""
+
+
+@spatial.command("simulate", cls=DrumCommand)
+@model_options
+@click.option("--cells", "-N", type=int, default=2, show_default=True, help="Columns N >= 2 (N - 1 interfaces).")
+@click.option("--omega", type=float, required=True, help="Constant drive omega.")
+@click.option("--noise", type=float, default=0.0, show_default=True, help="D0 on every interface angle.")
+@click.option("--avalanches", "-n", type=int, default=None, help="Stop after N avalanches.")
+@click.option("--t-end", type=float, default=None, help="Stop at this time instead.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
+@click.option("--kappa", type=float, default=0.0, show_default=True, help="Momentum coupling of sliding neighbours.")
+@click.option(
+    "--layer",
+    type=click.Choice(["drum", "cell"]),
+    default="drum",
+    show_default=True,
+    help="Flowing-layer thickness law.",
+)
+@click.option("--dt", type=float, default=None, help=f"Step of the noisy solver [default: {D.DEFAULT_DT:g}].")
+@click.option(
+    "--rtol", type=float, default=None, help=f"Tolerance of the noise-free solver [default: {D.DEFAULT_RTOL:g}]."
+)
+@click.option("--theta0", type=float, default=None, help="Initial angle of every interface [default: theta_r].")
+@click.option("--out", "-o", type=click.Path(dir_okay=False), default=None, help="Avalanche table (.csv/.parquet).")
+@click.option("--profiles-out", type=click.Path(dir_okay=False), default=None, help="Profiles h(x,t), v(x,t) (.nc).")
+@click.option("--sample-every", type=float, default=None, help="Keep profiles at this interval.")
+@click.option("--figure", type=click.Path(dir_okay=False), default=None, help="Kymograph of v(x, t) (.png/.pdf/.svg).")
+@json_option
+def simulate_spatial_cmd(
+    alpha, alpha1, beta, rho, law, cells, omega, noise, avalanches, t_end, seed, kappa, layer, dt, rtol, theta0,
+    out, profiles_out, sample_every, figure, as_json,
+):  # fmt: skip
+    """Simulate N columns and print the avalanche table's summary.
+
+    \b
+    Examples:
+      drumflow spatial simulate --cells 2 --omega 3e-4 -n 5
+      drumflow spatial simulate --cells 32 --omega 3e-4 --noise 1e-8 -n 200 --seed 1 --out table.parquet
+      drumflow spatial simulate --cells 32 --omega 3e-4 --noise 1e-8 --t-end 2e4 --sample-every 10 \\
+          --profiles-out profiles.nc --figure kymo.png
+    """
+    if avalanches is None and t_end is None:
+        raise OptionError("give --avalanches N or --t-end T")
+    if (profiles_out is not None or figure is not None) and sample_every is None:
+        raise OptionError("--profiles-out and --figure need --sample-every")
+    if profiles_out is not None and not str(profiles_out).endswith(".nc"):
+        raise OptionError(f"--profiles-out {profiles_out!r}: use a .nc suffix (netCDF)")
+    for path in (out, profiles_out):
+        if path is not None:
+            check_output_path(path, table=path == out)
+    if figure is not None:
+        check_output_path(figure, table=False)
+    from ..spatial import SpatialModel, simulate_spatial
+
+    sp = SpatialModel(cells=cells, kappa=kappa, model=make_model(alpha, alpha1, beta, rho, law), layer=layer)
+    extra = {k: v for k, v in {"dt": dt, "rtol": rtol}.items() if v is not None}
+    run = simulate_spatial(
+        sp, omega=omega, noise=noise, avalanches=avalanches, t_end=t_end, seed=seed, theta0=theta0,
+        sample_every=sample_every, **extra,
+    )  # fmt: skip
+    meta = {**run.metadata, "seed_int": seed if noise > 0 else None}
+    written = []
+    if out is not None:
+        from ..io import write_table
+
+        written += write_table(out, run.avalanches, meta)
+    if profiles_out is not None:
+        run.profiles.to_netcdf(profiles_out, engine="h5netcdf")
+        written.append(profiles_out)
+    if figure is not None:
+        from ..plotting.spatial import kymograph
+
+        save_figure(kymograph(run.profiles), figure)
+        written.append(figure)
+    if as_json:
+        emit_json({"summary": run.summary(), "metadata": meta, "mass_drift": run.mass_final - run.mass_initial})
+        return
+    click.echo(
+        f"regime: {run.regime}   avalanches: {run.n_avalanches}   micro-slips: {run.n_microslips}   "
+        f"t_final: {run.t_final:.6g}   cells: {cells}"
+    )
+    s = run.summary()
+    for name in ("tau_A", "tau_B", "tau_C", "tau_D", "duration", "size", "n_slipped", "v_peak"):
+        click.echo(f"  {name:10s} mean {fmt(s[name]['mean'])}   std {fmt(s[name]['std'])}")
+    click.echo(f"mass drift: {run.mass_final - run.mass_initial:.3g} (sum of heights, round-off)")
+    for path in written:
+        click.echo(f"wrote {path}")

@@ -1,0 +1,654 @@
+"""Compiled kernels of the spatial drum (:func:`drumflow.spatial.simulate_spatial`).
+
+State vector ``y`` (length ``2 N``): ``y[0:N]`` the column heights ``h_i``, ``y[N:2N-1]``
+the interface velocities ``v_j``, ``y[2N-1]`` the mass carried so far,
+``M = int sum_j q_j dt``. The angles are derived, ``sin(theta_j) = (h_j - h_{j+1}) / l``, so
+the equations need no trigonometric call (``cos = sqrt(1 - sin^2)``). Every update of ``h``
+is in flux form, so ``sum_i h_i`` is conserved by the schemes to round-off.
+
+* :func:`run_det`: noise-free, adaptive Dormand-Prince 5(4) (tableau of
+  :mod:`drumflow._dopri`) with dense output; onsets (``theta_j`` passes ``theta_m``) and
+  stops (``v_j`` reaches 0) are roots located inside the step and the step is cut there;
+  the peak C and the fold D of the onset interface, and every interface's maxima, are
+  roots on the dense output.
+* :func:`run_sde`: independent noise on every interface angle, stochastic Heun at a fixed
+  step (Stratonovich, as the 0-D kernel), events by linear interpolation inside the step.
+
+The local drift and friction are :func:`drumflow._equations.accel`; the drive is
+:func:`drumflow._kernels.omega_at`. ``docs/spatial.md`` states the model.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .. import _dopri as DP
+from .._equations import accel
+from .._kernels import next_break, omega_at
+
+# ---------------------------------------------------------------- run record (float vector R)
+(R_INAV, R_T_B, R_J_B, R_TH_B, R_OM_B, R_T_C, R_T_D, R_T_AL, R_PH, R_JB_DONE, R_V_PEAK, R_M_B,
+ R_T_LASTA, R_N_MICRO, R_N_AV, R_N_ROWS, R_N_MOV, R_T, R_H, R_NEXT_SAMPLE, R_N_SAMP, R_N_STEPS) = range(22)  # fmt: skip
+NREC = 22
+
+# ---------------------------------------------------------------- controls (float vector Cc)
+(C_RTOL, C_ATOL, C_HMAX, C_TSTOP, C_MAXSLIP, C_THR, C_FLOOR, C_SAMPLE, C_NTARGET, C_DT, C_D0, C_TPAUSE,
+ C_L, C_LAM, C_KAPPA, C_LTOT) = range(16)  # fmt: skip
+NCTRL = 16
+
+ROW_COLUMNS = (
+    "t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B",
+    "duration", "j_B", "j_first", "j_last", "n_slipped", "size",
+)  # fmt: skip
+NROW = len(ROW_COLUMNS)
+
+STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_ROWS_FULL, STATUS_SAMPLES_FULL, STATUS_PAUSE, STATUS_VERTICAL = (
+    range(7)
+)
+# phases of the onset interface
+PH_BC, PH_CD, PH_DA = 1, 2, 3
+
+_C, _A, _B, _E, _P = DP.C, DP.A, DP.B, DP.E, DP.P
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = DP.SAFETY, DP.MIN_FACTOR, DP.MAX_FACTOR, DP.ERROR_EXPONENT
+
+_jit = nb.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+
+
+# ---------------------------------------------------------------- the equations
+@_jit
+def drift(y, n, slip, w, p, ell, lam, kappa, out, s, c, X):
+    """Drift of ``y`` into ``out``; ``s, c`` receive the interfaces' sine and cosine, ``X`` the columns' abscissae.
+
+    ``dh_i/dt = q_{i-1} - q_i - omega (X_i - mean X)`` with ``q_j = lam v_j s_j`` and
+    ``q_{-1} = q_{N-1} = 0`` (closed walls); ``X_{i+1} = X_i + l c_i`` is the horizontal
+    position of column ``i``, so the rotation term is the rigid rotation of the surface
+    about its centroid (``dtheta_j/dt = omega``, ``sum_i dh_i/dt = 0``).
+    ``dv_j/dt = sin - F`` (+ ``kappa`` coupling to sliding neighbours) while sliding, 0 while stuck.
+    Returns True if some ``|sin(theta_j)| >= 1`` (a vertical surface: outside the model).
+    """
+    m = n - 1
+    bad = False
+    for j in range(m):
+        sj = (y[j] - y[j + 1]) / ell
+        x = 1.0 - sj * sj
+        if not x > 0.0:
+            bad = True
+            x = 1e-300
+        s[j] = sj
+        c[j] = math.sqrt(x)
+    X[0] = 0.0
+    acc = 0.0
+    for i in range(1, n):
+        X[i] = X[i - 1] + ell * c[i - 1]
+        acc += X[i]
+    xbar = acc / n
+    qprev = 0.0
+    msum = 0.0
+    for i in range(n):
+        qi = lam * y[n + i] * s[i] if i < m else 0.0
+        out[i] = qprev - qi - w * (X[i] - xbar)
+        msum += qi
+        qprev = qi
+    for j in range(m):
+        if slip[j]:
+            vj = y[n + j]
+            a = accel(vj, s[j], c[j], p)
+            if kappa != 0.0:
+                if j > 0 and slip[j - 1]:
+                    a += kappa * (y[n + j - 1] - vj)
+                if j < m - 1 and slip[j + 1]:
+                    a += kappa * (y[n + j + 1] - vj)
+            out[n + j] = a
+        else:
+            out[n + j] = 0.0
+    out[2 * n - 1] = msum
+    return bad
+
+
+@_jit
+def noise_increment(n, ell, c, dw, out, U):
+    """Height increments that turn each interface by ``dw_j`` and keep ``sum h``: ``-(U_i - mean U)``, ``U_{i+1} = U_i + l c_i dw_i``."""
+    U[0] = 0.0
+    acc = 0.0
+    for i in range(1, n):
+        U[i] = U[i - 1] + ell * c[i - 1] * dw[i - 1]
+        acc += U[i]
+    ubar = acc / n
+    for i in range(n):
+        out[i] = -(U[i] - ubar)
+
+
+@_jit
+def chord_angle(h0, hn, ltot):
+    """The mean surface angle ``arcsin((h_0 - h_{N-1}) / L)`` (``theta`` itself at ``N = 2``)."""
+    return math.asin(min(1.0, max(-1.0, (h0 - hn) / ltot)))
+
+
+# ---------------------------------------------------------------- the episode logic
+@_jit
+def ep_onset(R, ever, j, t, th_chord, w, mass):
+    """Interface ``j`` starts sliding at ``t``; it opens an avalanche if all were at rest."""
+    if R[R_INAV] == 0.0:
+        R[R_INAV] = 1.0
+        R[R_T_B] = t
+        R[R_J_B] = j
+        R[R_TH_B] = th_chord
+        R[R_OM_B] = w
+        R[R_T_C] = np.nan
+        R[R_T_D] = np.nan
+        R[R_T_AL] = np.nan
+        R[R_PH] = PH_BC
+        R[R_JB_DONE] = 0.0
+        R[R_V_PEAK] = 0.0
+        R[R_M_B] = mass
+        ever[:] = 0
+    ever[j] = 1
+    R[R_N_MOV] += 1.0
+
+
+@_jit
+def ep_peak(R, j, t_c, v_c, thr):
+    """A maximum ``v_c`` of interface ``j`` at ``t_c``: C when it is the onset interface's first reaching ``thr``."""
+    R[R_V_PEAK] = max(R[R_V_PEAK], v_c)
+    if j == int(R[R_J_B]) and R[R_JB_DONE] == 0.0 and R[R_PH] == PH_BC and v_c >= thr:
+        R[R_T_C] = t_c
+        R[R_PH] = PH_CD
+
+
+@_jit
+def ep_stop(R, ever, j, t, th_chord, mass, rows, thr, floor):
+    """Interface ``j`` sticks at ``t``; when it was the last one sliding the episode ends.
+
+    An episode whose peak velocity (all interfaces) reached ``thr`` is an avalanche and
+    becomes a row; the others are micro-slips, counted when their peak reaches ``floor``.
+    """
+    R[R_N_MOV] -= 1.0
+    if j == int(R[R_J_B]) and R[R_JB_DONE] == 0.0:
+        R[R_JB_DONE] = 1.0
+        if R[R_PH] == PH_DA:
+            R[R_T_AL] = t
+    if R[R_N_MOV] > 0.0:
+        return
+    if R[R_V_PEAK] >= thr:
+        i = int(R[R_N_ROWS])
+        if i < rows.shape[0]:
+            first = -1
+            last = -1
+            cnt = 0
+            for k in range(ever.size):
+                if ever[k]:
+                    if first < 0:
+                        first = k
+                    last = k
+                    cnt += 1
+            rows[i, 0] = R[R_T_B]
+            rows[i, 1] = R[R_T_B] - R[R_T_LASTA]
+            rows[i, 2] = R[R_T_C] - R[R_T_B]
+            if R[R_PH] == PH_DA:
+                rows[i, 3] = R[R_T_D] - R[R_T_C]
+                rows[i, 4] = R[R_T_AL] - R[R_T_D]
+            else:
+                rows[i, 3] = np.nan
+                rows[i, 4] = np.nan
+            rows[i, 5] = R[R_TH_B]
+            rows[i, 6] = th_chord
+            rows[i, 7] = R[R_V_PEAK]
+            rows[i, 8] = R[R_OM_B]
+            rows[i, 9] = t - R[R_T_B]
+            rows[i, 10] = R[R_J_B]
+            rows[i, 11] = first
+            rows[i, 12] = last
+            rows[i, 13] = cnt
+            rows[i, 14] = mass - R[R_M_B]
+            R[R_N_ROWS] = i + 1
+        R[R_N_AV] += 1.0
+        R[R_T_LASTA] = t
+    elif R[R_V_PEAK] >= floor:
+        R[R_N_MICRO] += 1.0
+    R[R_INAV] = 0.0
+
+
+@_jit
+def limits(R, Cc, t, rows, samples_cap, sampling):
+    """Status code if the run must return to Python now, else -1."""
+    if R[R_N_AV] >= Cc[C_NTARGET]:
+        return STATUS_TARGET
+    if t >= Cc[C_TSTOP]:
+        return STATUS_TSTOP
+    if R[R_INAV] != 0.0 and t - R[R_T_B] > Cc[C_MAXSLIP]:
+        return STATUS_CONTINUOUS
+    if R[R_N_ROWS] >= rows.shape[0]:
+        return STATUS_ROWS_FULL
+    if sampling and R[R_N_SAMP] >= samples_cap:
+        return STATUS_SAMPLES_FULL
+    if t >= Cc[C_TPAUSE]:
+        return STATUS_PAUSE
+    return -1
+
+
+# ---------------------------------------------------------------- dense output
+@_jit
+def dval(Q, y0, hh, i, tau):
+    """Component ``i`` of the quartic Dormand-Prince interpolant at fraction ``tau``."""
+    return y0[i] + hh * tau * (Q[i, 0] + tau * (Q[i, 1] + tau * (Q[i, 2] + tau * Q[i, 3])))
+
+
+@_jit
+def dder(Q, i, tau):
+    """``d y_i / dt`` of the interpolant at fraction ``tau``."""
+    return Q[i, 0] + tau * (2.0 * Q[i, 1] + tau * (3.0 * Q[i, 2] + tau * 4.0 * Q[i, 3]))
+
+
+@_jit
+def event_value(kind, j, Q, y0, hh, tau, n, ell, sm, k):
+    """0: ``v_j`` (stop), 1: ``sin(theta_m) - sin(theta_j)`` (onset), 2: ``dv_j/dt`` (peak), 3: ``v_j - v_r(theta_j)`` (fold)."""
+    if kind == 0:
+        return dval(Q, y0, hh, n + j, tau)
+    if kind == 2:
+        return dder(Q, n + j, tau)
+    sj = (dval(Q, y0, hh, j, tau) - dval(Q, y0, hh, j + 1, tau)) / ell
+    if kind == 1:
+        return sm - sj
+    return dval(Q, y0, hh, n + j, tau) - math.sqrt(k * math.sqrt(max(1.0 - sj * sj, 0.0)))
+
+
+@_jit
+def event_root(kind, j, Q, y0, hh, a, b, ga, gb, n, ell, sm, k):
+    """Root of :func:`event_value` between fractions ``a`` and ``b`` (opposite signs): Illinois with bisection."""
+    side = 0
+    for _ in range(200):
+        if gb == 0.0:
+            return b
+        if b - a <= 4e-16 * max(1.0, abs(b)):
+            break
+        x = (a * gb - b * ga) / (gb - ga)
+        if not (a < x < b):
+            x = 0.5 * (a + b)
+        gx = event_value(kind, j, Q, y0, hh, x, n, ell, sm, k)
+        if (gx > 0.0) == (ga > 0.0):
+            a, ga = x, gx
+            if side == -1:
+                gb *= 0.5
+            side = -1
+        else:
+            b, gb = x, gx
+            if side == 1:
+                ga *= 0.5
+            side = 1
+    return b
+
+
+# ---------------------------------------------------------------- deterministic kernel
+@_jit
+def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples):
+    """Integrate the noise-free spatial model from ``(y, slip, R)`` until a limit is met; returns a ``STATUS_*``."""
+    n = y.size // 2
+    m = n - 1
+    nv = y.size
+    rtol = Cc[C_RTOL]
+    atol = Cc[C_ATOL]
+    hmax = Cc[C_HMAX]
+    tstop = Cc[C_TSTOP]
+    thr = Cc[C_THR]
+    floor = Cc[C_FLOOR]
+    every = Cc[C_SAMPLE]
+    ell = Cc[C_L]
+    lam = Cc[C_LAM]
+    kappa = Cc[C_KAPPA]
+    ltot = Cc[C_LTOT]
+    sampling = every > 0.0
+    cap = samples.shape[0] if sampling else 0
+    sm = math.sin(p.theta_m)
+    kf = p.k
+    K = np.empty((7, nv))
+    Q = np.empty((nv, 4))
+    ys = np.empty(nv)
+    y1 = np.empty(nv)
+    yn = np.empty(nv)
+    f0 = np.empty(nv)
+    s = np.empty(m)
+    c = np.empty(m)
+    s0 = np.empty(m)
+    X = np.empty(n)
+    t = R[R_T]
+    h = R[R_H]
+    status = -1
+    w = omega_at(t, pt, pw)
+    drift(y, n, slip, w, p, ell, lam, kappa, f0, s, c, X)
+    s0[:] = s
+    while True:
+        # an interface above theta_m at rest slides now (an initial state above theta_m)
+        changed = False
+        for j in range(m):
+            if not slip[j] and s0[j] > sm:
+                slip[j] = 1
+                ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), omega_at(t, pt, pw), y[nv - 1])
+                changed = True
+        if changed:
+            h = min(h, 1.0)
+            drift(y, n, slip, omega_at(t, pt, pw), p, ell, lam, kappa, f0, s, c, X)
+        status = limits(R, Cc, t, rows, cap, sampling)
+        if status >= 0:
+            break
+        hh = min(h, hmax, tstop - t, next_break(t, pt) - t)
+        if R[R_INAV] != 0.0:
+            hh = min(hh, R[R_T_B] + Cc[C_MAXSLIP] - t + 1e-9)
+        if sampling:
+            hh = min(hh, R[R_NEXT_SAMPLE] + (cap - R[R_N_SAMP] - 1.0) * every - t)
+        hh = max(hh, 1e-12)
+        # --- one Dormand-Prince step
+        for i in range(nv):
+            K[0, i] = f0[i]
+        bad = False
+        for st in range(1, 6):
+            for i in range(nv):
+                acc = y[i]
+                for q in range(st):
+                    acc += hh * _A[st, q] * K[q, i]
+                ys[i] = acc
+            bad |= drift(ys, n, slip, omega_at(t + _C[st] * hh, pt, pw), p, ell, lam, kappa, K[st], s, c, X)
+        for i in range(nv):
+            acc = y[i]
+            for q in range(6):
+                acc += hh * _B[q] * K[q, i]
+            y1[i] = acc
+        bad |= drift(y1, n, slip, omega_at(t + hh, pt, pw), p, ell, lam, kappa, K[6], s, c, X)
+        if bad:
+            if hh <= 1e-10:
+                status = STATUS_VERTICAL
+                break
+            h = 0.25 * hh
+            continue
+        # error norm on (v_j, theta_j), theta's error from the heights' (as the 0-D kernel's)
+        acc = 0.0
+        for j in range(m):
+            ev = 0.0
+            ea = 0.0
+            eb = 0.0
+            for q in range(7):
+                ev += K[q, n + j] * _E[q]
+                ea += K[q, j] * _E[q]
+                eb += K[q, j + 1] * _E[q]
+            ev *= hh
+            et = hh * (ea - eb) / (ell * c[j])
+            scv = atol + rtol * max(abs(y[n + j]), abs(y1[n + j]))
+            sct = atol + rtol * max(abs(math.asin(s0[j])), abs(math.asin(s[j])))
+            acc += (ev / scv) ** 2 + (et / sct) ** 2
+        norm = math.sqrt(acc / (2.0 * m))
+        if norm > 1.0:
+            h = hh * max(_MIN_FACTOR, _SAFETY * norm**_EXPONENT)
+            continue
+        fac = _MAX_FACTOR if norm == 0.0 else min(_MAX_FACTOR, _SAFETY * norm**_EXPONENT)
+        h = max(hh * fac, h) if hh < h else hh * fac
+        R[R_N_STEPS] += 1
+        for i in range(nv):
+            for q in range(4):
+                acc = 0.0
+                for r in range(7):
+                    acc += K[r, i] * _P[r, q]
+                Q[i, q] = acc
+        # --- the earliest onset or stop inside the step cuts it
+        tau = 1.0
+        jev = -1
+        kind = -1
+        for j in range(m):
+            if not slip[j]:
+                if s[j] > sm:
+                    g0 = sm - s0[j]
+                    r = event_root(1, j, Q, y, hh, 0.0, 1.0, g0, sm - s[j], n, ell, sm, kf) if g0 > 0.0 else 0.0
+                    if r < tau:
+                        tau, jev, kind = r, j, 1
+            elif y1[n + j] < 0.0 and y[n + j] > 0.0:
+                r = event_root(0, j, Q, y, hh, 0.0, 1.0, y[n + j], y1[n + j], n, ell, sm, kf)
+                if r < tau:
+                    tau, jev, kind = r, j, 0
+        if tau < 1.0:
+            for i in range(nv):
+                yn[i] = dval(Q, y, hh, i, tau)
+        else:
+            for i in range(nv):
+                yn[i] = y1[i]
+        # --- maxima of every sliding interface, C and D of the onset interface, on [0, tau]
+        jb = int(R[R_J_B])
+        for j in range(m):
+            if not slip[j]:
+                continue
+            d0 = Q[n + j, 0]
+            d1 = dder(Q, n + j, tau)
+            tc = 0.0
+            if d0 > 0.0 and d1 <= 0.0:
+                rc = event_root(2, j, Q, y, hh, 0.0, tau, d0, d1, n, ell, sm, kf)
+                was = R[R_PH]
+                ep_peak(R, j, t + rc * hh, dval(Q, y, hh, n + j, rc), thr)
+                if R[R_PH] != was:
+                    tc = rc
+            if j != jev or kind != 0:
+                R[R_V_PEAK] = max(R[R_V_PEAK], yn[n + j])
+            if j == jb and R[R_JB_DONE] == 0.0 and R[R_PH] == PH_CD:
+                g0 = event_value(3, j, Q, y, hh, tc, n, ell, sm, kf)
+                g1 = event_value(3, j, Q, y, hh, tau, n, ell, sm, kf)
+                if g0 > 0.0 and g1 <= 0.0:
+                    rd = event_root(3, j, Q, y, hh, tc, tau, g0, g1, n, ell, sm, kf)
+                    R[R_T_D] = t + rd * hh
+                    R[R_PH] = PH_DA
+        t1 = t + tau * hh
+        if sampling:
+            while R[R_NEXT_SAMPLE] <= t1 and R[R_N_SAMP] < cap:
+                ts = R[R_NEXT_SAMPLE]
+                r = (ts - t) / hh
+                row = int(R[R_N_SAMP])
+                samples[row, 0] = ts
+                samples[row, 1] = omega_at(ts, pt, pw)
+                for i in range(n):
+                    samples[row, 2 + i] = dval(Q, y, hh, i, r)
+                for j in range(m):
+                    samples[row, 2 + n + j] = max(dval(Q, y, hh, n + j, r), 0.0) if slip[j] else 0.0
+                R[R_N_SAMP] = row + 1
+                R[R_NEXT_SAMPLE] = ts + every
+        for i in range(nv):
+            y[i] = yn[i]
+        t = t1
+        w1 = omega_at(t, pt, pw)
+        changed = tau < 1.0
+        thc = chord_angle(y[0], y[m], ltot)
+        # a just-started interface whose v dips below 0 by round-off: v = 0, stuck again if at or below theta_m
+        for j in range(m):
+            if slip[j] and y[n + j] < 0.0 and not (j == jev and kind == 0):
+                y[n + j] = 0.0
+                changed = True
+                if (y[j] - y[j + 1]) / ell <= sm:
+                    slip[j] = 0
+                    ep_stop(R, ever, j, t, thc, y[nv - 1], rows, thr, floor)
+        if kind == 1:
+            slip[jev] = 1
+            ep_onset(R, ever, jev, t, thc, w1, y[nv - 1])
+            h = min(h, 1.0)
+        elif kind == 0:
+            y[n + jev] = 0.0
+            slip[jev] = 0
+            ep_stop(R, ever, jev, t, thc, y[nv - 1], rows, thr, floor)
+        if changed or kind >= 0:
+            drift(y, n, slip, w1, p, ell, lam, kappa, f0, s, c, X)
+        else:
+            for i in range(nv):
+                f0[i] = K[6, i]
+        for j in range(m):
+            s0[j] = (y[j] - y[j + 1]) / ell
+    R[R_T] = t
+    R[R_H] = h
+    return status
+
+
+# ---------------------------------------------------------------- stochastic kernel
+@_jit
+def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng):
+    """Stochastic Heun at fixed step ``dt`` with independent noise ``sqrt(D0 dt) xi_j`` on every interface angle.
+
+    .. math::
+
+        \\tilde y = y_n + f(y_n) h + G(y_n) \\Delta W, \\qquad
+        y_{n+1} = y_n + \\tfrac12 [f(y_n) + f(\\tilde y)] h + \\tfrac12 [G(y_n) + G(\\tilde y)] \\Delta W,
+
+    ``G`` the flux-form height increments of :func:`noise_increment` (Stratonovich; the angle
+    noise is additive). Onsets and stops are the roots of the linear interpolant inside the
+    step, processed in time order; a stop sets ``v_j = 0`` and the interface sticks.
+    """
+    n = y.size // 2
+    m = n - 1
+    nv = y.size
+    dt = Cc[C_DT]
+    d0 = Cc[C_D0]
+    tstop = Cc[C_TSTOP]
+    thr = Cc[C_THR]
+    floor = Cc[C_FLOOR]
+    every = Cc[C_SAMPLE]
+    ell = Cc[C_L]
+    lam = Cc[C_LAM]
+    kappa = Cc[C_KAPPA]
+    ltot = Cc[C_LTOT]
+    sampling = every > 0.0
+    cap = samples.shape[0] if sampling else 0
+    sm = math.sin(p.theta_m)
+    const = pt.size == 1
+    w_c = pw[0]
+    f0 = np.empty(nv)
+    f1 = np.empty(nv)
+    yp = np.empty(nv)
+    y1 = np.empty(nv)
+    g0 = np.empty(n)
+    g1 = np.empty(n)
+    dw = np.empty(m)
+    s = np.empty(m)
+    c = np.empty(m)
+    sa = np.empty(m)
+    X = np.empty(n)
+    U = np.empty(n)
+    ev_tau = np.empty(2 * m)
+    ev_j = np.empty(2 * m, dtype=np.int64)
+    ev_kind = np.empty(2 * m, dtype=np.int64)
+    t = R[R_T]
+    n_steps = 0
+    status = -1
+    w = w_c if const else omega_at(t, pt, pw)
+    drift(y, n, slip, w, p, ell, lam, kappa, f0, s, c, X)
+    for j in range(m):
+        if not slip[j] and s[j] > sm:
+            slip[j] = 1
+            ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), w, y[nv - 1])
+    drift(y, n, slip, w, p, ell, lam, kappa, f0, s, c, X)
+    while True:
+        status = limits(R, Cc, t, rows, cap, sampling)
+        if status >= 0:
+            break
+        hh = min(dt, tstop - t)
+        sq = math.sqrt(d0 * hh)
+        for j in range(m):
+            dw[j] = sq * rng.standard_normal()
+            sa[j] = s[j]
+        t1 = t + hh
+        n_steps += 1
+        w1 = w_c if const else omega_at(t1, pt, pw)
+        noise_increment(n, ell, c, dw, g0, U)
+        for i in range(nv):
+            yp[i] = y[i] + f0[i] * hh
+        for i in range(n):
+            yp[i] += g0[i]
+        bad = drift(yp, n, slip, w1, p, ell, lam, kappa, f1, s, c, X)
+        noise_increment(n, ell, c, dw, g1, U)
+        for i in range(nv):
+            y1[i] = y[i] + 0.5 * (f0[i] + f1[i]) * hh
+        for i in range(n):
+            y1[i] += 0.5 * (g0[i] + g1[i])
+        # --- events on the straight line between the step's ends
+        ne = 0
+        jb = int(R[R_J_B])
+        for j in range(m):
+            s1 = (y1[j] - y1[j + 1]) / ell
+            if not slip[j]:
+                if s1 > sm:
+                    r = (sm - sa[j]) / (s1 - sa[j]) if sa[j] < sm else 0.0
+                    ev_tau[ne] = r
+                    ev_j[ne] = j
+                    ev_kind[ne] = 1
+                    ne += 1
+                continue
+            v0 = y[n + j]
+            v1 = y1[n + j]
+            send = 1.0
+            stop = v1 < 0.0
+            if stop:
+                send = v0 / (v0 - v1) if v0 > 0.0 else 0.0
+                ev_tau[ne] = send
+                ev_j[ne] = j
+                ev_kind[ne] = 0
+                ne += 1
+            if j == jb and R[R_INAV] != 0.0 and R[R_JB_DONE] == 0.0:
+                ve = v0 + send * (v1 - v0)
+                se = sa[j] + send * (s1 - sa[j])
+                ce = math.sqrt(max(1.0 - se * se, 0.0))
+                fv = f0[n + j]
+                sc0 = 0.0
+                if R[R_PH] == PH_BC and fv > 0.0:
+                    ge = accel(ve, se, ce, p)
+                    if ge <= 0.0:
+                        r = fv / (fv - ge)
+                        ep_peak(R, j, t + r * send * hh, v0 + r * (ve - v0), thr)
+                        if R[R_PH] == PH_CD:
+                            sc0 = r * send
+                if R[R_PH] == PH_CD:
+                    sx = sa[j] + sc0 * (s1 - sa[j])
+                    ga = v0 + sc0 * (v1 - v0) - math.sqrt(p.k * math.sqrt(max(1.0 - sx * sx, 0.0)))
+                    gb = ve - math.sqrt(p.k * ce)
+                    if ga > 0.0 and gb <= 0.0:
+                        R[R_T_D] = t + (sc0 + (send - sc0) * ga / (ga - gb)) * hh
+                        R[R_PH] = PH_DA
+            if not stop:
+                R[R_V_PEAK] = max(R[R_V_PEAK], v1)
+        if sampling:
+            while R[R_NEXT_SAMPLE] <= t1 and R[R_N_SAMP] < cap:
+                ts = R[R_NEXT_SAMPLE]
+                r = (ts - t) / hh
+                row = int(R[R_N_SAMP])
+                samples[row, 0] = ts
+                samples[row, 1] = w_c if const else omega_at(ts, pt, pw)
+                for i in range(n):
+                    samples[row, 2 + i] = y[i] + r * (y1[i] - y[i])
+                for j in range(m):
+                    samples[row, 2 + n + j] = max(y[n + j] + r * (y1[n + j] - y[n + j]), 0.0) if slip[j] else 0.0
+                R[R_N_SAMP] = row + 1
+                R[R_NEXT_SAMPLE] = ts + every
+        # --- process the events in time order (insertion sort: a few per step)
+        for a in range(1, ne):
+            ta, ja, ka = ev_tau[a], ev_j[a], ev_kind[a]
+            b = a - 1
+            while b >= 0 and ev_tau[b] > ta:
+                ev_tau[b + 1], ev_j[b + 1], ev_kind[b + 1] = ev_tau[b], ev_j[b], ev_kind[b]
+                b -= 1
+            ev_tau[b + 1], ev_j[b + 1], ev_kind[b + 1] = ta, ja, ka
+        for e in range(ne):
+            r = ev_tau[e]
+            j = ev_j[e]
+            te = t + r * hh
+            thc = chord_angle(y[0] + r * (y1[0] - y[0]), y[m] + r * (y1[m] - y[m]), ltot)
+            me = y[nv - 1] + r * (y1[nv - 1] - y[nv - 1])
+            if ev_kind[e] == 1:
+                slip[j] = 1
+                ep_onset(R, ever, j, te, thc, w_c if const else omega_at(te, pt, pw), me)
+            else:
+                y1[n + j] = 0.0
+                slip[j] = 0
+                ep_stop(R, ever, j, te, thc, me, rows, thr, floor)
+        for i in range(nv):
+            y[i] = y1[i]
+        t = t1
+        w = w1
+        bad |= drift(y, n, slip, w, p, ell, lam, kappa, f0, s, c, X)
+        if bad:
+            status = STATUS_VERTICAL
+            break
+    R[R_T] = t
+    R[R_N_STEPS] += n_steps
+    return status

@@ -1,0 +1,128 @@
+"""The parameters of the spatially extended drum: :class:`SpatialModel` (imports numpy only).
+
+``N`` columns of heights ``h_i`` along the drum's diameter (length ``L = 2 / rho`` in the
+paper's units), spacing ``l = L / (N - 1)``; ``N - 1`` interfaces with local angles
+``h_j - h_{j+1} = l sin(theta_j)`` and velocities ``v_j >= 0``. ``docs/spatial.md`` derives
+the equations; :mod:`drumflow.spatial._kernel` integrates them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..model import DrumModel, ParameterError, check_finite
+
+__all__ = ["SpatialModel", "LAYERS"]
+
+#: Flowing-layer thickness laws: the factor ``lambda`` in ``q_j = lambda v_j sin(theta_j)``.
+#: ``"drum"``: ``lambda = N - 1`` (the paper's layer ``L sin theta``, resolution-independent);
+#: ``"cell"``: ``lambda = 1`` (a layer ``l sin theta`` of one cell).
+LAYERS = ("drum", "cell")
+
+#: Largest number of columns (the kernels keep ``O(N)`` work arrays; a sanity bound).
+MAX_CELLS = 100_000
+
+
+@dataclass(frozen=True)
+class SpatialModel:
+    """The spatial drum: ``cells`` columns, interface coupling ``kappa``, local friction of ``model``.
+
+    Parameters
+    ----------
+    cells : int
+        Number of columns ``N >= 2`` (``N - 1`` interfaces). ``N = 2`` is the paper's model.
+    kappa : float
+        Momentum coupling between neighbouring *sliding* interfaces,
+        ``dv_j/dt += kappa * sum_{k = j +- 1 sliding} (v_k - v_j)`` (``>= 0``, default 0: each
+        interface obeys its own Newton law; ``N = 2`` has no neighbours whatever ``kappa``).
+    model : DrumModel
+        Friction law and parameters (``rho`` fixes the drum size ``L = 2 / rho``).
+    layer : {"drum", "cell"}
+        Thickness of the flowing layer that carries mass across an interface (see
+        :data:`LAYERS`); the flux is ``q_j = lambda v_j sin(theta_j)``. Both give the paper's
+        model at ``N = 2``; ``"drum"`` (default) has a continuum limit, ``"cell"`` (the flux
+        ``(v_j / l)(h_j - h_{j+1})``) carries ``N - 1`` times less mass at the same velocity
+        and cannot carry the rotation's supply at large ``N`` (``docs/spatial.md``).
+
+    Raises
+    ------
+    ParameterError
+        For ``cells`` not an integer in ``[2, 100000]``, ``kappa`` negative or not finite, a
+        model that is not a :class:`~drumflow.model.DrumModel`, or an unknown ``layer``.
+    """
+
+    cells: int = 2
+    kappa: float = 0.0
+    model: DrumModel = DrumModel()
+    layer: str = "drum"
+
+    def __post_init__(self) -> None:
+        n = self.cells
+        if isinstance(n, bool) or not isinstance(n, int) and not (hasattr(n, "__index__") and not isinstance(n, float)):
+            raise ParameterError(f"cells = {n!r} must be an integer >= 2 (columns; N - 1 interfaces)")
+        n = int(n)
+        if not 2 <= n <= MAX_CELLS:
+            raise ParameterError(f"cells = {n} must lie in [2, {MAX_CELLS}] (columns; N - 1 interfaces)")
+        object.__setattr__(self, "cells", n)
+        object.__setattr__(self, "kappa", check_finite("kappa", self.kappa, nonneg=True))
+        if not isinstance(self.model, DrumModel):
+            raise ParameterError(f"model must be a DrumModel, not {type(self.model).__name__}")
+        if self.layer not in LAYERS:
+            raise ParameterError(f"layer = {self.layer!r} must be one of {', '.join(LAYERS)}")
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def interfaces(self) -> int:
+        """``N - 1``."""
+        return self.cells - 1
+
+    @property
+    def length(self) -> float:
+        """``L = 2 / rho``, the drum's diameter in the paper's units (``rho = 2 sqrt(dg) / L``)."""
+        return 2.0 / self.model.rho
+
+    @property
+    def spacing(self) -> float:
+        """``l = L / (N - 1)``, the length of surface between two columns."""
+        return self.length / self.interfaces
+
+    @property
+    def flux_factor(self) -> float:
+        """``lambda`` in ``q_j = lambda v_j sin(theta_j)``: ``N - 1`` (``"drum"``) or 1 (``"cell"``)."""
+        return float(self.interfaces) if self.layer == "drum" else 1.0
+
+    @property
+    def coupling(self) -> float:
+        """``lambda / l = rho (N - 1) lambda / 2``: ``dtheta_j/dt = coupling * (Q_{j-1} - 2 Q_j + Q_{j+1}) / cos + omega``.
+
+        ``Q_j = v_j sin(theta_j)``; at ``N = 2`` the coupling is ``rho / 2`` and the equation is
+        ``-rho v tan(theta) + omega``, the paper's.
+        """
+        return self.flux_factor / self.spacing
+
+    def positions(self):
+        """Positions of the columns along the surface, ``x_i = i l`` (``0 .. L``)."""
+        import numpy as np
+
+        return np.arange(self.cells) * self.spacing
+
+    def interface_positions(self):
+        """Positions of the interfaces, ``(j + 1/2) l``."""
+        import numpy as np
+
+        return (np.arange(self.interfaces) + 0.5) * self.spacing
+
+    def heights(self, theta) -> "np.ndarray":  # noqa: F821, UP037
+        """Column heights for interface angles ``theta`` (scalar or ``N - 1`` values), mean height 0."""
+        import numpy as np
+
+        th = np.broadcast_to(np.asarray(theta, dtype=float), (self.interfaces,))
+        if not np.all(np.isfinite(th)) or np.any(np.abs(th) >= math.pi / 2):
+            raise ParameterError("theta0 must be finite angles in (-pi/2, pi/2)")
+        h = np.concatenate([[0.0], -np.cumsum(self.spacing * np.sin(th))])
+        return h - h.mean()
+
+    def params(self) -> dict:
+        """A JSON-friendly description."""
+        return {"cells": self.cells, "kappa": self.kappa, "layer": self.layer, "model": self.model.params()}

@@ -1,0 +1,354 @@
+"""Run the spatial drum: ``simulate_spatial(SpatialModel(cells=N), omega=..., noise=..., avalanches=K)``.
+
+Python validates, packs the state and the protocol, calls a compiled kernel of
+:mod:`drumflow.spatial._kernel` in chunks (growing the sample buffer when it fills) and
+wraps the rows (a pandas table) and the profiles (an xarray Dataset) in a :class:`SpatialRun`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from .._version import __version__
+from ..defaults import DEFAULT_ATOL, DEFAULT_DT, DEFAULT_MAX_SLIP, DEFAULT_RTOL, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
+from ..model import ParameterError, check_finite
+from ..protocol import Protocol, constant
+from ..run import seed_repr, seed_sequence
+from .model import SpatialModel
+
+__all__ = ["SpatialRun", "simulate_spatial", "heun_step_limit", "COLUMNS"]
+
+#: Columns of the spatial avalanche table (``docs/spatial.md``).
+COLUMNS = (
+    "t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B",
+    "duration", "j_B", "j_first", "j_last", "n_slipped", "size",
+)  # fmt: skip
+_INT_COLUMNS = ("j_B", "j_first", "j_last", "n_slipped")
+
+Regime = Literal["intermittent", "continuous", "vertical"]
+
+
+@dataclass
+class SpatialRun:
+    """The result of :func:`simulate_spatial`.
+
+    ``avalanches``: one row per avalanche (:data:`COLUMNS`); ``profiles``: ``h(x, t)``,
+    ``v(x, t)`` and ``theta(x, t)`` when ``sample_every`` was given; ``mass_initial`` and
+    ``mass_final``: ``sum_i h_i`` at the start and the end (conserved to round-off);
+    ``h_final``, ``v_final``: the final state; ``regime``: ``"continuous"`` if the last
+    episode lasted longer than ``max_slip``, ``"vertical"`` if the surface became vertical
+    somewhere (outside the model).
+    """
+
+    model: SpatialModel
+    avalanches: Any
+    regime: Regime
+    n_microslips: int
+    t_final: float
+    h_final: np.ndarray
+    v_final: np.ndarray
+    sliding_final: np.ndarray
+    mass_initial: float
+    mass_final: float
+    n_steps: int
+    metadata: dict = field(default_factory=dict)
+    profiles: Any = None
+
+    @property
+    def n_avalanches(self) -> int:
+        return len(self.avalanches)
+
+    @property
+    def theta_final(self) -> np.ndarray:
+        """Final interface angles."""
+        return np.arcsin((self.h_final[:-1] - self.h_final[1:]) / self.model.spacing)
+
+    def summary(self) -> dict:
+        """Means of the table's columns and the counts."""
+        tab = self.avalanches
+        out = {"regime": self.regime, "avalanches": self.n_avalanches, "micro_slips": self.n_microslips}
+        for name in ("tau_A", "tau_B", "tau_C", "tau_D", "duration", "size", "n_slipped", "v_peak"):
+            x = tab[name].to_numpy(dtype=float)
+            x = x[np.isfinite(x)]
+            out[name] = {
+                "mean": float(x.mean()) if x.size else None,
+                "std": float(x.std(ddof=1)) if x.size > 1 else None,
+            }
+        return out
+
+
+def heun_step_limit(spatial: SpatialModel) -> float:
+    """Largest stable Heun step: ``2 / (max |d(dv/dt)/dv| + 4 kappa + 4 coupling v_max)``.
+
+    The last term is the angles' second difference ``coupling (Q_{j-1} - 2 Q_j + Q_{j+1})``
+    linearised (``dQ/dtheta = v cos``, eigenvalues down to ``-4``), with ``v_max = 1 / sqrt(beta)``
+    (``beta v^2 <= sin theta <= 1`` on a flowing interface). It grows as ``(N - 1)^2`` for the
+    ``"drum"`` layer.
+    """
+    m = spatial.model
+    return 2.0 / (m.fast_jacobian_bound() + 4.0 * spatial.kappa + 4.0 * spatial.coupling / math.sqrt(m.beta))
+
+
+def _count(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ParameterError(f"{name} = {value!r} must be an integer >= 1")
+    return int(value)
+
+
+def simulate_spatial(
+    spatial: SpatialModel | None = None,
+    omega: float | None = None,
+    *,
+    protocol: Protocol | None = None,
+    noise: float = 0.0,
+    avalanches: int | None = None,
+    t_end: float | None = None,
+    seed: int | np.random.SeedSequence | None = None,
+    dt: float | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    theta0=None,
+    microslip_threshold: float = MICROSLIP_THRESHOLD,
+    sample_every: float | None = None,
+    t_max: float | None = None,
+    max_slip: float | None = None,
+    stop_on_continuous: bool | None = None,
+    max_samples: int = 2_000_000,
+) -> SpatialRun:
+    """Simulate the spatial stick-slip drum from rest.
+
+    Parameters
+    ----------
+    spatial : SpatialModel
+        Columns, coupling and the local model (default ``SpatialModel()``: ``N = 2``, the paper's).
+    omega, protocol
+        Constant drive ``omega > 0`` or a :class:`~drumflow.protocol.Protocol` (exactly one).
+    noise : float
+        ``D0 >= 0``: ``<eta_j(t) eta_k(t')> = D0 delta_jk delta(t - t')`` on every interface angle.
+        ``0``: adaptive Dormand-Prince (``rtol``, ``atol``); ``> 0``: stochastic Heun at ``dt``.
+    avalanches, t_end
+        Stop after this many avalanches, or at this time (a protocol alone runs to its end).
+    seed
+        Seed of the noise.
+    theta0 : float or array, optional
+        Initial interface angles (default ``theta_r`` everywhere), at rest.
+    microslip_threshold : float
+        Episodes whose peak velocity (all interfaces) stays below it are micro-slips.
+    sample_every : float, optional
+        Keep ``h``, ``v`` at this interval: ``run.profiles`` (xarray Dataset).
+    t_max, max_slip, stop_on_continuous
+        As in :func:`drumflow.simulate`: an episode longer than ``max_slip`` (default
+        ``max(2e4, 20 / rho)``) is continuous flow and ends a constant-drive run.
+    max_samples : int
+        Refuse a run that would keep more profile samples than this.
+    """
+    from . import _kernel as K
+
+    spatial = SpatialModel() if spatial is None else spatial
+    if not isinstance(spatial, SpatialModel):
+        raise ParameterError(f"spatial must be a SpatialModel, not {type(spatial).__name__}")
+    model = spatial.model
+    if (omega is None) == (protocol is None):
+        raise ParameterError("give exactly one of omega (constant drive) and protocol")
+    if protocol is None:
+        omega = check_finite("omega", omega)
+        if not omega > 0:
+            raise ParameterError(f"omega = {omega:g} must be > 0 (a drum at rest never avalanches)")
+        proto = constant(omega)
+    elif not isinstance(protocol, Protocol):
+        raise ParameterError("protocol must be a drumflow Protocol")
+    else:
+        proto = protocol
+    noise = check_finite("noise", noise, nonneg=True)
+    if avalanches is not None and t_end is not None:
+        raise ParameterError("give only one of avalanches and t_end")
+    if avalanches is not None:
+        avalanches = _count("avalanches", avalanches)
+    if avalanches is None and t_end is None:
+        if proto.is_constant:
+            raise ParameterError("give avalanches (a count) or t_end (a time)")
+        t_end = proto.t_end
+    if t_end is not None:
+        t_end = check_finite("t_end", t_end, positive=True)
+    use_sde = noise > 0
+    if use_sde:
+        if rtol is not None or atol is not None:
+            raise ParameterError("rtol/atol are the tolerances of the noise-free solver; a noisy run uses dt")
+        dt = check_finite("dt", DEFAULT_DT if dt is None else dt, positive=True)
+        limit = heun_step_limit(spatial)
+        if dt > limit:
+            raise ParameterError(
+                f"dt = {dt:g} is too large for {spatial.cells} cells: stochastic Heun is stable only for "
+                f"dt <= {limit:.4g} (2 / (fastest friction rate + 4 kappa + 4 coupling v_max))"
+            )
+    else:
+        if dt is not None:
+            raise ParameterError("dt is the step of the noisy solver; a noise-free run uses rtol and atol")
+        rtol = check_finite("rtol", DEFAULT_RTOL if rtol is None else rtol, positive=True)
+        atol = check_finite("atol", DEFAULT_ATOL if atol is None else atol, positive=True)
+        if not 1e-14 <= rtol <= 1e-2:
+            raise ParameterError(f"rtol = {rtol:g} must lie in [1e-14, 1e-2]")
+    bad_theta = f"theta0 must be one angle or {spatial.interfaces} angles in (0, pi/2)"
+    try:
+        th0 = np.asarray(model.theta_r if theta0 is None else theta0, dtype=float)
+        th0 = np.broadcast_to(th0, (spatial.interfaces,)) if th0.ndim == 0 else th0
+    except (TypeError, ValueError):
+        raise ParameterError(bad_theta) from None
+    if (
+        th0.shape != (spatial.interfaces,)
+        or not np.all(np.isfinite(th0))
+        or np.any(th0 <= 0)
+        or np.any(th0 >= math.pi / 2)
+    ):
+        raise ParameterError(bad_theta)
+    thr = check_finite("microslip_threshold", microslip_threshold, positive=True)
+    if sample_every is not None:
+        sample_every = check_finite("sample_every", sample_every, positive=True)
+    if max_slip is None:
+        max_slip = max(DEFAULT_MAX_SLIP, 20.0 / model.rho)
+    else:
+        max_slip = check_finite("max_slip", max_slip, positive=True)
+    if stop_on_continuous is None:
+        stop_on_continuous = proto.is_constant
+    if t_max is None:
+        if t_end is not None:
+            t_max = t_end
+        else:
+            w = float(np.mean(proto.omegas))
+            period = (model.theta_m - model.theta_r) / w + 2e3 if w > 0 else 1e6
+            t_max = min(1e13, 1e6 + 10.0 * (avalanches + 1) * period)
+    t_max = check_finite("t_max", t_max, positive=True)
+    tstop = min(t_max, t_end) if t_end is not None else t_max
+    if sample_every is not None and tstop / sample_every > max_samples:
+        raise ParameterError(
+            f"sample_every = {sample_every:g} keeps about {tstop / sample_every:.3g} profiles, more than "
+            f"max_samples = {max_samples}: sample less often or run shorter"
+        )
+    ss = seed_sequence(seed) if use_sde else None
+
+    n = spatial.cells
+    y = np.zeros(2 * n)
+    y[:n] = spatial.heights(th0)
+    mass0 = float(np.sum(y[:n]))
+    slip = np.zeros(n - 1, dtype=np.uint8)
+    ever = np.zeros(n - 1, dtype=np.uint8)
+    R = np.zeros(K.NREC)
+    R[K.R_T_LASTA] = np.nan
+    R[K.R_T_B] = np.nan
+    R[K.R_J_B] = -1
+    R[K.R_H] = 1e-3
+    R[K.R_NEXT_SAMPLE] = 0.0 if sample_every is not None else np.inf
+    Cc = np.zeros(K.NCTRL)
+    Cc[K.C_RTOL] = rtol or 0.0
+    Cc[K.C_ATOL] = atol or 0.0
+    Cc[K.C_HMAX] = 1e3
+    Cc[K.C_TSTOP] = tstop
+    Cc[K.C_MAXSLIP] = max_slip if stop_on_continuous else math.inf
+    Cc[K.C_THR] = thr
+    Cc[K.C_FLOOR] = MICROSLIP_FLOOR
+    Cc[K.C_SAMPLE] = sample_every or 0.0
+    Cc[K.C_NTARGET] = avalanches if avalanches is not None else np.inf
+    Cc[K.C_DT] = dt or 0.0
+    Cc[K.C_D0] = noise
+    Cc[K.C_TPAUSE] = np.inf
+    Cc[K.C_L] = spatial.spacing
+    Cc[K.C_LAM] = spatial.flux_factor
+    Cc[K.C_KAPPA] = spatial.kappa
+    Cc[K.C_LTOT] = spatial.length
+    p = model.kernel_params()
+    pt = np.ascontiguousarray(proto.times, dtype=np.float64)
+    pw = np.ascontiguousarray(proto.omegas, dtype=np.float64)
+    rows = np.empty((avalanches if avalanches is not None else 4096, K.NROW))
+    width = 2 + n + (n - 1)
+    cap = 1 if sample_every is None else int(min(max(16, tstop / sample_every + 2), 1 << 16))
+    samples = np.empty((cap, width))
+    row_chunks, samp_chunks = [], []
+    rng = np.random.Generator(np.random.PCG64(ss)) if use_sde else None
+    while True:
+        if use_sde:
+            status = K.run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng)
+        else:
+            status = K.run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples)
+        if R[K.R_N_ROWS] > 0:
+            row_chunks.append(rows[: int(R[K.R_N_ROWS])].copy())
+            R[K.R_N_ROWS] = 0
+        if R[K.R_N_SAMP] > 0:
+            samp_chunks.append(samples[: int(R[K.R_N_SAMP])].copy())
+            R[K.R_N_SAMP] = 0
+        if status in (K.STATUS_ROWS_FULL, K.STATUS_SAMPLES_FULL, K.STATUS_PAUSE):
+            continue
+        break
+    regime: Regime = "intermittent"
+    if status == K.STATUS_CONTINUOUS:
+        regime = "continuous"
+    elif status == K.STATUS_VERTICAL:
+        regime = "vertical"
+    elif R[K.R_INAV] != 0.0 and not stop_on_continuous and R[K.R_T] - R[K.R_T_B] > max_slip:
+        regime = "continuous"
+    import pandas as pd
+
+    table = pd.DataFrame(np.concatenate(row_chunks) if row_chunks else np.empty((0, K.NROW)), columns=list(COLUMNS))
+    for name in _INT_COLUMNS:
+        table[name] = table[name].astype(np.int64)
+    meta = {
+        "drumflow_version": __version__,
+        "spatial": spatial.params(),
+        "protocol": proto.describe(),
+        "noise": noise,
+        "method": "heun" if use_sde else "dopri5",
+        "seed": seed_repr(ss),
+        "theta0": th0.tolist() if np.ptp(th0) > 0 else float(th0[0]),
+        "microslip_threshold": thr,
+        "max_slip": max_slip,
+        "t_max": t_max,
+        "avalanches_requested": avalanches,
+        "t_end": t_end,
+    }
+    if use_sde:
+        meta["dt"] = dt
+    else:
+        meta["rtol"], meta["atol"] = rtol, atol
+    profiles = None
+    if sample_every is not None:
+        profiles = _profiles(spatial, np.concatenate(samp_chunks) if samp_chunks else np.empty((0, width)), meta)
+    return SpatialRun(
+        model=spatial,
+        avalanches=table,
+        regime=regime,
+        n_microslips=int(R[K.R_N_MICRO]),
+        t_final=float(R[K.R_T]),
+        h_final=y[:n].copy(),
+        v_final=y[n : 2 * n - 1].copy(),
+        sliding_final=slip.astype(bool),
+        mass_initial=mass0,
+        mass_final=float(np.sum(y[:n])),
+        n_steps=int(R[K.R_N_STEPS]),
+        metadata=meta,
+        profiles=profiles,
+    )
+
+
+def _profiles(spatial: SpatialModel, S: np.ndarray, meta: dict):
+    """The samples as an xarray Dataset: ``h(t, x)``, ``v(t, x_if)``, ``theta(t, x_if)``, ``omega(t)``, ``mass(t)``."""
+    import xarray as xr
+
+    n = spatial.cells
+    h = S[:, 2 : 2 + n]
+    v = S[:, 2 + n : 2 + 2 * n - 1]
+    theta = np.arcsin(np.clip((h[:, :-1] - h[:, 1:]) / spatial.spacing, -1.0, 1.0))
+    attrs = {k: str(v_) if isinstance(v_, (dict, list)) else v_ for k, v_ in meta.items() if v_ is not None}
+    return xr.Dataset(
+        {
+            "h": (("t", "x"), h, {"long_name": "column height (mean 0)"}),
+            "v": (("t", "x_if"), v, {"long_name": "flowing-layer velocity at the interface"}),
+            "theta": (("t", "x_if"), theta, {"long_name": "local surface angle"}),
+            "omega": (("t",), S[:, 1]),
+            "mass": (("t",), h.sum(axis=1), {"long_name": "sum of the column heights"}),
+        },
+        coords={"t": S[:, 0], "x": spatial.positions(), "x_if": spatial.interface_positions()},
+        attrs=attrs,
+    )

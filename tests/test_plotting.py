@@ -1,0 +1,386 @@
+"""The figure functions, rendered on small inputs: what a reader must be able to see.
+
+Each figure is drawn (``savefig`` into memory, so the layout is final) and checked for
+properties a test can hold: legends and insets clear of the data, branches in distinct
+colours with arrows, closed loops, off-scale values marked as such, symbols defined.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+from matplotlib.axes import Axes
+from matplotlib.colors import to_rgba
+from matplotlib.figure import Figure
+from matplotlib.legend import Legend
+from matplotlib.lines import Line2D
+from matplotlib.text import Annotation, Text
+from matplotlib.transforms import Bbox
+
+from drumflow import paper
+from drumflow.analysis.hysteresis import analyse_hysteresis
+from drumflow.analysis.slowdown import analyse_slowdown
+from drumflow.analysis.steady import analyse_steady
+from drumflow.model import DrumModel
+from drumflow.plotting import hysteresis as ph
+from drumflow.plotting import slowdown as psd
+from drumflow.plotting import steady as pss
+from drumflow.plotting import sweep as psw
+
+
+# ----------------------------------------------------------------------------- helpers
+def _render(fig: Figure) -> Figure:
+    fig.savefig(io.BytesIO(), format="png", dpi=80)
+    return fig
+
+
+def _points(line: Line2D, step: float = 2.0) -> np.ndarray:
+    """Display coordinates of a drawn line: vertices and points along its segments."""
+    xy = line.get_transform().transform(np.asarray(line.get_xydata(), float))
+    xy = xy[np.all(np.isfinite(xy), axis=1)]
+    if line.get_linestyle() in ("None", "none", "", " ") or len(xy) < 2:
+        return xy
+    out = [xy]
+    for a, b in zip(xy[:-1], xy[1:], strict=True):
+        n = int(min(400, max(1, np.hypot(*(b - a)) // step)))
+        out.append(a + np.linspace(0, 1, n + 1)[:, None] * (b - a))
+    return np.concatenate(out)
+
+
+def _data_lines(ax: Axes) -> list[Line2D]:
+    return [ln for ln in ax.get_lines() if ln.get_visible() and len(ln.get_xydata())]
+
+
+def _inside(bb: Bbox, pts: np.ndarray, pad: float = 0.0) -> np.ndarray:
+    return (pts[:, 0] > bb.x0 + pad) & (pts[:, 0] < bb.x1 - pad) & (pts[:, 1] > bb.y0 + pad) & (pts[:, 1] < bb.y1 - pad)
+
+
+def _covered(bb: Bbox, lines: list[Line2D], pad: float = 1.0) -> list[str]:
+    """Labels of the lines with a point strictly inside ``bb`` (shrunk by ``pad`` pixels)."""
+    return [str(ln.get_label()) for ln in lines if _inside(bb, _points(ln), pad).any()]
+
+
+def _legends(ax: Axes) -> list[Legend]:
+    return [c for c in ax.get_children() if isinstance(c, Legend)]
+
+
+def _assert_legends_clear(fig: Figure) -> None:
+    """No legend drawn inside an axes covers a point of that axes' lines."""
+    for ax in fig.get_axes():
+        for leg in _legends(ax):
+            bb = leg.get_window_extent()
+            if not bb.overlaps(ax.get_window_extent()):
+                continue
+            hit = _covered(bb, _data_lines(ax))
+            assert not hit, f"legend of {ax.get_title()!r} covers {hit}"
+
+
+def _texts(fig: Figure) -> str:
+    out = [t.get_text() for t in fig.findobj(Text)]
+    return "\n".join(out)
+
+
+def _arrows(ax: Axes) -> list[Annotation]:
+    return [c for c in ax.get_children() if isinstance(c, Annotation) and c.arrow_patch is not None]
+
+
+# ----------------------------------------------------------------------------- inputs
+@pytest.fixture(scope="module")
+def steady():
+    return analyse_steady(DrumModel(), quick=True)
+
+
+@pytest.fixture(scope="module")
+def slow():
+    return analyse_slowdown(DrumModel(), quick=True)
+
+
+@pytest.fixture(scope="module")
+def hyst():
+    return analyse_hysteresis(DrumModel(), quick=True)
+
+
+# ----------------------------------------------------------------------------- Fig. 1
+@pytest.mark.parametrize("note", ["", " (run from offset 0)"])
+def test_fig1_legend_clear_of_the_ramp(hyst, note):
+    fig = _render(ph.plot_fig1(hyst.fig1, mark_note=note))
+    axes = [a for a in fig.get_axes() if a.get_ylabel()]
+    assert len(axes) == 3
+    ramp = axes[2].get_lines()[0]
+    assert len(ramp.get_xydata()) > 100  # the omega(t) curve, drawn first
+    leg = axes[2].get_legend()
+    assert leg is not None
+    bb = leg.get_window_extent()
+    assert not _inside(bb, _points(ramp)).any(), "the legend of panel (c) covers the ramp"
+    assert any(note + " = " in t.get_text() for t in leg.get_texts())
+    _assert_legends_clear(fig)
+
+
+def test_fig1_into_a_given_figure(hyst):
+    fig = Figure(figsize=(7, 7))
+    assert ph.plot_fig1(hyst.fig1, fig=fig) is fig
+    _render(fig)
+
+
+def test_loop_branches_distinct_with_arrows_and_window(hyst):
+    r = hyst.fig1
+    fig = _render(ph.plot_loop(r))
+    ax = fig.get_axes()[0]
+    branches = [ln for ln in ax.get_lines() if str(ln.get_label()).startswith("way")]
+    assert len(branches) == 2
+    up, down = branches
+    assert to_rgba(up.get_color()) != to_rgba(down.get_color())
+    assert up.get_marker() != down.get_marker()
+    for ln in branches:
+        assert len(ln.get_xydata()) >= 30, "too few points on a branch"
+    # arrows along each branch, in its colour, pointing the way it is run
+    for ln, sign in ((up, 1), (down, -1)):
+        arrs = [a for a in _arrows(ax) if to_rgba(a.arrow_patch.get_edgecolor()) == to_rgba(ln.get_color())]
+        assert len(arrs) >= 2
+        dx = [a.xy[0] - a.xyann[0] for a in arrs if abs(a.xy[0] - a.xyann[0]) > 1e-9]
+        assert dx and all(np.sign(d) == sign for d in dx), "an arrow points against its branch"
+    # the averaging window is stated
+    assert "average over" in ax.get_ylabel() and r"\Delta t" in ax.get_ylabel()
+    _assert_legends_clear(fig)
+
+
+def test_loop_bins_are_whole_cycles(hyst):
+    r = hyst.fig1
+    lp = ph.loop_bins(r)
+    assert set(lp["kind"]) <= {"cycle", "flow"}
+    cyc = lp[lp["kind"] == "cycle"]
+    # a cycle runs from one B to the next: its ends are onsets of the table
+    tb = r.avalanches["t_B"].to_numpy(float)
+    assert np.all(np.min(np.abs(cyc["t_start"].to_numpy()[:, None] - tb[None, :]), axis=1) < 1e-9)
+    assert np.all(np.min(np.abs(cyc["t_stop"].to_numpy()[:, None] - tb[None, :]), axis=1) < 1e-9)
+    # below omega_- and above omega_+ the two branches agree (one attractor there)
+    tr = r.transitions
+    up = lp[(lp.branch == "up") & (lp.omega < tr.omega_minus - 2e-7)]
+    down = lp[(lp.branch == "down") & (lp.omega < tr.omega_minus - 2e-7)]
+    assert abs(up.v_mean.mean() - down.v_mean.mean()) < 0.02
+    # between them the way down (flowing) lies above the way up (avalanches)
+    mid = (lp.omega > tr.omega_minus + 2e-7) & (lp.omega < tr.omega_plus - 2e-7)
+    assert lp[mid & (lp.branch == "down")].v_mean.min() > lp[mid & (lp.branch == "up")].v_mean.max()
+    fixed = ph.loop_bins(r, window=1000.0)
+    assert set(fixed["kind"]) == {"window"} and fixed.attrs["window"] == 1000.0
+
+
+def test_loop_old_call_with_axes(hyst):
+    fig = Figure()
+    ax = fig.add_subplot()
+    assert ph.plot_loop(hyst.fig1, ax) is fig
+    _render(fig)
+
+
+def test_rate_dependence_resolves_omega_c_and_omega_h(hyst):
+    fig = _render(ph.plot_rate_dependence(hyst))
+    ax = fig.get_axes()[0]
+    wc = 0.5 * (hyst.omega_c[0] + hyst.omega_c[1]) * 1e4
+    wh = hyst.omega_hopf * 1e4
+    text = _texts(fig)
+    assert f"{(wc - wh) * 1e-4:.2e}" in text, "the distance omega_c - omega_H is not stated"
+    insets = ax.child_axes
+    if insets:
+        lo, hi = insets[0].get_ylim()
+        assert lo < wh < wc < hi and (hi - lo) < 5 * (wc - wh), "the inset does not separate the two lines"
+        data = [ln for ln in _data_lines(ax) if ln.get_transform() == ax.transData]  # not the reference lines
+        assert not _covered(insets[0].get_tightbbox(), data), "the inset covers data"
+    summ = hyst.summary()
+    if (summ["omega_minus"] > summ["omega_plus"]).any():
+        assert "loop closes" in text and "first stop on the way down" in text
+    _assert_legends_clear(fig)
+
+
+# ----------------------------------------------------------------------------- Fig. 2 and the steady branch
+def test_fig2_loop_closes_with_arrows_and_visible_fold():
+    m = DrumModel()
+    fig = _render(pss.plot_friction_loop(m, omega=paper.FIG3_OMEGA))
+    ax = fig.get_axes()[0]
+    loop = next(ln for ln in ax.get_lines() if str(ln.get_label()).startswith("avalanche"))
+    xy = np.asarray(loop.get_xydata())
+    # starts at A (v = 0, static friction) and ends there, after the drop at the stop
+    assert xy[0, 0] == 0.0 and xy[-1, 0] == 0.0
+    assert abs(xy[-1, 1] - xy[0, 1]) < 2e-3, "D -> A does not come back to A"
+    assert xy[-2, 1] > xy[-1, 1] + 0.1  # the drop alpha cos(theta_A) -> sin(theta_A)
+    assert len(_arrows(ax)) >= 5  # A->B, B->C, C->D, D->A and the drop
+    fold = next(ln for ln in ax.get_lines() if str(ln.get_label()).startswith("fold"))
+    dots = [ln for ln in ax.get_lines() if ln.get_marker() == "o" and ln.get_color() == "k"]
+    assert len(dots) == 4
+    assert fold.get_zorder() > max(d.get_zorder() for d in dots)
+    assert fold.get_markersize() > 2 * max(d.get_markersize() for d in dots)
+    assert fold.get_markerfacecolor() == "none"
+    _assert_legends_clear(fig)
+
+
+def test_bifurcation_legend_outside_and_off_scale_marked(steady):
+    fig = _render(pss.plot_bifurcation(steady))
+    axes = fig.get_axes()
+    assert len(axes) == 4
+    assert all(a.get_legend() is None for a in axes)
+    assert fig.legends, "the figure has no legend"
+    lb = fig.legends[0].get_window_extent()
+    for a in axes:
+        assert not lb.overlaps(a.get_window_extent()), "the legend overlaps a panel"
+    for zoom in (axes[1], axes[3]):
+        ylo, yhi = zoom.get_ylim()
+        for ln in zoom.get_lines():
+            if ln.get_marker() in ("None", None, "") or not len(ln.get_xydata()):
+                continue
+            if ln.get_transform() == zoom.transData:
+                y = np.asarray(ln.get_ydata(), float)
+                y = y[np.isfinite(y)]
+                assert np.all((y >= ylo) & (y <= yhi)), f"{ln.get_label()}: data drawn outside the limits"
+            else:  # drawn on an edge: must say it is off scale
+                assert "off" in str(ln.get_label())
+                assert str(ln.get_marker()) in ("$\\Uparrow$", "$\\Downarrow$"), "an edge marker that reads as data"
+    # the unstable cycle near omega_c is visible: nothing covers it
+    text = _texts(fig)
+    assert "off scale" in text
+
+
+def test_bifurcation_into_given_axes(steady):
+    fig = Figure(figsize=(11, 8), layout="constrained")
+    axs = fig.subplots(2, 2).ravel()
+    assert pss.plot_bifurcation(steady, axes=list(axs)) is fig
+    _render(fig)
+    _assert_legends_clear(fig)
+
+
+def test_flow_curve_inset_clear_and_symbols_defined(steady):
+    fig = _render(pss.plot_flow_curve(steady))
+    ax = fig.get_axes()[0]
+    assert len(ax.child_axes) == 1
+    ins = ax.child_axes[0]
+    assert not _covered(ins.get_tightbbox(), _data_lines(ax)), "the inset covers data"
+    leg = ax.get_legend()
+    assert not leg.get_window_extent().overlaps(ins.get_tightbbox())
+    text = _texts(fig)
+    assert "G_\\theta" in text and "F_{vv}" in text
+    assert "\\partial G/\\partial\\theta" in text and "\\partial^2 F/\\partial v^2" in text
+    _assert_legends_clear(fig)
+
+
+# ----------------------------------------------------------------------------- Fig. 4(a)
+def test_slowdown_panel_b_canard_visible_legend_clear(slow):
+    fig = _render(psd.plot_slowdown(slow))
+    ax_b = fig.get_axes()[1]
+    dots = next(ln for ln in ax_b.get_lines() if str(ln.get_label()).startswith(r"$\tau_D$ near"))
+    canard = next(ln for ln in ax_b.get_lines() if str(ln.get_label()).startswith("canard"))
+    assert to_rgba(canard.get_color()) != to_rgba(dots.get_markeredgecolor())
+    assert dots.get_markerfacecolor() == "none"
+    assert canard.get_zorder() > dots.get_zorder()
+    _assert_legends_clear(fig)
+    title = fig.get_suptitle() if hasattr(fig, "get_suptitle") else ""
+    assert "bracket" in title
+
+
+def test_slowdown_into_a_subfigure(slow):
+    fig = Figure(figsize=(14, 17), layout="constrained")
+    top, _ = fig.subfigures(2, 1)
+    assert psd.plot_slowdown(slow, fig=top) is top
+    _render(fig)
+
+
+# ----------------------------------------------------------------------------- sweeps
+def _regime_ds(omega, noise, window: bool = True) -> xr.Dataset:
+    wh, we = 4.7397151657811465e-4, 4.7412266246741404e-4
+    reg = np.zeros((len(noise), len(omega)), np.int8)
+    reg[0, np.asarray(omega) > we] = 1
+    reg[0, (np.asarray(omega) > wh) & (np.asarray(omega) <= we)] = 2
+    tau = np.where(reg == 0, 20.0 + 1e5 * (np.asarray(omega)[None, :] - 2e-4), np.nan)
+    ds = xr.Dataset(
+        {
+            "regime": (("noise", "omega"), reg),
+            "tau_D_mean": (("noise", "omega"), tau),
+            "done": (("noise", "omega"), np.ones_like(reg)),
+        },
+        coords={"noise": np.asarray(noise, float), "omega": np.asarray(omega, float)},
+        attrs={"measurement": "regime", "seed": 0},
+    )
+    if window:
+        ds.attrs.update(omega_hopf=wh, omega_cycle_end=we)
+    return ds
+
+
+def test_phase_diagram_marks_points_and_empty_window():
+    om = np.linspace(4.6e-4, 4.8e-4, 4)
+    fig = _render(psw.plot_phase_diagram(_regime_ds(om, [0.0, 1e-9])))
+    ax0, ax1, _ = fig.get_axes()
+    pts = [ln for ln in ax0.get_lines() if ln.get_label() == "computed point"]
+    assert pts and len(pts[0].get_xydata()) == 8
+    assert "no grid point in this window" in _texts(fig)
+    om2 = np.sort(np.concatenate([om, np.linspace(4.7390e-4, 4.7416e-4, 8)]))
+    fig2 = _render(psw.plot_phase_diagram(_regime_ds(om2, [0.0, 1e-9])))
+    assert "no grid point" not in _texts(fig2)
+    _assert_legends_clear(fig2)
+
+
+def _ramp_ds() -> xr.Dataset:
+    rate = np.array([1e-9, 3e-9, 1e-8])
+    noise = np.array([0.0, 1e-9])
+    wp = np.array([[4.742e-4, 4.728e-4, 4.71e-4], [4.77e-4, 4.79e-4, 4.707e-4]])
+    wm = np.array([[4.675e-4, 4.625e-4, 4.556e-4], [4.76e-4, 4.78e-4, 4.742e-4]])  # last: omega_- > omega_+
+    v = {}
+    for q, a in (("omega_plus", wp), ("omega_minus", wm)):
+        v[f"{q}_mean"] = (("noise", "rate"), a)
+        v[f"{q}_min"] = (("noise", "rate"), a - 1e-7)
+        v[f"{q}_max"] = (("noise", "rate"), a + 1e-7)
+    v["n_ramps"] = (("noise", "rate"), np.full((2, 3), 4.0))
+    v["done"] = (("noise", "rate"), np.ones((2, 3), np.int8))
+    return xr.Dataset(
+        v,
+        coords={"noise": noise, "rate": rate},
+        attrs={"measurement": "ramp", "seed": 0, "omega_hopf": 4.7397e-4, "omega_cycle_end": 4.7412e-4},
+    )
+
+
+def test_sweep_hysteresis_explains_omega_minus_above_plus():
+    fig = _render(psw.plot_hysteresis(_ramp_ds()))
+    ax = fig.get_axes()[0]
+    circles = [ln for ln in ax.get_lines() if ln.get_marker() == "o" and ln.get_markerfacecolor() == "none"]
+    assert circles and len(circles[0].get_xydata()) == 1
+    text = _texts(fig)
+    assert "loop closes" in text and "mean over 4 ramps" in text and "1.5 \\times 10^{-7}" in text
+    leg = ax.get_legend()
+    assert leg.get_window_extent().x0 >= ax.get_window_extent().x1  # beside the axes, not on the data
+
+
+def test_sweep_stats_curves_stay_visible():
+    om = np.linspace(3e-4, 4.7e-4, 5)
+    noise = np.array([0.0, 1e-9])
+    v = {}
+    for p in ("tau_A", "tau_B", "tau_C", "tau_D"):
+        v[f"{p}_mean"] = (("noise", "omega"), np.tile(100.0 + 1e5 * om, (2, 1)))
+        v[f"{p}_std"] = (("noise", "omega"), np.ones((2, 5)))
+    v["n_avalanches"] = (("noise", "omega"), np.full((2, 5), 100.0))
+    v["done"] = (("noise", "omega"), np.ones((2, 5), np.int8))
+    ds = xr.Dataset(v, coords={"noise": noise, "omega": om}, attrs={"measurement": "stats", "seed": 0})
+    fig = _render(psw.plot_stats(ds))
+    ax = fig.get_axes()[0]
+    lines = [ln for ln in ax.get_lines() if ln.get_marker() not in ("None", "_", None, "")]
+    markers = {(ln.get_marker(), ln.get_markersize()) for ln in lines}
+    assert len(markers) >= 2  # coinciding curves differ in marker and size
+    assert all(ln.get_markerfacecolor() == "none" for ln in lines)
+
+
+@pytest.mark.parametrize("measurement", ["regime", "ramp"])
+def test_plot_sweep_dispatch(measurement):
+    ds = _regime_ds(np.linspace(4.6e-4, 4.8e-4, 4), [0.0]) if measurement == "regime" else _ramp_ds()
+    _render(psw.plot_sweep(ds))
+
+
+def test_loop_bins_without_avalanches(hyst):
+    """A ramp table with fewer than two avalanches falls back to fixed windows."""
+    r = hyst.fig1
+    import dataclasses
+
+    bare = dataclasses.replace(r, avalanches=r.avalanches.iloc[:1])
+    lp = ph.loop_bins(bare)
+    assert len(lp) > 10 and set(lp["kind"]) == {"window"}
+    assert math.isfinite(lp.attrs["window"])
+    assert isinstance(lp, pd.DataFrame)
