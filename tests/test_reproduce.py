@@ -9,7 +9,7 @@ import pytest
 from drumflow.cli import main
 from drumflow.reproduce import make_report, reproduce
 
-FIGS = ["fig1", "fig2", "fig3", "fig4", "fig4a", "fig4b", "fig1_loop", "hysteresis_rate", "bifurcation", "flow_curve"]
+FIGS = ["fig1", "fig2", "fig3", "fig4a", "fig4b", "fig1_loop", "hysteresis_rate", "bifurcation", "flow_curve"]
 
 
 @pytest.fixture(scope="module")

@@ -350,7 +350,7 @@ def make_report(r: dict, sources: dict | None = None) -> str:
         "gives no numbers to compare). The loading time is the first passage of θ (Brownian motion with drift ω) from θ_A "
         "to θ_m, whose mean is (θ_m − θ_A)/ω, not the (θ_m − θ_r)/ω of the paper's caption (table).",
         "",
-        "## Fig. 4 — critical slowing down and the τ_D distribution (`fig4.png`, `fig4a.png`, `fig4b.png`)",
+        "## Fig. 4 — critical slowing down and the τ_D distribution (`fig4a.png`, `fig4b.png`)",
         "",
         f"(a) On the paper's window the paper's law with ω_+ = {w_plus} fits with p = {_pm(p_fit, sl['p_paper_omega_plus_stderr'])} "
         f"(paper {paper['p']}). The same law with ω_+ free, fitted on the paper's window (the *window power law*), gives "

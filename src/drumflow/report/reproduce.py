@@ -120,7 +120,6 @@ def reproduce(
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure
 
     from ..analysis.hysteresis import analyse_hysteresis
     from ..analysis.slowdown import analyse_slowdown
@@ -237,11 +236,7 @@ def reproduce(
         _save(pss.plot_bifurcation(steady), out, "bifurcation", files)
         _save(pss.plot_flow_curve(steady), out, "flow_curve", files)
         _save(pst.plot_fig3(s3, deterministic=s3.deterministic), out, "fig3", files)
-        fig4 = Figure(figsize=(14, 17), layout="constrained")
-        top, bottom = fig4.subfigures(2, 1, height_ratios=[2.2, 1.0])
-        psd.plot_slowdown(slow, fig=top)
-        pst.plot_fig4b(s4, fig=bottom)
-        _save(fig4, out, "fig4", files)
+        # Fig. 4 as its two panels, each a figure of its own (one set of files, each readable)
         _save(psd.plot_slowdown(slow), out, "fig4a", files)
         _save(pst.plot_fig4b(s4), out, "fig4b", files)
         results["timings_s"][names[6]] = time.perf_counter() - t
