@@ -3,6 +3,7 @@
     python benchmarks/bench_fast.py            # full: about 10 minutes on 2 cores
     python benchmarks/bench_fast.py --quick    # smaller sizes, about 1 minute
     python benchmarks/bench_fast.py --figure /tmp/fast_vs_reference.png
+    python benchmarks/bench_fast.py --fidelity --cache /tmp/ref   # 1e5 avalanches against Heun, dt -> 0
 
 Everything is measured in this one run, side by side:
 
@@ -25,6 +26,18 @@ Everything is measured in this one run, side by side:
 * a scaling table: cost against the number of avalanches and against ``omega`` towards
   the end of the intermittent regime.
 
+``--fidelity`` runs only the comparison at the precision users get: ``--n`` (10^5)
+fast-path avalanches at each of ``--omegas`` (3e-4, 4.6e-4, 4.7e-4) against as many of
+fixed-step Heun at each of ``--dts`` (0.02, 0.01, 0.005; tables cached as parquet in
+``--cache`` and reused) and against their extrapolation ``dt -> 0`` (weighted linear fit:
+Heun's weak error in the event times is O(dt)). For the mean and the sd of each of
+``tau_A .. tau_D`` it prints the difference in combined standard errors
+(``se(sd) = sd sqrt((kurtosis - 1) / (4 n))``) and the two-sample KS p-value against the
+finest step; it passes at ``|z| < 3`` and ``p > 0.01``. ``--steps '{"h_rise": 1e9}'``
+runs it for other step control. Heun at ``dt = 0.005`` costs about 5 ms per avalanche
+on one core: the references of the full check take hours, so make them once
+(``--reference-only``, in the background) and re-analyse from the cache.
+
 Speed ratios are medians over rounds that time the baseline and the fast path one
 after the other, so that a change of the machine's load hits both.
 """
@@ -38,6 +51,7 @@ import os
 import platform
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import numba
@@ -250,6 +264,8 @@ VARIANTS = {
     "h_min/2": dict(h_min=0.0025),
     "eta/2": dict(eta=0.5),
     "h_fall/2": dict(h_fall=1.0),
+    "h_rise/2": dict(h_rise=1.0),
+    "h_slow/2": dict(h_slow=1.5),
     "h_fold/2": dict(h_fold=0.5),
     "fold_gap*2": dict(fold_gap=0.1),
     "h_exp/2": dict(h_exp=10.0),
@@ -344,13 +360,197 @@ def plot_comparison(tables: dict, fig=None):
     return fig
 
 
+# ---------------------------------------------------------------- fidelity at 1e5 avalanches (--fidelity)
+FID_OMEGAS = (3e-4, 4.6e-4, 4.7e-4)
+FID_DTS = (0.02, 0.01, 0.005)
+FID_N = 100_000
+FID_STATS = ("mean", "sd")
+
+
+def _ref_seed(w: float, dt: float) -> int:
+    """A seed of its own for every reference table (omega, dt), stable across runs."""
+    return int(round(w * 1e8)) * 10_000 + int(round(dt * 1e4))
+
+
+def reference_table(w: float, dt: float, n: int, cache: Path | None, log=print):
+    """Fixed-step Heun at ``dt``, ``n`` avalanches on 64 chains; cached as parquet in ``cache``."""
+    import pandas as pd
+
+    path = None if cache is None else cache / f"heun_w{w:g}_dt{dt:g}_n{n}.parquet"
+    if path is not None and path.exists():
+        return pd.read_parquet(path)
+    run, el = _timed(simulate_fixed_chains, omega=w, noise=D0, avalanches=n, seed=_ref_seed(w, dt), dt=dt)
+    log(f"# reference omega={w:g} dt={dt:g} n={n}: {el:.0f} s")
+    a = run.avalanches
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        a.to_parquet(path)
+    return a
+
+
+def moments(x: np.ndarray) -> dict:
+    """Mean and sd with their standard errors (``se(sd) = sd sqrt((kurtosis - 1) / (4 n))``)."""
+    n = x.size
+    m = x.mean()
+    d = x - m
+    m2 = np.mean(d * d)
+    kurt = np.mean(d**4) / m2**2
+    sd = x.std(ddof=1)
+    return {"n": n, "mean": m, "se_mean": sd / math.sqrt(n), "sd": sd, "se_sd": sd * math.sqrt((kurt - 1) / (4 * n))}
+
+
+def extrapolate(dts, values, ses) -> tuple[float, float, float, float]:
+    """Weighted least-squares line ``value = a + b dt``: ``(a, se(a), b, chi2 per degree of freedom)``."""
+    x = np.asarray(dts, float)
+    y = np.asarray(values, float)
+    w = 1.0 / np.asarray(ses, float) ** 2
+    A = np.vstack([np.ones_like(x), x]).T
+    cov = np.linalg.inv(A.T @ (A * w[:, None]))
+    a, b = cov @ (A.T @ (w * y))
+    dof = x.size - 2
+    chi2 = float(np.sum(w * (y - a - b * x) ** 2) / dof) if dof > 0 else float("nan")
+    return float(a), float(math.sqrt(cov[0, 0])), float(b), chi2
+
+
+def fidelity_compare(fast, refs: dict) -> dict:
+    """The fast table against the fixed-step tables ``refs`` ({dt: table}), per phase.
+
+    For the mean and the sd of each of ``tau_A .. tau_D``: the value of each table, the
+    reference extrapolated to ``dt -> 0`` (a weighted linear fit in ``dt``; Heun's weak
+    error in the event times is O(dt)) and the differences in combined standard errors,
+    against the finest step and against the extrapolation; the two-sample KS test
+    against the finest step.
+    """
+    dts = sorted(refs)
+    fine = dts[0]
+    out = {}
+    for k in PHASES:
+        x = fast[k].dropna().to_numpy()
+        mf = moments(x)
+        mr = {dt: moments(refs[dt][k].dropna().to_numpy()) for dt in dts}
+        row = {"fast": mf, "ref": {f"{dt:g}": mr[dt] for dt in dts}}
+        for s in FID_STATS:
+            se = "se_" + s
+            z_fine = (mf[s] - mr[fine][s]) / math.hypot(mf[se], mr[fine][se])
+            row[f"{s}_rel_vs_dt{fine:g}"] = mf[s] / mr[fine][s] - 1
+            row[f"{s}_z_vs_dt{fine:g}"] = z_fine
+            if len(dts) >= 2:
+                a, sea, b, chi2 = extrapolate(dts, [mr[d][s] for d in dts], [mr[d][se] for d in dts])
+                row[f"{s}_extrapolated"] = {"value": a, "se": sea, "slope_per_dt": b, "chi2_per_dof": chi2}
+                row[f"{s}_rel_vs_extrapolated"] = mf[s] / a - 1
+                row[f"{s}_z_vs_extrapolated"] = (mf[s] - a) / math.hypot(mf[se], sea)
+        ks = stats.ks_2samp(x, refs[fine][k].dropna().to_numpy())
+        row["ks"] = float(ks.statistic)
+        row["ks_pvalue"] = float(ks.pvalue)
+        zs = [abs(row[f"{s}_z_vs_extrapolated" if len(dts) >= 2 else f"{s}_z_vs_dt{fine:g}"]) for s in FID_STATS]
+        row["passed"] = bool(max(zs) < 3.0 and row["ks_pvalue"] > 0.01)
+        out[k] = row
+    return out
+
+
+def _lag1(table, k) -> float:
+    """Lag-1 autocorrelation of column ``k`` within chains (the standard errors assume independent rows)."""
+    x = table[k].to_numpy()
+    c = table["chain"].to_numpy()
+    same = (c[1:] == c[:-1]) & np.isfinite(x[1:]) & np.isfinite(x[:-1])
+    return float(np.corrcoef(x[1:][same], x[:-1][same])[0, 1])
+
+
+def _cached(w: float, dt: float, n: int, cache: Path | None) -> bool:
+    return cache is not None and (cache / f"heun_w{w:g}_dt{dt:g}_n{n}.parquet").exists()
+
+
+def fidelity(
+    n: int, omegas, dts, cache: Path | None, steps: FastSteps | None, seed: int = 2024, log=print, cached_only=False
+) -> dict:
+    """Fast path against fixed-step Heun at several ``dt`` (and their extrapolation), ``n`` avalanches each.
+
+    ``cached_only``: use only the reference tables already in ``cache`` (at least one per omega).
+    """
+    out = {"n": n, "dts": list(dts), "steps": asdict(steps or FastSteps()), "omegas": {}}
+    for w in omegas:
+        use = [dt for dt in dts if _cached(w, dt, n, cache)] if cached_only else list(dts)
+        if not use:
+            raise SystemExit(f"no cached reference table for omega = {w:g} in {cache}")
+        refs = {dt: reference_table(w, dt, n, cache, log) for dt in use}
+        run, el = _timed(simulate_fast, omega=w, noise=D0, avalanches=n, seed=seed, steps=steps)
+        res = {
+            "dts": use,
+            "fast_seconds": el,
+            "fast_steps_per_avalanche": run.n_steps / n,
+            "fast_steps_by_phase_per_avalanche": {k: v / n for k, v in run.metadata["steps_taken"].items()},
+            "phases": fidelity_compare(run.avalanches, refs),
+            "lag1_autocorrelation_fast": {k: _lag1(run.avalanches, k) for k in PHASES},
+        }
+        res["passed"] = all(v["passed"] for v in res["phases"].values())
+        out["omegas"][f"{w:g}"] = res
+    out["passed"] = all(v["passed"] for v in out["omegas"].values())
+    return out
+
+
+def fidelity_table(fid: dict) -> str:
+    """Markdown tables of :func:`fidelity`'s result."""
+    lines = []
+    for w, res in fid["omegas"].items():
+        dts = res["dts"]
+        fine = f"{min(dts):g}"
+        ext = len(dts) >= 2
+        lines.append(
+            f"\n**omega = {w}**, n = {fid['n']} each; fast path {res['fast_seconds']:.2f} s, "
+            f"{res['fast_steps_per_avalanche']:.0f} steps/avalanche\n"
+        )
+        head = "| phase | stat | fast | " + " | ".join(f"Heun dt={d:g}" for d in dts)
+        head += " | dt -> 0 | rel. diff. | z |" if ext else f" | rel. diff. | z (vs dt={fine}) |"
+        lines.append(head)
+        lines.append("|" + "---|" * (head.count("|") - 1))
+        for k, row in res["phases"].items():
+            for s in FID_STATS:
+                se = "se_" + s
+                cells = [k, s, f"{row['fast'][s]:.4f} ± {row['fast'][se]:.4f}"]
+                cells += [f"{row['ref'][f'{d:g}'][s]:.4f} ± {row['ref'][f'{d:g}'][se]:.4f}" for d in dts]
+                if ext:
+                    e = row[f"{s}_extrapolated"]
+                    cells += [
+                        f"{e['value']:.4f} ± {e['se']:.4f}",
+                        f"{row[f'{s}_rel_vs_extrapolated']:+.4f}",
+                        f"{row[f'{s}_z_vs_extrapolated']:+.2f}",
+                    ]
+                else:
+                    cells += [f"{row[f'{s}_rel_vs_dt{fine}']:+.4f}", f"{row[f'{s}_z_vs_dt{fine}']:+.2f}"]
+                lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+        lines.append(f"| phase | KS vs dt={fine} | p-value | z(mean) vs dt={fine} | z(sd) vs dt={fine} | passed |")
+        lines.append("|---|---|---|---|---|---|")
+        for k, row in res["phases"].items():
+            lines.append(
+                f"| {k} | {row['ks']:.4f} | {row['ks_pvalue']:.3f} | {row[f'mean_z_vs_dt{fine}']:+.2f} | "
+                f"{row[f'sd_z_vs_dt{fine}']:+.2f} | {row['passed']} |"
+            )
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller sizes (about a minute)")
     ap.add_argument("--figure", type=Path, help="write the comparison figure (PNG) here")
     ap.add_argument("--out", type=Path, help="also write the JSON here")
     ap.add_argument("--no-convergence", action="store_true", help="skip the step-control convergence check")
+    ap.add_argument(
+        "--fidelity",
+        action="store_true",
+        help="only the comparison at 1e5 avalanches against fixed-step Heun at several dt (and dt -> 0)",
+    )
+    ap.add_argument("--n", type=int, default=FID_N, help="--fidelity: avalanches per table (default 1e5)")
+    ap.add_argument("--omegas", default=",".join(f"{w:g}" for w in FID_OMEGAS), help="--fidelity: omegas")
+    ap.add_argument("--dts", default=",".join(f"{d:g}" for d in FID_DTS), help="--fidelity: Heun steps")
+    ap.add_argument("--cache", type=Path, help="--fidelity: directory of reference tables (parquet), reused")
+    ap.add_argument("--steps", default="{}", help="--fidelity: FastSteps overrides as JSON")
+    ap.add_argument("--reference-only", action="store_true", help="--fidelity: only make the reference tables")
+    ap.add_argument("--cached-only", action="store_true", help="--fidelity: only the reference tables in --cache")
+    ap.add_argument("--seed", type=int, default=2024, help="--fidelity: seed of the fast-path runs")
     args = ap.parse_args(argv)
+    if args.fidelity:
+        return main_fidelity(args)
     q = args.quick
     t0 = time.perf_counter()
     load0 = os.getloadavg()
@@ -414,6 +614,28 @@ def main(argv=None) -> int:
         args.out.write_text(text + "\n")
     print(text)
     return 0
+
+
+def main_fidelity(args) -> int:
+    omegas = [float(w) for w in args.omegas.split(",")]
+    dts = sorted((float(d) for d in args.dts.split(",")), reverse=True)
+    log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
+    if args.reference_only:
+        for w in omegas:
+            for dt in dts:
+                reference_table(w, dt, args.n, args.cache, log)
+        return 0
+    t0 = time.perf_counter()
+    steps = FastSteps(**json.loads(args.steps))
+    fid = fidelity(args.n, omegas, dts, args.cache, steps, seed=args.seed, log=log, cached_only=args.cached_only)
+    fid["wall_seconds"] = time.perf_counter() - t0
+    fid["machine"] = {"cores": os.cpu_count(), "numba_threads": numba.config.NUMBA_NUM_THREADS}
+    print(fidelity_table(fid), file=sys.stderr)
+    text = json.dumps(fid, indent=1, default=float)
+    if args.out:
+        args.out.write_text(text + "\n")
+    print(text)
+    return 0 if fid["passed"] else 1
 
 
 if __name__ == "__main__":

@@ -69,21 +69,39 @@ numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 numpydoc_attributes_as_param_list = True
 # Checked on every documented object; a failure is a warning, so -W fails the build.
-# A small, explicit set of checks that every public docstring passes: structure (sections
-# known and in order, a summary that is a sentence, a docstring at all) and parameters
-# that exist. Not checked: the sections a short docstring may leave out (See Also,
-# Examples, Extended Summary, one entry per parameter), which would be noise.
+# An explicit set of checks that every public docstring passes: structure (sections
+# known and in order, a summary that is a sentence, a docstring at all), parameters
+# that exist, and every documented parameter and return value with a type and a
+# meaning. Not checked (yet): the sections a short docstring may leave out (See Also,
+# Extended Summary), and three that a few objects do not pass yet: PR01 and RT01
+# (drumflow.fast.chain_seeds and check_threads, drumflow.sweep.Measurement and
+# get_measurement) and EX01 (those and the module constants). Run the whole set with
+# DRUMFLOW_DOCS_ALLCHECKS=1 to see what is left.
 numpydoc_validation_checks = {
+    "GL01",  # blank lines before the summary
+    "GL03",  # two blank lines in a row
+    "GL05",  # tabs in the indentation
     "GL06",  # unknown section name
     "GL07",  # sections in the wrong order
     "GL08",  # a public object without a docstring
+    "GL09",  # a deprecation that is not the first thing after the summary
     "GL10",  # reST directive with one colon
     "SS01",  # no summary
+    "SS02",  # summary does not start with a capital letter
     "SS03",  # summary does not end with a period
+    "SS04",  # summary with leading whitespace
     "PR02",  # a documented parameter the signature does not have
+    "PR04",  # a documented parameter without a type
+    "PR05",  # a parameter type ending with a period
     "PR06",  # type "integer"/"boolean"/"string" instead of int/bool/str
+    "PR07",  # a documented parameter without a description
     "PR10",  # "name: type" without the space before the colon
     "RT02",  # the first line of a Returns entry is the type, not a name
+    "RT03",  # a return value without a description
+    "SA02",  # See Also: description does not end with a period
+    "SA03",  # See Also: description does not start with a capital letter
+    "SA04",  # See Also: entry without a description
+    "YD01",  # a generator without a Yields section
 }
 numpydoc_validation_exclude: set[str] = set()
 if os.environ.get("DRUMFLOW_DOCS_ALLCHECKS"):

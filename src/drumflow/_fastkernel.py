@@ -19,6 +19,9 @@ import math
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba.core import types
+from numba.extending import intrinsic
 
 from . import _dopri as DP
 from . import _kernels as K
@@ -51,8 +54,10 @@ NROW = K.NROW
     F_JEXP,
     F_EXPW,
     F_HEXP,
-) = range(19)
-NFCTRL = 19
+    F_HRISE,
+    F_HSLOW,
+) = range(21)
+NFCTRL = 21
 _GROW = 5.0  # largest growth of the step from one step to the next
 _SAFETY = DP.SAFETY
 
@@ -101,14 +106,75 @@ def uniform(s):
     return ((next_u64(s) >> np.uint64(11)) + 0.5) * _M53
 
 
+def _ziggurat_tables(n=128, r=3.442619855899, area=9.91256303526217e-3):
+    """The tables of Marsaglia & Tsang's ziggurat for the standard normal (``n`` layers, 32-bit draws)."""
+    m1 = 2.0**31
+    kn = np.zeros(n, dtype=np.int64)
+    wn = np.zeros(n)
+    fn = np.zeros(n)
+    dn = tn = r
+    q = area / math.exp(-0.5 * dn * dn)
+    kn[0] = int((dn / q) * m1)
+    kn[1] = 0
+    wn[0] = q / m1
+    wn[n - 1] = dn / m1
+    fn[0] = 1.0
+    fn[n - 1] = math.exp(-0.5 * dn * dn)
+    for i in range(n - 2, 0, -1):
+        dn = math.sqrt(-2.0 * math.log(area / dn + math.exp(-0.5 * dn * dn)))
+        kn[i + 1] = int((dn / tn) * m1)
+        tn = dn
+        fn[i] = math.exp(-0.5 * dn * dn)
+        wn[i] = dn / m1
+    return kn, wn, fn
+
+
+_ZK, _ZW, _ZF = _ziggurat_tables()
+_ZR = 3.442619855899
+_ZMASK = 127
+_TWO31 = 1 << 31
+
+
 @_jit
-def normal_pair(s):
-    """Two independent standard normal variates (Box-Muller)."""
-    u1 = uniform(s)
-    u2 = uniform(s)
-    r = math.sqrt(-2.0 * math.log(u1))
-    a = 2.0 * math.pi * u2
-    return r * math.cos(a), r * math.sin(a)
+def normal(s):
+    """A standard normal variate: the ziggurat of Marsaglia & Tsang (2000), 128 layers.
+
+    One 64-bit draw gives a signed 32-bit abscissa (upper half) and the layer (7 bits of
+    the lower half, independent of it); 98.8 % of the draws end at the first comparison.
+    The rest are the wedges (an exponential) and the tail beyond ``r = 3.4426`` (Marsaglia's
+    exact method). Exact in distribution up to the 32-bit resolution of the abscissa.
+    """
+    u = next_u64(s)
+    hz = np.int64(u >> np.uint64(32)) - _TWO31
+    iz = np.int64(u & np.uint64(_ZMASK))
+    if abs(hz) < _ZK[iz]:
+        return hz * _ZW[iz]
+    while True:
+        x = hz * _ZW[iz]
+        if iz == 0:
+            # the tail beyond r: x = r + E1 / r with E1, E2 exponential, accepted when 2 E2 > E1^2 / r^2
+            while True:
+                xt = -math.log(uniform(s)) / _ZR
+                y = -math.log(uniform(s))
+                if y + y >= xt * xt:
+                    break
+            return _ZR + xt if hz > 0 else -_ZR - xt
+        if _ZF[iz] + uniform(s) * (_ZF[iz - 1] - _ZF[iz]) < math.exp(-0.5 * x * x):
+            return x
+        u = next_u64(s)
+        hz = np.int64(u >> np.uint64(32)) - _TWO31
+        iz = np.int64(u & np.uint64(_ZMASK))
+        if abs(hz) < _ZK[iz]:
+            return hz * _ZW[iz]
+
+
+@_jit
+def sample_normal(state, n):
+    """``n`` standard normals from :func:`normal` (for tests)."""
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = normal(state)
+    return out
 
 
 @_jit
@@ -131,9 +197,61 @@ def sample_ig(state, mu, lam, n):
     """``n`` inverse Gaussian draws (for tests of the loading sampler)."""
     out = np.empty(n)
     for i in range(n):
-        z, _ = normal_pair(state)
-        out[i] = inverse_gaussian(state, mu, lam, z)
+        out[i] = inverse_gaussian(state, mu, lam, normal(state))
     return out
+
+
+# ---------------------------------------------------------------- a cheap power for the step-size controller
+@intrinsic
+def _f2i(typingctx, x):
+    """The bits of a float64 as an int64."""
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _i2f(typingctx, x):
+    """The float64 with the bits of an int64."""
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.int64), codegen
+
+
+_MANT = (1 << 52) - 1
+_ONE_BITS = 1023 << 52
+
+
+@_jit
+def _fast_pow(x, e):
+    """``x**e`` for ``1e-300 < x < 1e300`` and ``|e| <= 1``, to 0.1 % (a step-size factor, not a result).
+
+    ``log2 x`` from the exponent bits and a cubic in the mantissa, ``2**y`` from a
+    cubic in the fraction and the exponent bits: a few integer and floating-point
+    operations instead of the library ``pow`` on the critical path of every step.
+    """
+    i = _f2i(x)
+    ex = (i >> 52) - 1023
+    u = _i2f((i & _MANT) | _ONE_BITS) - 1.0  # mantissa - 1, in [0, 1)
+    y = e * (ex + u * (1.4208645 + u * (-0.5772507 + u * 0.1563862)))  # log2(1 + u) to 1e-3
+    n = math.floor(y)
+    f = y - n
+    q = 1.0 + f * (0.6959285 + f * (0.2249463 + f * 0.0791252))  # 2**f in [1, 2), to 1.5e-4
+    return _i2f(_f2i(q) + int(n) * (1 << 52))
+
+
+@_jit
+def _step_factor(norm2, pw):
+    """``SAFETY * norm**pw`` from ``norm2 = norm**2``, clipped to ``[MIN_FACTOR, _GROW]``."""
+    if not norm2 < 1e200:  # also NaN: the strongest cut
+        return DP.MIN_FACTOR
+    if norm2 < 1e-200:  # no error: the largest growth
+        return _GROW
+    return min(_GROW, max(DP.MIN_FACTOR, _SAFETY * _fast_pow(norm2, 0.5 * pw)))
 
 
 # ---------------------------------------------------------------- the equations near a known angle
@@ -273,11 +391,11 @@ def _phi13_scalar(z):
 
 
 @_jit
-def _phi_taylor(m11, m12, m21, m22, a1, a2, k):
-    """``phi_k(M) a`` by the matrix Taylor series (Horner, 16 terms) for a 2x2 ``M`` of small spectrum."""
-    x1 = _INVFACT[_NTAY + k] * a1
-    x2 = _INVFACT[_NTAY + k] * a2
-    for j in range(_NTAY - 1, -1, -1):
+def _phi_taylor(m11, m12, m21, m22, a1, a2, k, n):
+    """``phi_k(M) a`` by the matrix Taylor series (Horner, ``n <= 16`` terms) for a 2x2 ``M`` of small spectrum."""
+    x1 = _INVFACT[n + k] * a1
+    x2 = _INVFACT[n + k] * a2
+    for j in range(n - 1, -1, -1):
         x1, x2 = m11 * x1 + m12 * x2 + _INVFACT[j + k] * a1, m21 * x1 + m22 * x2 + _INVFACT[j + k] * a2
     return x1, x2
 
@@ -305,9 +423,12 @@ def _exprb32_step(v, th, fv, ft, jv, jt, a21, a22, s0, c0, h, omega, p):
     m12 = h * jt
     m21 = h * a21
     m22 = h * a22
-    taylor = abs(m11) + abs(m22) < 1.0
+    sm = abs(m11) + abs(m22)
+    taylor = sm < 1.0
     if taylor:
-        x1, x2 = _phi_taylor(m11, m12, m21, m22, fv, ft, 1)
+        # terms for a truncation error below 1e-13 relative: sm^n / (n + 1)!
+        nt = 8 if sm < 0.1 else (11 if sm < 0.3 else _NTAY)
+        x1, x2 = _phi_taylor(m11, m12, m21, m22, fv, ft, 1, nt)
     else:
         tr = m11 + m22
         disc = tr * tr - 4.0 * (m11 * m22 - m12 * m21)
@@ -331,7 +452,7 @@ def _exprb32_step(v, th, fv, ft, jv, jt, a21, a22, s0, c0, h, omega, p):
     dv = fuv - fv - (jv * (uv - v) + jt * ud)
     dt_ = fut - ft - (a21 * (uv - v) + a22 * ud)
     if taylor:
-        y1, y2 = _phi_taylor(m11, m12, m21, m22, dv, dt_, 3)
+        y1, y2 = _phi_taylor(m11, m12, m21, m22, dv, dt_, 3, nt)
     else:
         w1 = m11 * dv + m12 * dt_
         w2 = m21 * dv + m22 * dt_
@@ -347,11 +468,8 @@ def _exprb32_step(v, th, fv, ft, jv, jt, a21, a22, s0, c0, h, omega, p):
 # ---------------------------------------------------------------- noise on one Brownian path
 @_jit
 def _draw(state, spare, have_spare):
-    """A standard normal, using the cached second Box-Muller variate when there is one."""
-    if have_spare:
-        return spare, 0.0, False
-    z, z2 = normal_pair(state)
-    return z, z2, True
+    """A standard normal (:func:`normal`; ``spare`` and ``have_spare`` pass through unused)."""
+    return normal(state), spare, have_spare
 
 
 @_jit
@@ -396,7 +514,7 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
     h_max = Fc[F_HMAX]
     rtol = Fc[F_RTOL]
     atol = Fc[F_ATOL]
-    fast_w = Fc[F_FASTW]
+    fast_w2 = Fc[F_FASTW] ** 2
     stab = Fc[F_STAB]
     eta = Fc[F_ETA]
     h_fall = Fc[F_HFALL]
@@ -406,6 +524,8 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
     j_exp = Fc[F_JEXP]
     exp_w = Fc[F_EXPW]
     h_exp = Fc[F_HEXP]
+    h_rise = Fc[F_HRISE]
+    h_slow = Fc[F_HSLOW]
     sq = math.sqrt(d0)
     noisy = d0 > 0.0
     K7 = np.empty((7, 2))
@@ -416,8 +536,9 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
     E[K.E_BURN] = n_burn
     E[K.E_KNOWN] = 1.0
     _, _, _, k1, _, _, _, _ = slip_rhs(0.0, thm, omega, p)
-    # above this velocity the onset rule (eta v / (k1 sqrt D0))^(2/3) exceeds h_max: skip its power there
-    v_noise = h_max**1.5 * k1 * sq / eta if noisy else 0.0
+    # the onset rule h <= (v / v_scale)^(2/3), v_scale = k1 sqrt(D0) / eta
+    inv_vs = eta / (k1 * sq) if noisy else 0.0
+    inv_jsq = eta / sq if noisy else 0.0
     t = 0.0
     th = theta0
     v = 0.0
@@ -468,23 +589,36 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
                 hh = min(hh, h_exp)
             elif jv < 0.0:
                 # the fast relaxation of v onto the slow branch: explicit stability
-                hh = min(hh, stab / -jv)
+                if hh * -jv > stab:
+                    hh = stab / -jv
             if noisy:
-                if v < v_noise:
+                x = v * inv_vs
+                if hh * hh * hh > x * x:
                     # onset and micro-slips: the noise must not carry v through 0 unseen inside a step
-                    hh = min(hh, (eta * v / (k1 * sq)) ** (2.0 / 3.0))
-                if ph == K.PH_BC and fv > 0.0:
-                    # approaching C: dv/dt is rough through theta; resolve its zero
-                    hh = min(hh, (eta * fv / (abs(jt) * sq)) ** 2)
+                    hh = _fast_pow(x, 2.0 / 3.0) if x > 0.0 else 0.0
+                if ph == K.PH_BC:
+                    # the rise: the kick lumps a step's noise at its start; v's growth integrates it
+                    hh = min(hh, h_rise)
+                    if fv > 0.0:
+                        # approaching C: dv/dt is rough through theta; resolve its zero
+                        x = fv * inv_jsq
+                        if hh * jt * jt > x * x:
+                            hh = x * x / (jt * jt)
                 elif ph == K.PH_CD:
                     vr = math.sqrt(kf * cs)
                     gap = v - vr
+                    if not use_exp:
+                        # towards the fold v relaxes slowly onto the branch: long kicks spread tau_D
+                        hh = min(hh, h_slow)
                     if gap < fold_gap_w:
                         # near the fold the response of v to the noise decides D: short kicks
                         hh = min(hh, h_fold)
                     if gap > 0.0:
                         # approaching D: the fold v_r(theta) is rough through theta; resolve the crossing
-                        hh = min(hh, (eta * gap * vr / (0.5 * kf * sn * sq)) ** 2)
+                        x = eta * gap * vr
+                        den = 0.5 * kf * sn * sq
+                        if hh * den * den > x * x:
+                            hh = x * x / (den * den)
                 elif ph == K.PH_DA:
                     # the bottleneck after the fold: its passage time is sensitive to the noise
                     hh = min(hh, h_fall)
@@ -511,7 +645,7 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
                     stop = True
                     v1 = 0.0
                     th1 = th_k
-                    norm = 0.0
+                    norm2 = 0.0
                     break
                 exp_step = False
                 if use_exp:
@@ -528,11 +662,14 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
                         ev *= slow_w
                 sc_v = atol + rtol * max(abs(v), abs(v1))
                 sc_t = atol + rtol * max(abs(th_k), abs(th1))
-                norm = math.sqrt(0.5 * ((ev / sc_v) ** 2 + (et / sc_t) ** 2))
+                # the squared error norm (no square root): accept when <= 1
+                ev *= sc_t
+                et *= sc_v
+                norm2 = (0.5 * (ev * ev + et * et)) / ((sc_v * sc_t) * (sc_v * sc_t))
                 if ph != K.PH_CD:
-                    norm *= fast_w  # B -> C and D -> A: looser tolerances
+                    norm2 *= fast_w2  # B -> C and D -> A: looser tolerances
                 stop = v1 < 0.0
-                if norm <= 1.0 or hh <= h_min:
+                if norm2 <= 1.0 or hh <= h_min:
                     break
                 # rejected: the kick becomes known noise, and a shorter step is retried on the same path
                 n_rej += 1
@@ -542,21 +679,19 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
                     rej_cd += 1
                 R = X + R1
                 tf = tf1
-                hh = max(
-                    h_min, hh * max(DP.MIN_FACTOR, _SAFETY * norm ** (-1.0 / 3.0 if exp_step else DP.ERROR_EXPONENT))
-                )
+                hh = max(h_min, hh * _step_factor(norm2, -1.0 / 3.0 if exp_step else DP.ERROR_EXPONENT))
             tc = t + 0.5 * hh
             tf = tf1
             R = R1
             # the error estimate is of order 3 for the exponential step, of order 5 for Dormand-Prince
             pw = -1.0 / 3.0 if exp_step else DP.ERROR_EXPONENT
-            h_ctrl = hh * (_GROW if norm == 0.0 else min(_GROW, _SAFETY * norm**pw))
+            h_ctrl = hh * _step_factor(norm2, pw)
             if exp_step:
                 st_exp += 1
             # ---- events at the kick: an event function that changes sign across it has its root at t
             if ph == K.PH_BC and fv > 0.0 and fk <= 0.0 and v > 0.0:
                 K.ep_peak(E, t, v, thr)
-            if E[K.E_PHASE] == K.PH_CD and v > math.sqrt(kf * cs) and v <= math.sqrt(kf * ck):
+            if E[K.E_PHASE] == K.PH_CD and v > 0.0 and v * v > kf * cs and v * v <= kf * ck:
                 K.ep_fold(E, t)
             fv = fk
             s_end = 1.0
@@ -578,10 +713,15 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
                     g_end = fold_gap(ve, math.cos(the), p)
                 else:
                     f_end = K7[6, 0]
-                    g_end = v1 - math.sqrt(kf * c1)
-                K.dense_events(
-                    E, Q, K7, have_q, t, v, th_k, hh, s_end, fv, f_end, v - math.sqrt(kf * ck), g_end, thr, p
-                )
+                    g_end = 0.0
+                ph_now = E[K.E_PHASE]
+                # only a peak (dv/dt from > 0 to <= 0 before C) or the fold (after C) can lie inside
+                if ph_now == K.PH_CD or (ph_now == K.PH_BC and fv > 0.0 and f_end <= 0.0):
+                    if not have_q:
+                        g_end = v1 - math.sqrt(kf * c1)
+                    K.dense_events(
+                        E, Q, K7, have_q, t, v, th_k, hh, s_end, fv, f_end, v - math.sqrt(kf * ck), g_end, thr, p
+                    )
             if stop:
                 # ---- A: the stop
                 t_a = t + s_end * hh

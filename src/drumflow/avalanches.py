@@ -40,7 +40,7 @@ __all__ = ["COLUMNS", "KERNEL_COLUMNS", "PHASES", "to_frame", "summary"]
 
 #: The columns the compiled kernels write, in their order.
 KERNEL_COLUMNS: tuple[str, ...] = ("t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B")
-#: The columns of the avalanche table.
+#: The columns of the avalanche table (see the module's docstring).
 COLUMNS: tuple[str, ...] = KERNEL_COLUMNS + ("chain",)
 PHASES: tuple[str, ...] = ("tau_A", "tau_B", "tau_C", "tau_D")
 
@@ -48,8 +48,24 @@ PHASES: tuple[str, ...] = ("tau_A", "tau_B", "tau_C", "tau_D")
 def to_frame(rows: np.ndarray, chain=None) -> pd.DataFrame:
     """Wrap an ``(n, 9)`` array of kernel rows as the avalanche table.
 
-    ``chain`` gives each row's chain (an integer array of length ``n``); all rows are
-    chain 0 when it is omitted.
+    Parameters
+    ----------
+    rows : array_like of float
+        Kernel rows, reshaped to ``(n, 9)`` (columns :data:`KERNEL_COLUMNS`).
+    chain : array_like of int, optional
+        Each row's chain (length ``n``); all rows are chain 0 when it is omitted.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The avalanche table, columns :data:`COLUMNS`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> frame = to_frame(np.zeros(18))
+    >>> frame.shape, frame["chain"].tolist()
+    ((2, 10), [0, 0])
     """
     import pandas as pd
 
@@ -62,7 +78,23 @@ def to_frame(rows: np.ndarray, chain=None) -> pd.DataFrame:
 def summary(table: pd.DataFrame) -> dict[str, dict[str, float | None]]:
     """Mean and standard deviation (``ddof=1``) of each phase, ignoring missing values.
 
-    Returns ``None`` where a statistic has no data (no avalanche, or one value for a std).
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        An avalanche table (at least the columns :data:`PHASES`).
+
+    Returns
+    -------
+    dict
+        ``{phase: {"mean": float or None, "std": float or None, "n": int}}`` for each
+        phase; ``None`` where a statistic has no data (no avalanche, or one value for a std).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> table = to_frame([[0, np.nan, 1, 2, 3, 0, 0, 1, 0], [5, 4, 3, 2, 3, 0, 0, 1, 0]])
+    >>> summary(table)["tau_A"], summary(table)["tau_B"]["mean"]
+    ({'mean': 4.0, 'std': None, 'n': 1}, 2.0)
     """
     out: dict[str, dict[str, float | None]] = {}
     for name in PHASES:

@@ -31,9 +31,10 @@ __all__ = ["FastSteps", "simulate_fast", "chain_seeds", "check_threads", "DEFAUL
 class FastSteps:
     """Step control of the fast path's slip integrator (:mod:`drumflow._fastkernel`).
 
-    The defaults are converged: ``benchmarks/README.md`` shows that halving any of the step
-    limits, or dividing the tolerances by 10, changes no statistic of the avalanche table
-    beyond its sampling error.
+    The defaults are checked at the precision users get: at 10^5 avalanches the means and
+    standard deviations of ``tau_A .. tau_D`` agree with fixed-step Heun extrapolated to
+    ``dt -> 0`` within 3 combined standard errors and the KS test passes at 1 %
+    (``python benchmarks/bench_fast.py --fidelity``, numbers in ``benchmarks/README.md``).
 
     Parameters
     ----------
@@ -59,6 +60,15 @@ class FastSteps:
     h_fall : float
         Longest step from D to A (the bottleneck after the fold, whose passage time is
         sensitive to the noise).
+    h_rise : float
+        Longest step from B to C. A step's noise enters as one kick at its start (Strang
+        splitting); while ``v`` is small its growth integrates ``theta - theta_m``, and
+        longer kicks there widen the distribution of ``tau_B`` (by 1.7 % in its standard
+        deviation without this limit, 6 standard errors at 10^5 avalanches).
+    h_slow : float
+        Longest Dormand-Prince step from C to D (the part of the slow branch near the fold,
+        where ``v`` relaxes slowly onto the branch and so responds to the noise over a long
+        time): without this limit the standard deviation of ``tau_D`` is 2.0 % too large.
     slow_v_weight : float
         Weight of the error estimate of ``v`` on the slow branch (Dormand-Prince steps):
         there ``v`` is slaved to ``theta`` and its local errors relax instead of accumulating;
@@ -70,7 +80,8 @@ class FastSteps:
         The exponential step (exact on the fast relaxation, no stability limit) is used on
         the slow branch where ``d f_v / d v < -exp_jacobian``; closer to the fold, Dormand-Prince.
     exp_v_weight : float
-        Weight of the error estimate of ``v`` in the exponential steps (see ``slow_v_weight``).
+        Weight of the error estimate of ``v`` in the exponential steps (see ``slow_v_weight``;
+        the local errors of ``v`` there relax within a step, the step is set by ``theta``).
     h_exp : float
         Longest exponential step.
     """
@@ -87,8 +98,10 @@ class FastSteps:
     fold_gap: float = 0.05
     h_fold: float = 1.0
     exp_jacobian: float = 0.2
-    exp_v_weight: float = 0.01
+    exp_v_weight: float = 0.001
     h_exp: float = 20.0
+    h_rise: float = 2.0
+    h_slow: float = 3.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -294,6 +307,8 @@ def _fast_controls(steps: FastSteps) -> np.ndarray:
     Fc[FK.F_JEXP] = steps.exp_jacobian
     Fc[FK.F_EXPW] = steps.exp_v_weight
     Fc[FK.F_HEXP] = steps.h_exp
+    Fc[FK.F_HRISE] = steps.h_rise
+    Fc[FK.F_HSLOW] = steps.h_slow
     return Fc
 
 

@@ -59,6 +59,24 @@ class Params(NamedTuple):
 
     ``theta_m = arctan(alpha)`` and ``k`` (``v_r(theta)^2 = k cos(theta)``, :func:`fold_k`)
     are derived once, not in every step; ``law`` is a code of :data:`LAWS`.
+
+    Parameters
+    ----------
+    alpha, alpha1, beta, rho : float
+        The model parameters (:class:`drumflow.DrumModel`).
+    theta_m : float
+        ``arctan(alpha)``.
+    k : float
+        :func:`fold_k`.
+    law : int
+        The friction law's code.
+
+    Examples
+    --------
+    >>> import drumflow as df
+    >>> p = df.DrumModel().kernel_params()
+    >>> p.law, round(p.k, 4)
+    (0, 0.5)
     """
 
     alpha: float
@@ -71,7 +89,28 @@ class Params(NamedTuple):
 
 
 def law_code(name: str) -> int:
-    """The code of the friction law ``name``; ``KeyError`` if there is none of that name."""
+    """Return the code of the friction law ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`LAWS`.
+
+    Returns
+    -------
+    int
+        The law's code (:attr:`Params.law`).
+
+    Raises
+    ------
+    KeyError
+        If there is no law of that name.
+
+    Examples
+    --------
+    >>> law_code("paper"), law_code("exponential")
+    (0, 1)
+    """
     return LAWS[name]
 
 
@@ -79,7 +118,32 @@ def law_code(name: str) -> int:
 # Plain arithmetic and np.exp only: numba compiles these functions for the kernels, and
 # Python runs them on floats, arrays and Taylor jets.
 def dry(v, c, p):
-    """Dry part ``D(v, c)`` of the friction, ``c = cos(theta)``."""
+    """Dry part ``D(v, c)`` of the friction, ``c = cos(theta)``.
+
+    Paper's law ``D = alpha c / (1 + alpha1 v^2 / c)``; exponential law
+    ``D = alpha c exp(-alpha1 v^2 / c)``.
+
+    Parameters
+    ----------
+    v : float or array of float
+        Avalanche velocity ``v >= 0``.
+    c : float or array of float
+        ``cos(theta)``, ``> 0``.
+    p : Params
+        The parameters (:meth:`drumflow.DrumModel.kernel_params`); ``p.law`` picks the law.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        ``D(v, c)``, broadcast over ``v`` and ``c``.
+
+    Examples
+    --------
+    >>> import drumflow as df
+    >>> p = df.DrumModel().kernel_params()
+    >>> float(dry(0.0, 1.0, p)), float(dry(1.0, 1.0, p))
+    (1.0, 0.3333333333333333)
+    """
     if p.law == EXPONENTIAL_LAW:
         return p.alpha * c * np.exp(-p.alpha1 * v * v / c)
     return p.alpha * c / (1.0 + p.alpha1 * v * v / c)
@@ -91,6 +155,27 @@ def dry_derivatives(v, c, p):
     Paper's law, ``q = 1 + alpha1 v^2 / c``: ``dD/dv = -2 alpha alpha1 v / q^2`` and
     ``dD/dc = alpha / q + alpha alpha1 v^2 / (c q^2)``. Exponential law,
     ``x = alpha1 v^2 / c``: ``dD/dv = -2 alpha alpha1 v e^{-x}``, ``dD/dc = alpha (1 + x) e^{-x}``.
+
+    Parameters
+    ----------
+    v : float or array of float
+        Avalanche velocity ``v >= 0``.
+    c : float or array of float
+        ``cos(theta)``, ``> 0``.
+    p : Params
+        The parameters (:meth:`drumflow.DrumModel.kernel_params`); ``p.law`` picks the law.
+
+    Returns
+    -------
+    tuple of (float or numpy.ndarray)
+        ``(dD/dv, dD/dc)``.
+
+    Examples
+    --------
+    >>> import drumflow as df
+    >>> p = df.DrumModel().kernel_params()
+    >>> [round(float(x), 4) for x in dry_derivatives(1.0, 1.0, p)]
+    [-0.4444, 0.5556]
     """
     if p.law == EXPONENTIAL_LAW:
         x = p.alpha1 * v * v / c
@@ -107,6 +192,23 @@ def fold_k(alpha: float, alpha1: float, beta: float, law: int) -> float:
     With ``x = alpha1 v^2 / cos(theta)``, ``dF/dv = 0`` away from ``v = 0`` reads
     ``(1 + x)^2 = c`` for the paper's law, so ``k = (sqrt(c) - 1) / alpha1``, and
     ``exp(-x) = 1 / c`` for the exponential law, so ``k = ln(c) / alpha1``.
+
+    Parameters
+    ----------
+    alpha, alpha1, beta : float
+        The friction parameters; ``c = alpha alpha1 / beta > 1``.
+    law : int
+        A code of :data:`LAWS`.
+
+    Returns
+    -------
+    float
+        ``k``.
+
+    Examples
+    --------
+    >>> fold_k(1.0, 2.0, 0.5, PAPER_LAW), round(fold_k(1.0, 2.0, 0.5, EXPONENTIAL_LAW), 4)
+    (0.5, 0.6931)
     """
     c = alpha * alpha1 / beta
     if law == EXPONENTIAL_LAW:
@@ -119,6 +221,23 @@ def tan_theta_r(alpha: float, alpha1: float, beta: float, law: int) -> float:
 
     ``min_v F(theta, v) = cos(theta) f`` with ``f = alpha (2 sqrt(c) - 1) / c`` (paper's law)
     or ``f = alpha (1 + ln c) / c`` (exponential law), so ``tan(theta_r) = f``.
+
+    Parameters
+    ----------
+    alpha, alpha1, beta : float
+        The friction parameters; ``c = alpha alpha1 / beta > 1``.
+    law : int
+        A code of :data:`LAWS`.
+
+    Returns
+    -------
+    float
+        ``tan(theta_r)``.
+
+    Examples
+    --------
+    >>> tan_theta_r(1.0, 2.0, 0.5, PAPER_LAW)
+    0.75
     """
     c = alpha * alpha1 / beta
     if law == EXPONENTIAL_LAW:
@@ -133,6 +252,23 @@ def v_m_squared(alpha: float, alpha1: float, beta: float, law: int) -> float:
     condition is ``c x / (1 + x) = x`` for the paper's law, so ``x = c - 1``, and
     ``c (1 - e^{-x}) = x`` for the exponential law, whose root ``x > 0`` is
     ``x = c + W_0(-c e^{-c})`` (Lambert's ``W``). Then ``v_m^2 = x cos(theta_m) / alpha1``.
+
+    Parameters
+    ----------
+    alpha, alpha1, beta : float
+        The friction parameters; ``c = alpha alpha1 / beta > 1``.
+    law : int
+        A code of :data:`LAWS`.
+
+    Returns
+    -------
+    float
+        ``v_m^2``.
+
+    Examples
+    --------
+    >>> round(v_m_squared(1.0, 2.0, 0.5, PAPER_LAW), 4)
+    1.0607
     """
     c = alpha * alpha1 / beta
     cm = 1.0 / math.sqrt(1.0 + alpha * alpha)  # cos(arctan(alpha))

@@ -51,7 +51,28 @@ FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
 
 def table_format(path: str | os.PathLike) -> str:
-    """``"csv"`` or ``"parquet"`` from the file's suffix, else :class:`ParameterError`."""
+    """Return ``"csv"`` or ``"parquet"`` from the file's suffix.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A table's file name (``.csv``, ``.parquet`` or ``.pq``, any case).
+
+    Returns
+    -------
+    str
+        ``"csv"`` or ``"parquet"``.
+
+    Raises
+    ------
+    ParameterError
+        For any other suffix.
+
+    Examples
+    --------
+    >>> table_format("runs/a.CSV"), table_format("b.pq")
+    ('csv', 'parquet')
+    """
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
         raise ParameterError(
@@ -71,7 +92,33 @@ def _check_writable_dir(path: Path) -> None:
 
 
 def check_output_path(path: str | os.PathLike, *, table: bool = True) -> Path:
-    """Fail early (before any computing) if ``path`` cannot be written or has an unknown suffix."""
+    """Fail early (before any computing) if ``path`` cannot be written or has an unknown suffix.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    table : bool
+        Also require a table suffix (:func:`table_format`).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    ParameterError
+        If the folder does not exist or is not writable, ``path`` is a folder, or (with
+        ``table``) the suffix is unknown.
+
+    Examples
+    --------
+    >>> check_output_path("no-such-folder/a.csv")
+    Traceback (most recent call last):
+    ...
+    drumflow.model.ParameterError: output file 'no-such-folder/a.csv': folder 'no-such-folder' does not exist
+    """
     p = Path(path)
     if table:
         table_format(p)
@@ -94,7 +141,28 @@ def _umask() -> int:
 
 
 def write_error(what: str, path: str | os.PathLike, exc: OSError) -> ParameterError:
-    """The one-line :class:`ParameterError` of a failed write (``ENOSPC``: "no space left on device")."""
+    """The one-line :class:`ParameterError` of a failed write (``ENOSPC``: "no space left on device").
+
+    Parameters
+    ----------
+    what : str
+        What was written (``"figure"``, ``"file"``), for the message.
+    path : str or os.PathLike
+        The file.
+    exc : OSError
+        The error of the write.
+
+    Returns
+    -------
+    ParameterError
+        The error to raise (not raised here).
+
+    Examples
+    --------
+    >>> import errno
+    >>> print(write_error("figure", "a.png", OSError(errno.ENOSPC, "No space")))
+    could not write figure 'a.png': no space left on device
+    """
     reason = exc.strerror or str(exc) or type(exc).__name__
     if exc.errno == errno.ENOSPC:
         reason = "no space left on device"
@@ -124,10 +192,29 @@ def atomic_write_all(items, what: str = "file", *, fsync: bool = True) -> None:
     existing file that is replaced keeps its mode. On any failure (or Ctrl-C) the
     temporary files are removed and the targets are untouched.
 
+    Parameters
+    ----------
+    items : iterable of (str or os.PathLike, callable)
+        Target paths and the functions ``write(tmp: str)`` that fill their temporary files.
+    what : str
+        What is written (``"file"``, ``"table"``), for the error message.
+    fsync : bool
+        Flush each file to disk before renaming it.
+
     Raises
     ------
     ParameterError
         For an ``OSError`` (a full disk, a missing folder): one line naming the file.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     a, b = Path(d, "a.txt"), Path(d, "b.txt")
+    ...     atomic_write_all([(a, lambda t: Path(t).write_text("1")), (b, lambda t: Path(t).write_text("2"))])
+    ...     print(a.read_text() + b.read_text())
+    12
     """
     staged: list[tuple[Path, str]] = []
     current = None
@@ -163,13 +250,67 @@ def atomic_write_all(items, what: str = "file", *, fsync: bool = True) -> None:
 
 
 def atomic_write(path: str | os.PathLike, write, what: str = "file", *, fsync: bool = True) -> None:
-    """Write ``path`` through ``write(tmp)`` on a temporary file in the same folder, then rename it
-    over ``path`` (see :func:`atomic_write_all`): the package's one way of writing a file."""
+    """Write ``path`` through ``write(tmp)`` on a temporary file, then rename it over ``path``.
+
+    The temporary file is in the same folder (see :func:`atomic_write_all`); this is the
+    package's one way of writing a file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The target.
+    write : callable
+        ``write(tmp: str)`` fills the temporary file.
+    what : str
+        What is written, for the error message.
+    fsync : bool
+        Flush the file to disk before renaming it.
+
+    Raises
+    ------
+    ParameterError
+        For an ``OSError`` while writing or renaming.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     atomic_write(Path(d, "a.txt"), lambda tmp: Path(tmp).write_text("hi"))
+    ...     print(Path(d, "a.txt").read_text())
+    hi
+    """
     atomic_write_all([(path, write)], what, fsync=fsync)
 
 
 def write_json_atomic(path: str | os.PathLike, obj, *, indent: int | None = 2, sort_keys: bool = False) -> None:
-    """Write ``obj`` as JSON to ``path`` atomically (non-finite floats as ``null``)."""
+    """Write ``obj`` as JSON to ``path`` atomically (non-finite floats as ``null``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The JSON file.
+    obj : object
+        Anything :func:`to_jsonable` makes JSON-ready.
+    indent : int or None
+        Indentation of :func:`json.dumps`.
+    sort_keys : bool
+        Sort the keys of mappings.
+
+    Raises
+    ------
+    ParameterError
+        If the folder does not exist or is not writable, or the write fails.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     write_json_atomic(Path(d, "a.json"), {"x": float("nan")}, indent=None)
+    ...     print(Path(d, "a.json").read_text().strip())
+    {"x": null}
+    """
     p = Path(path)
     _check_writable_dir(p)
     text = json.dumps(to_jsonable(obj), indent=indent, allow_nan=False, sort_keys=sort_keys) + "\n"
@@ -182,11 +323,37 @@ FIGURE_FORMATS = (".png", ".pdf", ".svg")
 def save_figure(fig, path: str | os.PathLike, *, overwrite: bool = True, **kwargs) -> Path:
     """Save a matplotlib figure atomically (format from the suffix: .png, .pdf or .svg).
 
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or os.PathLike
+        The file; its suffix picks the format.
+    overwrite : bool
+        Replace an existing file.
+    **kwargs
+        Passed to :meth:`matplotlib.figure.Figure.savefig`.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
     Raises
     ------
     ParameterError
         For another suffix, a folder that does not exist, a failed write, or, with
         ``overwrite=False``, an existing file.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import matplotlib.pyplot as plt
+    >>> fig = plt.figure()
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     print(save_figure(fig, f"{d}/fig.svg").name)
+    fig.svg
+    >>> plt.close(fig)
     """
     p = Path(path)
     fmt = p.suffix.lower()
@@ -200,7 +367,23 @@ def save_figure(fig, path: str | os.PathLike, *, overwrite: bool = True, **kwarg
 
 
 def sidecar_path(path: str | os.PathLike) -> Path:
-    """The metadata sidecar of a CSV table: ``<file>.meta.json`` beside it."""
+    """The metadata sidecar of a CSV table: ``<file>.meta.json`` beside it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV table.
+
+    Returns
+    -------
+    pathlib.Path
+        The sidecar's path.
+
+    Examples
+    --------
+    >>> sidecar_path("runs/a.csv").as_posix()
+    'runs/a.csv.meta.json'
+    """
     p = Path(path)
     return p.with_name(p.name + ".meta.json")
 
@@ -213,10 +396,35 @@ def write_table(path: str | os.PathLike, table: pd.DataFrame, metadata: dict) ->
     ``"table"``, the number of rows and the columns, which :func:`read_table` checks.
     Parquet: the same JSON in the schema metadata under ``drumflow``.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.csv``, ``.parquet`` or ``.pq`` file.
+    table : pandas.DataFrame
+        The table.
+    metadata : dict
+        JSON-ready metadata (:func:`to_jsonable` is applied).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (the table, and for CSV its sidecar).
+
     Raises
     ------
     ParameterError
         For an unknown suffix or a path that cannot be written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import drumflow as df
+    >>> run = df.simulate(omega=3e-4, avalanches=2)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     files = write_table(f"{d}/run.csv", run.avalanches, {"seed": 1})
+    ...     table, meta = read_table(files[0])
+    >>> [f.name for f in files], len(table), meta["seed"]
+    (['run.csv', 'run.csv.meta.json'], 2, 1)
     """
     p = check_output_path(path)
     fmt = table_format(p)
@@ -293,10 +501,33 @@ def read_table(path: str | os.PathLike, *, warn=None) -> tuple[pd.DataFrame, dic
     metadata, after one line to ``warn`` (default: a :class:`UserWarning`). An avalanche
     table written before the ``chain`` column existed gets ``chain = 0``.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.csv``, ``.parquet`` or ``.pq`` file.
+    warn : callable, optional
+        Called with one line of text for a CSV without its sidecar.
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        The table.
+    metadata : dict
+        Its metadata (empty if there is none).
+
     Raises
     ------
     ParameterError
         A missing, unreadable or incomplete file.
+
+    Examples
+    --------
+    >>> read_table("no-such-file.csv")
+    Traceback (most recent call last):
+    ...
+    drumflow.model.ParameterError: input file 'no-such-file.csv' does not exist
+
+    A round trip is in :func:`write_table`.
     """
     p = Path(path)
     fmt = table_format(p)
@@ -346,8 +577,27 @@ def read_table(path: str | os.PathLike, *, warn=None) -> tuple[pd.DataFrame, dic
 
 
 def to_jsonable(obj):
-    """JSON-ready copy: mappings, sequences, arrays and DataFrames (as lists of records) recursively,
-    numpy scalars to Python numbers, non-finite floats to ``None``."""
+    """Return a JSON-ready copy of ``obj``.
+
+    Mappings, sequences, arrays and DataFrames (as lists of records) are converted
+    recursively, numpy scalars to Python numbers, non-finite floats to ``None``.
+
+    Parameters
+    ----------
+    obj : object
+        The object; anything else is returned as it is.
+
+    Returns
+    -------
+    object
+        The copy.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> to_jsonable({"a": np.arange(2), "b": (np.float64(np.inf), np.bool_(True))})
+    {'a': [0, 1], 'b': [None, True]}
+    """
     import math
     from collections.abc import Mapping
 

@@ -39,6 +39,14 @@ class ParameterError(ValueError):
 
     The message names the parameter, the value and what is allowed, in one line,
     so that the command line can show it as it is.
+
+    Examples
+    --------
+    >>> try:
+    ...     DrumModel(beta=5.0)
+    ... except ParameterError as err:
+    ...     print(str(err)[:32])
+    c = alpha*alpha1/beta = 0.4 must
     """
 
 
@@ -58,7 +66,15 @@ def check_finite(name: str, value: float, *, positive: bool = False, nonneg: boo
 
 
 class NoiseWarning(UserWarning):
-    """The noise is so strong that the stick-slip cycle of the model is lost in it."""
+    """The noise is so strong that the stick-slip cycle of the model is lost in it.
+
+    Issued where :meth:`DrumModel.noise_ratio` exceeds :data:`NOISE_RATIO_LIMIT`.
+
+    Examples
+    --------
+    >>> issubclass(NoiseWarning, UserWarning)
+    True
+    """
 
 
 @dataclass(frozen=True)
@@ -113,13 +129,55 @@ class DrumModel:
 
     # ------------------------------------------------------------------ friction
     def friction(self, theta, v):
-        """Friction force ``F(theta, v) = beta v^2 + D(v, cos theta)`` (``D`` of :attr:`law`)."""
+        """Friction force ``F(theta, v) = beta v^2 + D(v, cos theta)`` (``D`` of :attr:`law`).
+
+        Parameters
+        ----------
+        theta : float or array of float
+            Surface angle (radians).
+        v : float or array of float
+            Avalanche velocity ``v >= 0``.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``F(theta, v)``, broadcast over ``theta`` and ``v``.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(float(m.friction(m.theta_m, 0.0)), 4)
+        0.7071
+        """
         theta = np.asarray(theta, dtype=float)
         v = np.asarray(v, dtype=float)
         return self.beta * v * v + _friction.dry(v, np.cos(theta), self.kernel_params())
 
     def drift(self, theta, v, omega):
-        """Deterministic right-hand side ``(dv/dt, dtheta/dt)`` during slip (Eqs. 3-4)."""
+        """Deterministic right-hand side ``(dv/dt, dtheta/dt)`` during slip (Eqs. 3-4).
+
+        ``dv/dt = sin(theta) - F(theta, v)``, ``dtheta/dt = -rho v tan(theta) + omega``.
+
+        Parameters
+        ----------
+        theta : float or array of float
+            Surface angle (radians).
+        v : float or array of float
+            Avalanche velocity ``v >= 0``.
+        omega : float or array of float
+            Drive ``omega``.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(dv/dt, dtheta/dt)``.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> [round(float(x), 6) + 0.0 for x in m.drift(m.theta_m, 0.0, 3e-4)]
+        [0.0, 0.0003]
+        """
         theta = np.asarray(theta, dtype=float)
         v = np.asarray(v, dtype=float)
         dv = np.sin(theta) - self.friction(theta, v)
@@ -129,17 +187,38 @@ class DrumModel:
     # ------------------------------------------------------------ derived constants
     @property
     def c(self) -> float:
-        """``c = alpha alpha1 / beta``; avalanches need ``c > 1``."""
+        """``c = alpha alpha1 / beta``; avalanches need ``c > 1``.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> m.c
+        4.0
+        """
         return self.alpha * self.alpha1 / self.beta
 
     @property
     def theta_m(self) -> float:
-        """Maximum angle of stability ``theta_m = arctan(alpha)`` (``F(theta, 0) = sin theta``)."""
+        """Maximum angle of stability ``theta_m = arctan(alpha)`` (``F(theta, 0) = sin theta``).
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(m.theta_m, 4)
+        0.7854
+        """
         return math.atan(self.alpha)
 
     @property
     def law_code(self) -> int:
-        """The compiled code of :attr:`law`."""
+        """The compiled code of :attr:`law`.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> m.law_code, DrumModel(law="exponential").law_code
+        (0, 1)
+        """
         return LAWS[self.law]
 
     @property
@@ -148,22 +227,59 @@ class DrumModel:
 
         Paper's law: ``theta_r = arctan(alpha (2 sqrt(c) - 1) / c)``
         (:func:`drumflow.friction.tan_theta_r` for every law).
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(m.theta_r, 4)
+        0.6435
         """
         return math.atan(_friction.tan_theta_r(self.alpha, self.alpha1, self.beta, self.law_code))
 
     @property
     def fold_k(self) -> float:
-        """``k`` with ``v_r(theta)^2 = k cos(theta)`` (paper's law: ``(sqrt(c) - 1) / alpha1``)."""
+        """``k`` with ``v_r(theta)^2 = k cos(theta)`` (paper's law: ``(sqrt(c) - 1) / alpha1``).
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> m.fold_k
+        0.5
+        """
         return _friction.fold_k(self.alpha, self.alpha1, self.beta, self.law_code)
 
     def v_r_of(self, theta):
-        """Fold velocity ``v_r(theta)``, the minimiser of ``F(theta, .)``: ``v_r(theta)^2 = k cos(theta)``."""
+        """Fold velocity ``v_r(theta)``, the minimiser of ``F(theta, .)``: ``v_r(theta)^2 = k cos(theta)``.
+
+        Parameters
+        ----------
+        theta : float or array of float
+            Surface angle (radians).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``v_r(theta) = sqrt(k cos(theta))``.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(float(m.v_r_of(0.0)), 4)
+        0.7071
+        """
         theta = np.asarray(theta, dtype=float)
         return np.sqrt(np.cos(theta) * self.fold_k)
 
     @property
     def v_r(self) -> float:
-        """``v_r = v_r(theta_r)``, the velocity at the fold of the slow manifold."""
+        """``v_r = v_r(theta_r)``, the velocity at the fold of the slow manifold.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(m.v_r, 4)
+        0.6325
+        """
         return float(self.v_r_of(self.theta_r))
 
     @property
@@ -172,21 +288,53 @@ class DrumModel:
 
         In closed form (:func:`drumflow.friction.v_m_squared`); paper's law:
         ``v_m^2 = cos(theta_m) (c - 1) / alpha1``.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(m.v_m, 4)
+        1.0299
         """
         return math.sqrt(_friction.v_m_squared(self.alpha, self.alpha1, self.beta, self.law_code))
 
     @property
     def omega_r(self) -> float:
-        """The paper's lower bound ``rho v_r tan(theta_r)``: below it avalanches surely stop."""
+        """The paper's lower bound ``rho v_r tan(theta_r)``: below it avalanches surely stop.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(m.omega_r, 7)
+        0.0004743
+        """
         return self.rho * self.v_r * math.tan(self.theta_r)
 
     @property
     def omega_m(self) -> float:
-        """The paper's upper bound ``rho v_m tan(theta_m)``: above it the flow is surely continuous."""
+        """The paper's upper bound ``rho v_m tan(theta_m)``: above it the flow is surely continuous.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(m.omega_m, 7)
+        0.0010299
+        """
         return self.rho * self.v_m * math.tan(self.theta_m)
 
     def constants(self) -> dict[str, float]:
-        """All derived constants as a plain dictionary (the ``drumflow constants`` contract)."""
+        """All derived constants as a plain dictionary (the ``drumflow constants`` contract).
+
+        Returns
+        -------
+        dict of str to float
+            ``c``, ``theta_m``, ``theta_r``, ``v_r``, ``v_m``, ``omega_r``, ``omega_m``.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> list(m.constants())
+        ['c', 'theta_m', 'theta_r', 'v_r', 'v_m', 'omega_r', 'omega_m']
+        """
         return {
             "c": self.c,
             "theta_m": self.theta_m,
@@ -205,7 +353,26 @@ class DrumModel:
         ``sqrt(D0 / (omega (theta_m - theta_r)))``: 0.015 at the paper's ``omega = 3e-4``,
         ``D0 = 1e-8``. Near 1 and above (:data:`NOISE_RATIO_LIMIT`), the angle diffuses across
         the whole range ``theta_r .. theta_m`` within one loading and the stick-slip cycle is
-        lost in the noise. ``nan`` for ``omega <= 0`` or a non-finite input.
+        lost in the noise.
+
+        Parameters
+        ----------
+        omega : float
+            Drive ``omega``.
+        noise : float
+            Noise intensity ``D0 >= 0``.
+
+        Returns
+        -------
+        float
+            ``sqrt(D0 / (omega (theta_m - theta_r)))``; ``nan`` for ``omega <= 0`` or a
+            non-finite input.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(m.noise_ratio(3e-4, 1e-8), 4)
+        0.0153
         """
         span = self.theta_m - self.theta_r
         if not (math.isfinite(omega) and math.isfinite(noise) and omega > 0 and noise >= 0 and span > 0):
@@ -213,11 +380,35 @@ class DrumModel:
         return math.sqrt(noise / (omega * span))
 
     def params(self) -> dict:
-        """The parameters as a dictionary (``DrumModel(**m.params()) == m``)."""
+        """The parameters as a dictionary (``DrumModel(**m.params()) == m``).
+
+        Returns
+        -------
+        dict
+            ``alpha``, ``alpha1``, ``beta``, ``rho`` and ``law``.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> DrumModel(**m.params()) == m
+        True
+        """
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
     def kernel_params(self) -> Params:
-        """The parameters as the equations receive them (:class:`drumflow.friction.Params`)."""
+        """The parameters as the equations receive them (:class:`drumflow.friction.Params`).
+
+        Returns
+        -------
+        drumflow.friction.Params
+            The parameters with ``theta_m``, ``k`` and the law's code.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> m.kernel_params().law
+        0
+        """
         return Params(
             float(self.alpha), float(self.alpha1), float(self.beta), float(self.rho),
             float(self.theta_m), float(self.fold_k), int(self.law_code),
@@ -228,6 +419,22 @@ class DrumModel:
 
         This is the fastest rate of the model (the slow rate is ``O(rho)``); the
         stability limit of an explicit scheme is a constant over it.
+
+        Parameters
+        ----------
+        v_max : float
+            Largest ``v`` of the scan.
+
+        Returns
+        -------
+        float
+            The bound, ``max |2 beta v + dD/dv|`` on the grid.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(m.fast_jacobian_bound(), 4)
+        1.957
         """
         th = np.linspace(self.theta_r - 0.2, self.theta_m + 0.1, 61)[:, None]
         v = np.linspace(0.0, v_max, 401)[None, :]

@@ -27,6 +27,18 @@ class Protocol:
         Strictly increasing breakpoint times.
     omegas : array of float
         ``omega`` at each breakpoint, all ``>= 0`` (the drum turns one way).
+
+    Raises
+    ------
+    ParameterError
+        If the arrays are empty, of different lengths, not finite, the times not
+        strictly increasing or an ``omega`` negative.
+
+    Examples
+    --------
+    >>> p = Protocol([0.0, 100.0], [0.0, 1e-3])
+    >>> float(p(50.0)), p.t_end, p.is_constant
+    (0.0005, 100.0, False)
     """
 
     times: np.ndarray
@@ -49,32 +61,117 @@ class Protocol:
         object.__setattr__(self, "omegas", w)
 
     def __call__(self, t):
-        """``omega(t)``, linear between breakpoints, constant outside."""
+        """Evaluate ``omega(t)``, linear between breakpoints, constant outside.
+
+        Parameters
+        ----------
+        t : float or array of float
+            Time(s).
+
+        Returns
+        -------
+        float or numpy.ndarray
+            ``omega`` at ``t``, of the shape of ``t``.
+
+        Examples
+        --------
+        >>> ramp(0.0, 1e-3, 1e-5)([0.0, 50.0, 1e3]).tolist()
+        [0.0, 0.0005, 0.001]
+        """
         return np.interp(t, self.times, self.omegas)
 
     @property
     def is_constant(self) -> bool:
-        """True when ``omega`` never changes."""
+        """True when ``omega`` never changes.
+
+        Examples
+        --------
+        >>> constant(3e-4).is_constant
+        True
+        """
         return bool(np.all(self.omegas == self.omegas[0]))
 
     @property
     def t_end(self) -> float:
-        """Time of the last breakpoint (the natural end of a ramp)."""
+        """Time of the last breakpoint (the natural end of a ramp).
+
+        Examples
+        --------
+        >>> ramp(0.0, 1e-3, 1e-5).t_end
+        100.0
+        """
         return float(self.times[-1])
 
     def describe(self) -> dict:
-        """A JSON-friendly description."""
+        """Describe the protocol as a JSON-friendly dictionary.
+
+        Returns
+        -------
+        dict
+            ``{"times": [...], "omegas": [...]}``, the breakpoints as lists of float.
+
+        Examples
+        --------
+        >>> constant(3e-4).describe()
+        {'times': [0.0], 'omegas': [0.0003]}
+        """
         return {"times": self.times.tolist(), "omegas": self.omegas.tolist()}
 
 
 def constant(omega: float) -> Protocol:
-    """Constant drive ``omega(t) = omega``."""
+    """Constant drive ``omega(t) = omega``.
+
+    Parameters
+    ----------
+    omega : float
+        The drum's angular velocity, ``>= 0``.
+
+    Returns
+    -------
+    Protocol
+        A one-breakpoint protocol.
+
+    Raises
+    ------
+    ParameterError
+        If ``omega`` is not finite or negative.
+
+    Examples
+    --------
+    >>> p = constant(3e-4)
+    >>> p.is_constant, float(p(1e6))
+    (True, 0.0003)
+    """
     w = check_finite("omega", omega, nonneg=True)
     return Protocol(np.array([0.0]), np.array([w]))
 
 
 def piecewise(times, omegas) -> Protocol:
-    """A protocol from explicit breakpoints."""
+    """Build a protocol from explicit breakpoints ``(t_k, omega_k)``.
+
+    Parameters
+    ----------
+    times : array_like of float
+        Strictly increasing breakpoint times.
+    omegas : array_like of float
+        ``omega >= 0`` at each breakpoint; linear in between, constant outside.
+
+    Returns
+    -------
+    Protocol
+        The piecewise-linear drive.
+
+    Raises
+    ------
+    ParameterError
+        As :class:`Protocol`, for breakpoints that are not valid.
+
+    Examples
+    --------
+    >>> p = piecewise([0, 10, 20], [0, 1e-3, 0])
+    >>> float(p(15)), p.t_end
+    (0.0005, 20.0)
+    """
     return Protocol(np.asarray(times, float), np.asarray(omegas, float))
 
 
@@ -92,6 +189,24 @@ def ramp(omega_start: float, omega_stop: float, rate: float, t0: float = 0.0, ho
     hold : float
         Time to hold ``omega_stop`` after the ramp (the protocol's end is then
         ``t0 + |omega_stop - omega_start| / rate + hold``).
+
+    Returns
+    -------
+    Protocol
+        ``omega(t)`` with breakpoints at ``t0``, the ramp's end and (if ``hold > 0``)
+        the end of the hold.
+
+    Raises
+    ------
+    ParameterError
+        If a value is not finite, ``rate <= 0``, a value negative, or
+        ``omega_start == omega_stop``.
+
+    Examples
+    --------
+    >>> p = ramp(1e-3, 0.0, rate=1e-6, hold=50.0)
+    >>> p.times.round(6).tolist(), p.omegas.tolist()
+    ([0.0, 1000.0, 1050.0], [0.001, 0.0, 0.0])
     """
     a = check_finite("omega_start", omega_start, nonneg=True)
     b = check_finite("omega_stop", omega_stop, nonneg=True)
@@ -112,7 +227,33 @@ def ramp(omega_start: float, omega_stop: float, rate: float, t0: float = 0.0, ho
 def up_down(omega_low: float, omega_high: float, rate: float, t0: float = 0.0, cycles: int = 1) -> Protocol:
     """Up-down cycles: ``omega_low -> omega_high -> omega_low`` at ``|d omega/dt| = rate``.
 
-    ``t0`` holds ``omega_low`` before the first ramp starts (a start offset).
+    Parameters
+    ----------
+    omega_low, omega_high : float
+        The turning points, ``0 <= omega_low < omega_high``.
+    rate : float
+        ``|d omega / dt| > 0`` on both legs.
+    t0 : float
+        Time ``omega_low`` is held before the first ramp starts (a start offset), ``>= 0``.
+    cycles : int
+        Number of up-down cycles, ``>= 1``.
+
+    Returns
+    -------
+    Protocol
+        The cycles; each lasts ``2 (omega_high - omega_low) / rate``.
+
+    Raises
+    ------
+    ParameterError
+        If a value is not finite or negative, ``rate <= 0``, ``omega_high <= omega_low``
+        or ``cycles < 1``.
+
+    Examples
+    --------
+    >>> p = up_down(0.0, 1e-3, rate=1e-5, cycles=2)
+    >>> p.times.tolist()
+    [0.0, 100.0, 200.0, 300.0, 400.0]
     """
     lo = check_finite("omega_low", omega_low, nonneg=True)
     hi = check_finite("omega_high", omega_high, nonneg=True)

@@ -27,7 +27,7 @@ Regime = Literal["intermittent", "continuous"]
 class Run:
     """The result of :func:`drumflow.simulate`.
 
-    Attributes
+    Parameters
     ----------
     avalanches : pandas.DataFrame
         The avalanche table (columns :data:`drumflow.avalanches.COLUMNS`), ordered by
@@ -49,6 +49,13 @@ class Run:
         Package version, parameters, protocol, seed, the method and the settings it used.
     sliding_for : float
         How long the slip in progress at the end had lasted (chain 0; 0 when the pile was at rest).
+
+    Examples
+    --------
+    >>> import drumflow as df
+    >>> run = df.simulate(omega=3e-4, avalanches=3)
+    >>> run.regime, run.n_avalanches, round(float(run.avalanches["tau_C"].iloc[-1]), 2)
+    ('intermittent', 3, 333.77)
     """
 
     avalanches: pd.DataFrame
@@ -64,15 +71,55 @@ class Run:
 
     @property
     def n_avalanches(self) -> int:
-        """Number of rows of the avalanche table."""
+        """Number of rows of the avalanche table.
+
+        Examples
+        --------
+        >>> import drumflow as df
+        >>> df.simulate(omega=3e-4, avalanches=2).n_avalanches
+        2
+        """
         return len(self.avalanches)
 
     def summary(self) -> dict:
-        """Mean and standard deviation of each ``tau_*``."""
+        """Mean and standard deviation of each ``tau_*``.
+
+        Returns
+        -------
+        dict
+            ``{phase: {"mean", "std", "n"}}`` as :func:`drumflow.avalanches.summary`.
+
+        Examples
+        --------
+        >>> import drumflow as df
+        >>> s = df.simulate(omega=3e-4, avalanches=3).summary()
+        >>> round(s["tau_B"]["mean"], 2), s["tau_A"]["n"]
+        (31.91, 2)
+        """
         return summary(self.avalanches)
 
     def to_dict(self, include_rows: bool = True) -> dict:
-        """JSON-ready dictionary (the ``drumflow simulate --json`` contract)."""
+        """JSON-ready dictionary (the ``drumflow simulate --json`` contract).
+
+        Parameters
+        ----------
+        include_rows : bool
+            Include the avalanche table as a list of records under ``"avalanches"``
+            (non-finite values as ``None``).
+
+        Returns
+        -------
+        dict
+            ``regime``, ``n_avalanches``, ``n_microslips``, ``t_final``, ``sliding_for``,
+            ``summary``, ``metadata`` and, if asked, ``avalanches``.
+
+        Examples
+        --------
+        >>> import drumflow as df
+        >>> d = df.simulate(omega=3e-4, avalanches=2).to_dict()
+        >>> d["n_avalanches"], d["avalanches"][0]["tau_A"]
+        (2, None)
+        """
         out = {
             "regime": self.regime,
             "n_avalanches": self.n_avalanches,
@@ -91,7 +138,28 @@ class Run:
 
 
 def seed_sequence(seed) -> np.random.SeedSequence:
-    """``seed`` (a non-negative integer, a ``SeedSequence`` or ``None``) as a ``SeedSequence``."""
+    """Turn ``seed`` (a non-negative integer, a ``SeedSequence`` or ``None``) into a ``SeedSequence``.
+
+    Parameters
+    ----------
+    seed : int, numpy.random.SeedSequence or None
+        ``None`` draws fresh entropy; a ``SeedSequence`` is returned as it is.
+
+    Returns
+    -------
+    numpy.random.SeedSequence
+        The seed.
+
+    Raises
+    ------
+    ParameterError
+        If ``seed`` is a negative integer, a float, a bool or anything else.
+
+    Examples
+    --------
+    >>> seed_sequence(7).entropy
+    7
+    """
     if isinstance(seed, np.random.SeedSequence):
         return seed
     if seed is None:
@@ -105,12 +173,47 @@ def chain_seed(ss: np.random.SeedSequence, i: int) -> np.random.SeedSequence:
     """The seed of chain ``i``: the ``i``-th child ``SeedSequence.spawn`` would give, without spawning.
 
     ``ss`` itself is not changed, so the same object always gives the same run.
+
+    Parameters
+    ----------
+    ss : numpy.random.SeedSequence
+        The run's seed.
+    i : int
+        Index of the chain, ``>= 0``.
+
+    Returns
+    -------
+    numpy.random.SeedSequence
+        The seed of chain ``i``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ss = np.random.SeedSequence(7)
+    >>> chain_seed(ss, 2).spawn_key == ss.spawn(3)[2].spawn_key
+    True
     """
     return np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + (i,), pool_size=ss.pool_size)
 
 
 def seed_repr(ss: np.random.SeedSequence | None):
-    """JSON form of a ``SeedSequence`` (``entropy`` and ``spawn_key``), ``None`` for none."""
+    """JSON form of a ``SeedSequence`` (``entropy`` and ``spawn_key``), ``None`` for none.
+
+    Parameters
+    ----------
+    ss : numpy.random.SeedSequence or None
+        The seed.
+
+    Returns
+    -------
+    dict or None
+        ``{"entropy": int or list of int, "spawn_key": list of int}``.
+
+    Examples
+    --------
+    >>> seed_repr(chain_seed(seed_sequence(7), 1))
+    {'entropy': 7, 'spawn_key': [1]}
+    """
     if ss is None:
         return None
     ent = ss.entropy

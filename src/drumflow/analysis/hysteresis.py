@@ -81,7 +81,7 @@ def _stop_times(tab: pd.DataFrame) -> np.ndarray:
 class Transitions:
     """``omega_plus`` and ``omega_minus`` read from one ramp.
 
-    Attributes
+    Parameters
     ----------
     omega_plus, omega_minus : float
         ``NaN`` when the flow never became continuous on the way up (both) or never
@@ -115,6 +115,12 @@ class Transitions:
         A slip ran across the turn but had not, by then, lasted as long as the longest
         earlier avalanche: it is not counted as continuous flow (``became_continuous``
         is False). The turn came too soon to tell, or the flow stayed intermittent.
+
+    Examples
+    --------
+    >>> tr = ramp_hysteresis(rate=1e-8).transitions
+    >>> tr.became_continuous, tr.stopped, round(tr.omega_plus, 7)
+    (True, True, 0.0004737)
     """
 
     omega_plus: float
@@ -134,7 +140,19 @@ class Transitions:
     straddling: bool = False
 
     def to_dict(self) -> dict:
-        """JSON-safe dictionary."""
+        """JSON-safe dictionary.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> r = ramp_hysteresis(rate=1e-8)
+        >>> r.transitions.to_dict()["became_continuous"]
+        True
+        """
         return _json(dict(self.__dict__))
 
 
@@ -188,6 +206,21 @@ def read_transitions(
     Returns
     -------
     Transitions
+        ``omega_plus``, ``omega_minus`` and how they were read.
+
+    Raises
+    ------
+    ParameterError
+        If ``t_turn`` or ``t_end`` is not finite or ``avalanches`` lacks columns of the avalanche table.
+
+    Examples
+    --------
+    >>> r = ramp_hysteresis(rate=1e-8)
+    >>> import drumflow as df
+    >>> p = df.up_down(r.omega_low, r.omega_high, r.rate)
+    >>> tr = read_transitions(r.avalanches, p, r.t_turn, t_end=r.t_end, samples=r.samples)
+    >>> round(tr.omega_plus, 7)
+    0.0004737
     """
     t_turn = check_finite("t_turn", t_turn)
     t_end = check_finite("t_end", t_end)
@@ -292,9 +325,10 @@ def read_transitions(
 class RampResult:
     """One up-down ramp: ``omega_plus``, ``omega_minus``, the loop and the trajectory.
 
-    Attributes
+    Parameters
     ----------
     model : DrumModel
+        The parameters.
     rate, noise, offset, omega_low, omega_high : float
         The ramp (``offset`` holds ``omega_low`` before the ramp starts).
     seed : object
@@ -313,12 +347,23 @@ class RampResult:
     avalanches : DataFrame
         The run's avalanche table.
     n_microslips : int
+        Micro-slips of the run.
     elapsed : float
         Wall time of the run in seconds.
     omega_plus_frac, omega_minus_frac : float
         The noise-robust transitions from the fraction of time stuck
         (:func:`stuck_fraction_transitions`); ``NaN`` when ``omega_low`` is not
         intermittent.
+    rtol, dt : float
+        Accuracy of the solver: ``rtol`` for ``dopri5``, ``dt`` for ``heun`` (the other ``NaN``).
+    sample_every : float
+        Sampling interval of ``samples``.
+
+    Examples
+    --------
+    >>> r = ramp_hysteresis(rate=1e-8)
+    >>> round(r.omega_plus, 7), round(r.omega_minus, 7), r.method
+    (0.0004737, 0.0004556, 'dopri5')
     """
 
     model: DrumModel
@@ -345,16 +390,47 @@ class RampResult:
 
     @property
     def omega_plus(self) -> float:
-        """``omega`` at B of the first avalanche that does not stop on the way up."""
+        """``omega`` at B of the first avalanche that does not stop on the way up.
+
+        Examples
+        --------
+        >>> r = ramp_hysteresis(rate=1e-8)
+        >>> round(r.omega_plus, 7)
+        0.0004737
+        """
         return self.transitions.omega_plus
 
     @property
     def omega_minus(self) -> float:
-        """``omega`` at the first stop on the way down."""
+        """``omega`` at the first stop on the way down.
+
+        Examples
+        --------
+        >>> r = ramp_hysteresis(rate=1e-8)
+        >>> round(r.omega_minus, 7)
+        0.0004556
+        """
         return self.transitions.omega_minus
 
     def to_dict(self, include_loop: bool = True) -> dict:
-        """JSON-safe dictionary: ``omega_plus``, ``omega_minus``, ``rate``, ``noise``, the ramp, flags, loop."""
+        """JSON-safe dictionary: ``omega_plus``, ``omega_minus``, ``rate``, ``noise``, the ramp, flags, loop.
+
+        Parameters
+        ----------
+        include_loop : bool
+            Include the binned loop table (:attr:`loop`) as a list of records.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> d = ramp_hysteresis(rate=1e-8).to_dict(include_loop=False)
+        >>> round(d["omega_plus"], 7), "loop" in d
+        (0.0004737, False)
+        """
         tr = self.transitions
         out = {
             "omega_plus": tr.omega_plus,
@@ -467,6 +543,7 @@ def ramp_hysteresis(
     Returns
     -------
     RampResult
+        The transitions, the loop and the trajectory.
 
     Raises
     ------
@@ -613,10 +690,34 @@ def stuck_fraction_transitions(
     so that the width stays the area. The boundary cycles bias both by up to
     ``rate x period`` (the same way, so the width much less).
 
+    Parameters
+    ----------
+    model : DrumModel
+        The parameters.
+    samples : pandas.DataFrame
+        Trajectory samples ``t, v, theta, omega`` of the ramp.
+    t0 : float
+        Start of the up ramp.
+    t_turn : float
+        Time of ``omega_high``.
+    t_end : float
+        End of the down ramp.
+    omega_low, omega_high : float
+        The ramp's ends, ``0 <= omega_low < omega_high``.
+    rate : float
+        ``|d omega / dt|``.
+
     Returns
     -------
     (float, float)
         ``NaN`` without samples or when ``omega_low`` is not intermittent.
+
+    Examples
+    --------
+    >>> r = ramp_hysteresis(rate=1e-8)
+    >>> w = stuck_fraction_transitions(r.model, r.samples, 0.0, r.t_turn, r.t_end, r.omega_low, r.omega_high, r.rate)
+    >>> [round(x, 7) for x in w]
+    [0.0004811, 0.0004598]
     """
     ref = _stuck_reference(model, float(omega_low))
     if ref is None or samples is None or len(samples) < 2:
@@ -641,6 +742,28 @@ def avalanche_period(model: DrumModel | None, omega: float) -> float:
 
     Measured on the second cycle (the first starts from ``theta_r``, not from a stop).
     ``NaN`` if the flow is continuous at this ``omega``.
+
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    omega : float
+        The fixed drive, ``> 0``.
+
+    Returns
+    -------
+    float
+        The period (time from one onset B to the next); ``NaN`` for continuous flow.
+
+    Raises
+    ------
+    ParameterError
+        If ``model`` is not a DrumModel or ``omega`` is not finite and positive.
+
+    Examples
+    --------
+    >>> round(avalanche_period(DrumModel(), 3e-4), 2)
+    875.94
     """
     model = _check_model(model)
     omega = check_finite("omega", omega, positive=True)
@@ -664,10 +787,30 @@ def fixed_omega_limit(
     ``drumflow slowdown`` and ``drumflow steady``; its uncertainty, ``~2e-16``, is
     ``omega_c(model).uncertainty``). ``xtol`` is accepted for compatibility and ignored.
 
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    lo, hi : float
+        Where ``omega_c`` must lie (a check).
+    xtol : float, optional
+        Ignored (compatibility).
+
+    Returns
+    -------
+    tuple of float
+        ``(w_lo, w_hi)``, intermittent at ``w_lo``, continuous at ``w_hi``.
+
     Raises
     ------
     ParameterError
         If ``omega_c`` does not lie in ``[lo, hi]``.
+
+    Examples
+    --------
+    >>> lo, hi = fixed_omega_limit(DrumModel())
+    >>> round(lo, 10), hi - lo < 1e-14
+    (0.0004741227, True)
     """
     from .slowdown import omega_c
 
@@ -695,7 +838,7 @@ def _hopf(model: DrumModel) -> tuple[float, float]:
 class OffsetSpread:
     """``omega_plus`` and ``omega_minus`` over start offsets spread over one avalanche period.
 
-    Attributes
+    Parameters
     ----------
     rate, noise, period : float
         ``period`` is the B-to-B interval at ``omega_low`` (the offsets are ``k period / n``).
@@ -710,6 +853,12 @@ class OffsetSpread:
     threshold_bracket : tuple of float
         ``(max omega_prev, min omega_plus)``: brackets the continuation threshold ``omega_*``
         (consistent when the first is below the second).
+
+    Examples
+    --------
+    >>> s = offset_spread(rate=1e-8, n_offsets=2)
+    >>> len(s.offsets), round(s.period, 1)
+    (2, 967.3)
     """
 
     rate: float
@@ -725,7 +874,18 @@ class OffsetSpread:
     threshold_bracket: tuple[float, float]
 
     def to_dict(self) -> dict:
-        """JSON-safe dictionary."""
+        """JSON-safe dictionary.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> offset_spread(rate=1e-8, n_offsets=2).to_dict()["offsets"][0]
+        0.0
+        """
         return _json(dict(self.__dict__))
 
 
@@ -742,9 +902,39 @@ def offset_spread(
 ) -> OffsetSpread:
     """Run the ramp for ``n_offsets`` start offsets ``k T / n`` (``T`` the period at ``omega_low``).
 
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    rate : float
+        ``|d omega / dt| > 0``.
+    n_offsets : int
+        Start offsets ``k T / n``, ``k = 0 .. n - 1``.
+    noise : float
+        ``D0 >= 0``.
+    seed : int
+        Noise seed.
+    omega_low, omega_high : float
+        The ramp's ends, ``0 <= omega_low < omega_high``.
+    rtol, dt : float, optional
+        Solver accuracy (:func:`ramp_hysteresis`).
+
     Returns
     -------
     OffsetSpread
+        ``omega_plus``, ``omega_minus`` per offset and their spread.
+
+    Raises
+    ------
+    ParameterError
+        For bad ramp settings (:func:`ramp_hysteresis`), ``n_offsets < 1``, or an ``omega_low`` in the
+        continuous regime (no period).
+
+    Examples
+    --------
+    >>> s = offset_spread(rate=1e-8, n_offsets=2)
+    >>> [round(w, 7) for w in s.omega_minus]
+    [0.0004556, 0.0004556]
     """
     model = _check_model(model)
     if isinstance(n_offsets, bool) or not isinstance(n_offsets, (int, np.integer)) or n_offsets < 1:
@@ -804,6 +994,25 @@ def ramp_sweep(
     (:func:`offset_spread`); with ``D0 > 0`` for ``n_seeds`` independent seeds at
     offset 0 (the noise randomises the phase).
 
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    rates : array_like of float
+        Ramp rates.
+    noises : array_like of float
+        Noise intensities ``D0 >= 0``.
+    n_offsets : int
+        Start offsets per rate at ``D0 = 0``.
+    n_seeds : int
+        Seeds per ``(rate, noise)`` at ``D0 > 0``.
+    seed : int
+        Base seed of the noisy ramps.
+    omega_low, omega_high : float
+        The ramp's ends, ``0 <= omega_low < omega_high``.
+    rtol, dt : float, optional
+        Solver accuracy (:func:`ramp_hysteresis`).
+
     Returns
     -------
     DataFrame
@@ -811,6 +1020,17 @@ def ramp_sweep(
         omega_prev, t_cycle, omega_plus_seen, omega_plus_frac, omega_minus_frac
         (:func:`stuck_fraction_transitions`), became_continuous, stopped, n_up,
         samples_consistent, straddling, elapsed_s``.
+
+    Raises
+    ------
+    ParameterError
+        For a rate ``<= 0``, a noise ``< 0``, or an ``omega_low`` in the continuous regime.
+
+    Examples
+    --------
+    >>> sw = ramp_sweep(rates=[1e-8], noises=[0.0], n_offsets=1)
+    >>> len(sw), round(float(sw["omega_plus"].iloc[0]), 7)
+    (1, 0.0004737)
     """
     model = _check_model(model)
     rates = np.atleast_1d(np.asarray(rates, dtype=float))
@@ -861,17 +1081,24 @@ def ramp_sweep(
 class LimitFit:
     """Fit ``omega(rate) = omega0 + k rate^q`` (least squares).
 
-    Attributes
+    Parameters
     ----------
     omega0, k, q : float
         The rate -> 0 limit, the amplitude and the exponent (``q`` fixed or fitted).
     q_fixed : bool
+        Whether ``q`` was given rather than fitted.
     rates : tuple of float
         The rates used.
     rms : float
         Root-mean-square residual.
     omega0_err : float
         Standard error of ``omega0`` from the fit's covariance (``NaN`` if undetermined).
+
+    Examples
+    --------
+    >>> fit = fit_rate_limit([1e-9, 1e-8, 1e-7], [1.01, 1.1, 2.0], q=1)
+    >>> round(fit.omega0, 4), round(float(fit(0.0)), 4), fit.q_fixed
+    (1.0, 1.0, True)
     """
 
     omega0: float
@@ -883,11 +1110,39 @@ class LimitFit:
     omega0_err: float
 
     def __call__(self, rate):
-        """The fitted ``omega(rate)``."""
+        """The fitted ``omega(rate)``.
+
+        Parameters
+        ----------
+        rate : float or array of float
+            Ramp rate(s).
+
+        Returns
+        -------
+        float or numpy.ndarray
+            ``omega0 + k rate^q``.
+
+        Examples
+        --------
+        >>> fit = fit_rate_limit([1e-9, 1e-8, 1e-7], [1.01, 1.1, 2.0], q=1)
+        >>> round(float(fit(1e-7)), 4)
+        2.0
+        """
         return self.omega0 + self.k * np.asarray(rate, float) ** self.q
 
     def to_dict(self) -> dict:
-        """JSON-safe dictionary."""
+        """JSON-safe dictionary.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> fit_rate_limit([1e-9, 1e-8, 1e-7], [1.01, 1.1, 2.0], q=1).to_dict()["q"]
+        1.0
+        """
         return _json(dict(self.__dict__))
 
 
@@ -908,6 +1163,19 @@ def fit_rate_limit(rates: Any, values: Any, q: float | None = None, max_rate: fl
     Returns
     -------
     LimitFit
+        ``omega0`` (the limit), ``k``, ``q`` and the fit's quality.
+
+    Raises
+    ------
+    ParameterError
+        If ``rates`` and ``values`` differ in length, there are too few distinct rates (4 to fit ``q``, 2 with
+        it fixed), or ``q`` or ``max_rate`` is not positive.
+
+    Examples
+    --------
+    >>> fit = fit_rate_limit([1e-9, 1e-8, 1e-7], [1.01, 1.1, 2.0], q=1)
+    >>> round(fit.omega0, 4), round(fit.k / 1e7, 4)
+    (1.0, 1.0)
     """
     r = np.asarray(rates, dtype=float).ravel()
     y = np.asarray(values, dtype=float).ravel()
@@ -980,10 +1248,40 @@ def tolerance_sensitivity(
     fixed-step Heun scheme without noise at each ``dt``. ``D0 > 0``: Heun at each
     ``dt`` for ``n_seeds`` seeds, the same seeds at every ``dt``.
 
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    rates : array_like of float
+        Ramp rates.
+    rtols : array_like of float
+        Tolerances of the adaptive solver.
+    dts : array_like of float
+        Steps of the Heun scheme.
+    noises : array_like of float
+        Noise intensities (``0`` runs both solvers).
+    n_seeds : int
+        Seeds per noisy setting.
+    seed : int
+        Base seed.
+    omega_low, omega_high : float
+        The ramp's ends, ``0 <= omega_low < omega_high``.
+
     Returns
     -------
     DataFrame
         ``rate, noise, method, rtol, dt, replica, omega_plus, omega_minus, elapsed_s``.
+
+    Raises
+    ------
+    ParameterError
+        If ``model`` is not a DrumModel, or for bad ramp settings.
+
+    Examples
+    --------
+    >>> t = tolerance_sensitivity(rates=[1e-8], rtols=[1e-8], dts=[0.1], noises=[0.0])
+    >>> sorted(t["method"].tolist())
+    ['dopri5', 'heun']
     """
     model = _check_model(model)
     rows = []
@@ -1035,7 +1333,7 @@ class PaperMatch:
     ``v(t)`` first shows the flow not stopping). ``omega_-`` is the first stop on the
     way down in both. Values are averaged over the start offsets of each rate.
 
-    Attributes
+    Parameters
     ----------
     rate, omega_plus, omega_minus, residual_plus, residual_minus : float
         Best rate of the grid for the definition (least ``d_plus^2 + d_minus^2``,
@@ -1053,6 +1351,12 @@ class PaperMatch:
         The scanned grid (rates with at least one avalanche before the transition).
     table : DataFrame
         Per rate: mean, min and max of ``omega_plus``, mean ``omega_minus`` and ``omega_plus_seen``.
+
+    Examples
+    --------
+    >>> pm = paper_match(rates=[1e-8], n_offsets=1)
+    >>> pm.rate, len(pm.table)
+    (1e-08, 1)
     """
 
     rate: float
@@ -1073,7 +1377,18 @@ class PaperMatch:
     table: pd.DataFrame = field(repr=False)
 
     def to_dict(self) -> dict:
-        """JSON-safe dictionary (the per-rate table as a list of records)."""
+        """JSON-safe dictionary (the per-rate table as a list of records).
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> paper_match(rates=[1e-8], n_offsets=1).to_dict()["rate"]
+        1e-08
+        """
         d = dict(self.__dict__)
         d["paper_omega_plus"] = paper.OMEGA_PLUS
         d["paper_omega_minus"] = paper.OMEGA_MINUS
@@ -1108,10 +1423,26 @@ def paper_match(
         Start offsets per rate.
     sweep : DataFrame, optional
         Reuse :func:`ramp_sweep` rows (those with ``noise == 0``) instead of running.
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    omega_low, omega_high : float
+        The ramp's ends, ``0 <= omega_low < omega_high``.
 
     Returns
     -------
     PaperMatch
+        The best-matching rate and the per-rate table.
+
+    Raises
+    ------
+    ParameterError
+        If ``model`` is not a DrumModel or no ramp had an avalanche before its transition.
+
+    Examples
+    --------
+    >>> pm = paper_match(rates=[1e-8], n_offsets=1)
+    >>> pm.table["rate"].tolist()
+    [1e-08]
     """
     model = _check_model(model)
     if sweep is None:
@@ -1171,10 +1502,12 @@ def paper_match(
 class HysteresisResult:
     """Everything about the hysteresis loop (``drumflow ramp``, ``drumflow reproduce``).
 
-    Attributes
+    Parameters
     ----------
     model : DrumModel
+        The parameters.
     quick : bool
+        Whether the reduced grids of ``quick=True`` were used.
     omega_c : tuple of float
         Bracket of the fixed-``omega`` end of the intermittent regime (from rest, ``D0 = 0``).
     omega_hopf : float
@@ -1198,8 +1531,18 @@ class HysteresisResult:
     tolerance : DataFrame
         :func:`tolerance_sensitivity`.
     paper : PaperMatch
+        The scan of the rate for the paper's values (:func:`paper_match`).
     elapsed : float
         Wall time in seconds.
+
+    Examples
+    --------
+    >>> res = analyse_hysteresis(quick=True)  # doctest: +SKIP
+    >>> res.summary()[["noise", "rate", "width"]]  # doctest: +SKIP
+
+    (Skipped: the whole study runs hundreds of ramps, minutes even with ``quick``; the
+    pieces run in the examples of :func:`ramp_hysteresis`, :func:`ramp_sweep` and
+    :func:`fit_rate_limit`.)
     """
 
     model: DrumModel
@@ -1228,6 +1571,18 @@ class HysteresisResult:
         is False where either of them lies within one period's worth of drive
         (``rate period_low``) of ``omega_high`` or above it: the flow stayed intermittent
         on that branch, on average, and the robust width means nothing.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per ``(noise, rate)`` with the columns above.
+
+        Examples
+        --------
+        >>> res = analyse_hysteresis(quick=True)  # doctest: +SKIP
+        >>> res.summary()[["noise", "rate", "width_frac"]]  # doctest: +SKIP
+
+        (Skipped: ``res`` is the whole hysteresis study, minutes of ramps.)
         """
         sw = self.sweep.copy()
         sw["width"] = sw["omega_plus"] - sw["omega_minus"]
@@ -1274,6 +1629,18 @@ class HysteresisResult:
         the combined standard error; at ``D0 = 0`` the spread over start offsets), and
         ``"overall"``: ``"reduces"`` if every comparison is ``"smaller"``, ``"enlarges"``
         if every one is ``"larger"``, else ``"mixed"`` (``None`` without comparisons).
+
+        Returns
+        -------
+        dict
+            ``by_rate`` and ``overall`` as above.
+
+        Examples
+        --------
+        >>> res = analyse_hysteresis(quick=True)  # doctest: +SKIP
+        >>> res.noise_effect()["overall"]  # doctest: +SKIP
+
+        (Skipped: ``res`` is the whole hysteresis study, minutes of ramps.)
         """
         sm = self.summary()
         out: dict = {}
@@ -1312,7 +1679,20 @@ class HysteresisResult:
         return {"by_rate": out, "overall": overall, "n_compared": len(verdicts)}
 
     def offsets_mean(self) -> dict:
-        """``omega_+``, ``omega_-`` at the Fig. 1 rate and ``D0 = 0``, averaged over the start offsets of the sweep."""
+        """``omega_+``, ``omega_-`` at the Fig. 1 rate and ``D0 = 0``, averaged over the start offsets of the sweep.
+
+        Returns
+        -------
+        dict
+            ``omega_plus_offsets_mean``, ``omega_minus_offsets_mean`` and ``n_offsets``.
+
+        Examples
+        --------
+        >>> res = analyse_hysteresis(quick=True)  # doctest: +SKIP
+        >>> res.offsets_mean()["n_offsets"]  # doctest: +SKIP
+
+        (Skipped: ``res`` is the whole hysteresis study, minutes of ramps.)
+        """
         d = self.sweep[
             (self.sweep["noise"] == 0.0) & np.isclose(self.sweep["rate"], self.fig1.rate, rtol=1e-9, atol=0.0)
         ]
@@ -1337,6 +1717,18 @@ class HysteresisResult:
         ``omega_minus``: deprecated aliases of ``omega_plus_offset0`` and
         ``omega_minus_offset0``, kept for ``drumflow ramp --sweep`` until it reads the new
         keys (``drumflow reproduce`` leaves them out of ``results.json``).
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> res = analyse_hysteresis(quick=True)  # doctest: +SKIP
+        >>> sorted(res.to_dict())  # doctest: +SKIP
+
+        (Skipped: ``res`` is the whole hysteresis study, minutes of ramps.)
         """
         from .slowdown import omega_c as _omega_c
 
@@ -1404,9 +1796,30 @@ def analyse_hysteresis(model: DrumModel | None = None, quick: bool = False) -> H
     noises ``1e-9, 1e-8`` at ``1e-9, 1e-8`` with 2 seeds, sensitivity at ``1e-9``.
     The Fig. 1 ramp is run at the rate that best matches the paper (:func:`paper_match`).
 
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    quick : bool
+        The reduced grids described above.
+
     Returns
     -------
     HysteresisResult
+        Every part of the study; :meth:`HysteresisResult.to_dict` is the JSON contract.
+
+    Raises
+    ------
+    ParameterError
+        If ``model`` is not a DrumModel.
+
+    Examples
+    --------
+    >>> res = analyse_hysteresis(quick=True)  # doctest: +SKIP
+    >>> res.fig1.omega_plus > res.fig1.omega_minus  # doctest: +SKIP
+    True
+
+    (Skipped: minutes of ramps even with ``quick``; see :class:`HysteresisResult`.)
     """
     model = _check_model(model)
     t_start = time.perf_counter()

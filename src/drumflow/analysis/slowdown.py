@@ -105,7 +105,7 @@ def _default_max_slip(model: DrumModel) -> float:
 class StickAvalanche:
     """One noise-free avalanche started from stick at ``theta_m`` at fixed ``omega``.
 
-    Attributes
+    Parameters
     ----------
     omega : float
         The drive.
@@ -117,6 +117,12 @@ class StickAvalanche:
         Angle at the stop.
     v_peak : float
         Largest velocity.
+
+    Examples
+    --------
+    >>> a = avalanche_from_stick(DrumModel(), 4.7e-4)
+    >>> round(a.tau_D, 2), round(a.v_peak, 4)
+    (66.84, 1.0343)
     """
 
     omega: float
@@ -128,11 +134,29 @@ class StickAvalanche:
 
     @property
     def slip_duration(self) -> float:
-        """``tau_B + tau_C + tau_D``: B to A."""
+        """``tau_B + tau_C + tau_D``: B to A.
+
+        Examples
+        --------
+        >>> a = avalanche_from_stick(DrumModel(), 4.7e-4)
+        >>> a.slip_duration == a.tau_B + a.tau_C + a.tau_D
+        True
+        """
         return self.tau_B + self.tau_C + self.tau_D
 
     def to_dict(self) -> dict:
-        """Plain dictionary (``None`` for missing values)."""
+        """Plain dictionary (``None`` for missing values).
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> round(avalanche_from_stick(DrumModel(), 4.7e-4).to_dict()["tau_D"], 2)
+        66.84
+        """
         return _json({k: getattr(self, k) for k in ("omega", "tau_B", "tau_C", "tau_D", "theta_A", "v_peak")})
 
 
@@ -172,6 +196,13 @@ def avalanche_from_stick(
     ParameterError
         On bad input, or if the slip from ``theta_m`` never reaches the avalanche
         threshold (a micro-slip): then there is no avalanche to time.
+
+    Examples
+    --------
+    >>> round(avalanche_from_stick(DrumModel(), 4.7e-4).tau_C, 1)
+    681.1
+    >>> avalanche_from_stick(DrumModel(), 5e-4) is None
+    True
     """
     model = _check_model(model)
     omega = check_finite("omega", omega, positive=True)
@@ -214,7 +245,7 @@ def avalanche_from_stick(
 class CriticalOmega:
     """Bracket of the largest fixed ``omega`` at which the avalanche from stick still stops.
 
-    Attributes
+    Parameters
     ----------
     lo, hi : float
         The avalanche from stick at ``theta_m`` stops at ``lo`` and does not at ``hi``.
@@ -240,6 +271,12 @@ class CriticalOmega:
         ``|omega_c - check_omega_c|`` (the solver's share, which dominates). Every
         printed ``omega_c`` carries only the digits this supports
         (:func:`drumflow.report.numbers.format_value`).
+
+    Examples
+    --------
+    >>> c = omega_c(DrumModel())
+    >>> round(c.omega_c, 10), c.rel_width < 1e-14
+    (0.0004741227, True)
     """
 
     lo: float
@@ -258,16 +295,42 @@ class CriticalOmega:
 
     @property
     def omega_c(self) -> float:
-        """Midpoint of the bracket."""
+        """Midpoint of the bracket.
+
+        Examples
+        --------
+        >>> c = omega_c(DrumModel())
+        >>> c.omega_c == 0.5 * (c.lo + c.hi)
+        True
+        """
         return 0.5 * (self.lo + self.hi)
 
     @property
     def rel_width(self) -> float:
-        """``(hi - lo) / hi``."""
+        """``(hi - lo) / hi``.
+
+        Examples
+        --------
+        >>> c = omega_c(DrumModel())
+        >>> c.rel_width < 1e-14
+        True
+        """
         return (self.hi - self.lo) / self.hi
 
     def to_dict(self) -> dict:
-        """Plain dictionary."""
+        """Plain dictionary.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> c = omega_c(DrumModel())
+        >>> round(c.to_dict()["omega_c"], 10)
+        0.0004741227
+        """
         return _json(
             {
                 "omega_c": self.omega_c,
@@ -327,6 +390,7 @@ def omega_c(
     Parameters
     ----------
     model : DrumModel or None
+        Parameters (the paper's if ``None``).
     rel_tol : float
         Stop when ``hi - lo <= rel_tol * hi``; in ``[1e-16, 1e-2]``.
     rtol : float
@@ -342,12 +406,19 @@ def omega_c(
     Returns
     -------
     CriticalOmega
+        The bracket ``(lo, hi)``, its uncertainty and the checks.
 
     Raises
     ------
     ParameterError
         On bad input, if no stopping or no continuous ``omega`` is found, or if
         ``max_slip`` proves too short.
+
+    Examples
+    --------
+    >>> c = omega_c(DrumModel())
+    >>> c.lo < c.omega_c < c.hi, c.uncertainty < 1e-15
+    (True, True)
     """
     model = _check_model(model)
     rel_tol = check_finite("rel_tol", rel_tol, positive=True)
@@ -480,7 +551,7 @@ class LawFit:
     log-log least squares, used for every law so that their AIC compare) or
     ``tau - model`` (``space = "linear"``).
 
-    Attributes
+    Parameters
     ----------
     law : str
         ``"power_law_paper"`` (``tau = A (omega_+ - omega)^-p``, ``omega_+`` fixed),
@@ -501,6 +572,15 @@ class LawFit:
     space : {"log", "linear"}
     residuals : numpy.ndarray
         Residuals at the fitted points.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> d = np.array([1e-8, 1e-7, 1e-6, 1e-5])
+    >>> tau = 30 - 5 * np.log(d)
+    >>> fit = fit_log_law(d, tau, omega_end=4.74e-4)
+    >>> fit.law, round(fit.param("a"), 6), round(fit.param("b"), 6)
+    ('logarithmic', 5.0, 30.0)
     """
 
     law: str
@@ -517,15 +597,71 @@ class LawFit:
     residuals: np.ndarray = field(repr=False, compare=False)
 
     def param(self, name: str) -> float:
-        """Estimate of parameter ``name``."""
+        """Estimate of parameter ``name``.
+
+        Parameters
+        ----------
+        name : str
+            One of :attr:`names`.
+
+        Returns
+        -------
+        float
+            The estimate.
+
+        Examples
+        --------
+        >>> fit = fit_log_law([1e-8, 1e-7, 1e-6], [100.0, 90.0, 80.0])
+        >>> fit.names, round(fit.param("b"), 4)
+        (('a', 'b'), 20.0)
+        """
         return self.values[self.names.index(name)]
 
     def err(self, name: str) -> float:
-        """Standard error of parameter ``name``."""
+        """Standard error of parameter ``name``.
+
+        Parameters
+        ----------
+        name : str
+            One of :attr:`names`.
+
+        Returns
+        -------
+        float
+            Its standard error (from the covariance of the fit).
+
+        Examples
+        --------
+        >>> fit = fit_log_law([1e-8, 1e-7, 1e-6], [100.0, 90.0, 80.0])
+        >>> fit.err("a") < 1e-9
+        True
+        """
         return self.stderr[self.names.index(name)]
 
     def predict(self, omega: Any) -> np.ndarray:
-        """The fitted law at ``omega`` (``NaN`` where it is undefined)."""
+        """The fitted law at ``omega`` (``NaN`` where it is undefined).
+
+        Parameters
+        ----------
+        omega : float or array_like of float
+            Drives.
+
+        Returns
+        -------
+        numpy.ndarray
+            The law's ``tau`` at ``omega``.
+
+        Raises
+        ------
+        ParameterError
+            For a law without a closed form in ``omega`` (``canard``).
+
+        Examples
+        --------
+        >>> fit = fit_log_law([1e-8, 1e-7, 1e-6], [100.0, 90.0, 80.0], omega_end=1e-3)
+        >>> round(float(fit.predict(1e-3 - 1e-7)), 4)
+        90.0
+        """
         w = np.asarray(omega, dtype=float)
         d = self.omega_end - w
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -538,7 +674,18 @@ class LawFit:
         return np.where(d > 0, out, np.nan)
 
     def to_dict(self) -> dict:
-        """Plain dictionary."""
+        """Plain dictionary.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> fit_log_law([1e-8, 1e-7, 1e-6], [100.0, 90.0, 80.0]).to_dict()["law"]
+        'logarithmic'
+        """
         return _json(
             {
                 "law": self.law,
@@ -615,11 +762,25 @@ def fit_power_law(
     n_bootstrap : int
         Bootstrap resamples of the points for ``bootstrap_stderr`` (needs ``rng``).
     rng : numpy.random.Generator, optional
+        Random stream of the bootstrap.
 
     Returns
     -------
     LawFit
         Parameters ``A, p`` (and ``omega_plus``).
+
+    Raises
+    ------
+    ParameterError
+        For a bad ``space``, too few points, an ``omega_plus`` not above every ``omega``, or a fit that fails.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> w = 4.74e-4 - np.array([1e-8, 1e-7, 1e-6, 1e-5])
+    >>> fit = fit_power_law(w, 2 * (4.76e-4 - w) ** -0.5, omega_plus=4.76e-4)
+    >>> round(fit.param("A"), 6), round(fit.param("p"), 6)
+    (2.0, 0.5)
     """
     _check_space(space)
     w, y = _check_xy(omega, tau, "omega", 3 if omega_plus is not None else 4)
@@ -735,13 +896,31 @@ def fit_log_law(
         Durations ``> 0``.
     omega_end : float
         Stored as the law's end so that :meth:`LawFit.predict` works in ``omega``.
-    space, n_bootstrap, rng
-        As in :func:`fit_power_law`.
+    space : {"log", "linear"}
+        Residuals of ``ln tau`` or of ``tau``.
+    n_bootstrap : int
+        Bootstrap resamples for ``bootstrap_stderr`` (needs ``rng``).
+    rng : numpy.random.Generator, optional
+        Random stream of the bootstrap.
 
     Returns
     -------
     LawFit
         Parameters ``a, b``.
+
+    Raises
+    ------
+    ParameterError
+        For a bad ``space``, fewer than 3 points, or a distance or ``tau`` ``<= 0``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> d = np.array([1e-8, 1e-7, 1e-6, 1e-5])
+    >>> tau = 30 - 5 * np.log(d)
+    >>> fit = fit_log_law(d, tau)
+    >>> round(fit.param("a"), 6), fit.rss < 1e-20
+    (5.0, True)
     """
     _check_space(space)
     d, y = _check_xy(distance, tau, "distance", 3)
@@ -804,11 +983,31 @@ def compare_laws(
         ``omega_c`` of the logarithmic law (distances ``omega_end - omega``).
     omega_plus_paper : float
         The fixed ``omega_+`` of ``"power_law_paper"``.
+    space : {"log", "linear"}
+        Residuals of ``ln tau`` or of ``tau`` (:func:`fit_power_law`).
+    n_bootstrap : int
+        Bootstrap resamples (needs ``rng``).
+    rng : numpy.random.Generator, optional
+        Random stream of the bootstrap.
 
     Returns
     -------
     dict
         ``law -> LawFit``; rank them with :func:`select_law`.
+
+    Raises
+    ------
+    ParameterError
+        For fewer than 4 points, values not finite and positive, or an ``omega >= omega_end``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> d = np.array([1e-8, 1e-7, 1e-6, 1e-5])
+    >>> tau = 30 - 5 * np.log(d)
+    >>> fits = compare_laws(4.74e-4 - d, tau, omega_end=4.74e-4)
+    >>> sorted(fits), select_law(fits)
+    (['logarithmic', 'power_law_fitted', 'power_law_paper'], 'logarithmic')
     """
     omega_end = check_finite("omega_end", omega_end, positive=True)
     w, y = _check_xy(omega, tau, "omega", 4)
@@ -825,10 +1024,28 @@ def compare_laws(
 def select_law(fits: Mapping[str, LawFit]) -> str:
     """The law of :data:`LAWS` with the smallest AIC (all fitted to the same points, same residuals).
 
+    Parameters
+    ----------
+    fits : mapping of str to LawFit
+        Fits of the laws to the same points (:func:`compare_laws`).
+
+    Returns
+    -------
+    str
+        The law's name.
+
     Raises
     ------
     ParameterError
         If the fits do not share their points and residual space.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> d = np.array([1e-8, 1e-7, 1e-6, 1e-5])
+    >>> tau = 30 - 5 * np.log(d)
+    >>> select_law(compare_laws(4.74e-4 - d, tau, omega_end=4.74e-4))
+    'logarithmic'
     """
     cand = {k: f for k, f in fits.items() if k in LAWS}
     if not cand:
@@ -949,6 +1166,7 @@ def canard_omega_c(
     Parameters
     ----------
     model : DrumModel or None
+        Parameters (the paper's if ``None``).
     bracket : (float, float), optional
         Where ``theta_fwd - theta_bwd`` changes sign; default ``(0.9, 1.1) omega_r``.
     rtol : float
@@ -957,6 +1175,20 @@ def canard_omega_c(
     Returns
     -------
     float
+        ``omega_c`` from the canard.
+
+    Raises
+    ------
+    ParameterError
+        For a bad model or ``rtol``, or a ``bracket`` that is not two numbers ``lo < hi`` around the root.
+
+    Examples
+    --------
+    >>> m = DrumModel()
+    >>> c = omega_c(m)
+    >>> w = canard_omega_c(m, (c.lo * (1 - 1e-6), c.hi * (1 + 1e-6)), rtol=1e-10)
+    >>> abs(w - c.omega_c) / c.omega_c < 1e-8
+    True
     """
     model = _check_model(model)
     rtol = _check_rtol(rtol)
@@ -986,9 +1218,10 @@ def canard_omega_c(
 class CanardProfile:
     """The repelling slow manifold (canard) from the fold line on, at one ``omega``.
 
-    Attributes
+    Parameters
     ----------
     omega : float
+        The drive of the canard.
     time : numpy.ndarray
         Time ``s`` since the fold-line crossing, forward along the canard.
     v, theta : numpy.ndarray
@@ -997,6 +1230,12 @@ class CanardProfile:
         Normal repulsion rate ``lambda_n = tr J - f.J f / |f|^2``.
     log_growth : numpy.ndarray
         ``Lambda(s) = int_0^s lambda_n`` = ``int tr J - ln(|f(s)| / |f(0)|)``.
+
+    Examples
+    --------
+    >>> prof = canard_profile(DrumModel(), omega_c(DrumModel()).omega_c, n=201)
+    >>> round(prof.duration, 1)
+    919.1
     """
 
     omega: float
@@ -1008,16 +1247,57 @@ class CanardProfile:
 
     @property
     def duration(self) -> float:
-        """Time along the canard from the fold line to its end point."""
+        """Time along the canard from the fold line to its end point.
+
+        Examples
+        --------
+        >>> prof = canard_profile(DrumModel(), omega_c(DrumModel()).omega_c, n=201)
+        >>> round(prof.duration, 1)
+        919.1
+        """
         return float(self.time[-1])
 
     def exit_time(self, log_growth: Any) -> np.ndarray:
-        """``Lambda^-1``: the time at which the growth reaches ``log_growth`` (on its rising part)."""
+        """``Lambda^-1``: the time at which the growth reaches ``log_growth`` (on its rising part).
+
+        Parameters
+        ----------
+        log_growth : float or array_like of float
+            The logarithm of the growth of a perturbation, ``ln(1 / delta) + C``.
+
+        Returns
+        -------
+        numpy.ndarray
+            The exit times ``Lambda^-1(log_growth)``.
+
+        Examples
+        --------
+        >>> prof = canard_profile(DrumModel(), omega_c(DrumModel()).omega_c, n=201)
+        >>> bool(prof.exit_time([5.0])[0] < prof.exit_time([10.0])[0])
+        True
+        """
         i0 = int(np.argmin(self.log_growth))
         return np.interp(np.asarray(log_growth, dtype=float), self.log_growth[i0:], self.time[i0:])
 
     def rate_at(self, s: Any) -> np.ndarray:
-        """``lambda_n`` at time ``s``."""
+        """``lambda_n`` at time ``s``.
+
+        Parameters
+        ----------
+        s : float or array_like of float
+            Times along the canard (0 at the fold line).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``lambda_n(s)``.
+
+        Examples
+        --------
+        >>> prof = canard_profile(DrumModel(), omega_c(DrumModel()).omega_c, n=201)
+        >>> bool(prof.rate_at([10.0])[0] > 0)
+        True
+        """
         return np.interp(np.asarray(s, dtype=float), self.time, self.rate)
 
 
@@ -1037,6 +1317,7 @@ def canard_profile(
     Parameters
     ----------
     model : DrumModel or None
+        Parameters (the paper's if ``None``).
     omega : float
         Use ``omega_c`` (:func:`canard_omega_c`).
     v_end : float, optional
@@ -1049,6 +1330,18 @@ def canard_profile(
     Returns
     -------
     CanardProfile
+        The canard's path, ``lambda_n`` along it and the growth ``Lambda``.
+
+    Raises
+    ------
+    ParameterError
+        For a bad model, ``omega`` or ``rtol``, ``v_end`` not in ``(0, v_r)``, or ``n < 101``.
+
+    Examples
+    --------
+    >>> prof = canard_profile(DrumModel(), omega_c(DrumModel()).omega_c, n=201)
+    >>> prof.duration > 0
+    True
     """
     model = _check_model(model)
     omega = check_finite("omega", omega, positive=True)
@@ -1084,10 +1377,36 @@ def fit_canard_law(profile: CanardProfile, distance: Any, tau: Any, *, space: Sp
     ``T0`` (the fall from the exit to ``v = 0``) are fitted, as many constants as
     the logarithmic law has.
 
+    Parameters
+    ----------
+    profile : CanardProfile
+        The canard at ``omega_c`` (:func:`canard_profile`).
+    distance : array_like of float
+        ``delta = omega_c - omega > 0``.
+    tau : array_like of float
+        ``tau_D`` at those distances.
+    space : {"log", "linear"}
+        Residuals of ``ln tau`` or of ``tau``.
+
     Returns
     -------
     LawFit
         ``law = "canard"``, parameters ``C, T0``.
+
+    Raises
+    ------
+    ParameterError
+        For a bad ``space``, fewer than 3 points, a distance ``<= 0``, or distances beyond the profile's growth.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> d = np.array([1e-8, 1e-7, 1e-6, 1e-5])
+    >>> tau = 30 - 5 * np.log(d)
+    >>> prof = canard_profile(DrumModel(), omega_c(DrumModel()).omega_c, n=201)
+    >>> fit = fit_canard_law(prof, d, tau)
+    >>> fit.law, fit.names
+    ('canard', ('C', 'T0'))
     """
     _check_space(space)
     d, y = _check_xy(distance, tau, "distance", 3)
@@ -1159,9 +1478,10 @@ def _steady_eigenvalues(model: DrumModel, omega: float) -> tuple[float, float, f
 class SlowdownResult:
     """Critical slowing down of ``tau_D`` and the end of the intermittent regime.
 
-    Attributes
+    Parameters
     ----------
     model : DrumModel
+        The parameters.
     critical : CriticalOmega
         Bisection bracket of ``omega_c`` at ``rtol``.
     omega_c_fine : float
@@ -1187,6 +1507,7 @@ class SlowdownResult:
     best_by_cutoff : dict
         ``cutoff -> (best law, {law: AIC})`` for the near-end points below each cut-off.
     select_max_distance : float
+        Largest ``distance / omega_c`` of the ranked near-end points.
     canard : CanardProfile
         At ``omega_c_canard``.
     canard_fit : LawFit
@@ -1199,6 +1520,17 @@ class SlowdownResult:
         ``(theta*, v*, Re lambda, |Im lambda|)`` of the steady state at ``omega_c``.
     elapsed_s : float
         Wall time of :func:`analyse_slowdown`.
+    quick : bool
+        Whether ``analyse_slowdown(quick=True)`` made it.
+
+    Examples
+    --------
+    >>> res = analyse_slowdown(quick=True)  # doctest: +SKIP
+    >>> res.best_law  # doctest: +SKIP
+    'logarithmic'
+
+    (Skipped: the analysis runs hundreds of bisections and fits, about a minute; the
+    pieces run in the examples of :func:`omega_c` and :func:`compare_laws`.)
     """
 
     model: DrumModel
@@ -1231,16 +1563,45 @@ class SlowdownResult:
 
     @property
     def omega_c(self) -> float:
-        """Midpoint of the bisection bracket."""
+        """Midpoint of the bisection bracket.
+
+        Examples
+        --------
+        >>> res = analyse_slowdown(quick=True)  # doctest: +SKIP
+        >>> res.omega_c  # doctest: +SKIP
+
+        (Skipped: ``res`` takes about a minute; see :func:`analyse_slowdown`.)
+        """
         return self.critical.omega_c
 
     @property
     def selected(self) -> np.ndarray:
-        """Mask of the near-end points the laws are ranked on."""
+        """Mask of the near-end points the laws are ranked on.
+
+        Examples
+        --------
+        >>> res = analyse_slowdown(quick=True)  # doctest: +SKIP
+        >>> res.distance[res.selected].max() <= 1e-4 * res.omega_c  # doctest: +SKIP
+
+        (Skipped: ``res`` takes about a minute; see :func:`analyse_slowdown`.)
+        """
         return self.distance <= self.select_max_distance * self.omega_c
 
     def tau_C_limit(self) -> dict:
-        """``tau_C`` near ``omega_c``: its value at the nearest point and its spread over the last decades."""
+        """``tau_C`` near ``omega_c``: its value at the nearest point and its spread over the last decades.
+
+        Returns
+        -------
+        dict
+            ``nearest``, ``min_below_1e-6``, ``max_below_1e-6`` and the values on the window.
+
+        Examples
+        --------
+        >>> res = analyse_slowdown(quick=True)  # doctest: +SKIP
+        >>> res.tau_C_limit()["nearest"]  # doctest: +SKIP
+
+        (Skipped: ``res`` takes about a minute; see :func:`analyse_slowdown`.)
+        """
         sel = self.distance <= 1e-6 * self.omega_c
         x = self.tau_C_near[sel]
         return {
@@ -1251,7 +1612,20 @@ class SlowdownResult:
         }
 
     def to_dict(self) -> dict:
-        """JSON-ready dictionary (the ``slowdown`` report contract)."""
+        """JSON-ready dictionary (the ``slowdown`` report contract).
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> res = analyse_slowdown(quick=True)  # doctest: +SKIP
+        >>> res.to_dict()["best_law"]  # doctest: +SKIP
+
+        (Skipped: ``res`` takes about a minute; see :func:`analyse_slowdown`.)
+        """
         pp = self.window_fits["power_law_paper"]
         pf = self.near_fits["power_law_fitted"]
         lg = self.near_fits["logarithmic"]
@@ -1406,6 +1780,21 @@ def analyse_slowdown(
     Returns
     -------
     SlowdownResult
+        Everything above; :meth:`SlowdownResult.to_dict` is the JSON contract.
+
+    Raises
+    ------
+    ParameterError
+        For a bad model, ``rtol``, ``seed``, ``window`` (not ``lo < hi`` below ``omega_c``),
+        ``omega_plus_paper`` or ``select_max_distance`` outside ``[1e-11, 1e-1]``.
+
+    Examples
+    --------
+    >>> res = analyse_slowdown(quick=True)  # doctest: +SKIP
+    >>> res.critical.omega_c  # doctest: +SKIP
+    0.00047412265964905...
+
+    (Skipped: about a minute; see :class:`SlowdownResult`.)
     """
     t_start = time.perf_counter()
     model = _check_model(model)

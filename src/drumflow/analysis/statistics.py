@@ -65,7 +65,7 @@ SCAN_QUANTILES = (0.25, 0.5, 0.75, 0.9, 0.95, 0.98)
 class PhaseStats:
     """Summary statistics of one phase duration.
 
-    Attributes
+    Parameters
     ----------
     name : str
         ``"tau_A"`` .. ``"tau_D"``.
@@ -82,6 +82,15 @@ class PhaseStats:
         Lag-1 autocorrelation of the sequence (NaN below 3 values).
     min, max : float
         Range of the values.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"tau_A": [float("nan"), 2.0, 4.0], "tau_B": [1.0, 2.0, 3.0],
+    ...                   "tau_C": [1.0, 1.0, 1.0], "tau_D": [3.0, 2.0, 1.0]})
+    >>> s = phase_statistics(t)["tau_B"]
+    >>> s.n, s.mean, s.std, s.median
+    (3, 2.0, 1.0, 2.0)
     """
 
     name: str
@@ -96,7 +105,22 @@ class PhaseStats:
     max: float
 
     def to_dict(self) -> dict:
-        """``{"mean", "std", "median", "p99", "n", "sem", "r1", "min", "max"}``, NaN as ``None``."""
+        """``{"mean", "std", "median", "p99", "n", "sem", "r1", "min", "max"}``, NaN as ``None``.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> import pandas as pd
+        >>> t = pd.DataFrame({"tau_A": [float("nan"), 2.0, 4.0], "tau_B": [1.0, 2.0, 3.0],
+        ...                   "tau_C": [1.0, 1.0, 1.0], "tau_D": [3.0, 2.0, 1.0]})
+
+        >>> phase_statistics(t)["tau_D"].to_dict()["mean"]
+        2.0
+        """
         return {
             "mean": _none_if_nan(self.mean),
             "std": _none_if_nan(self.std),
@@ -278,7 +302,7 @@ class TailFit:
     (continuous, maximum likelihood, Clauset et al. 2009), with ``xmin`` chosen by
     the smallest Kolmogorov-Smirnov distance ``D`` among candidate thresholds.
 
-    Attributes
+    Parameters
     ----------
     alpha, sigma : float
         Exponent of the density and its standard error ``(alpha - 1)/sqrt(n_tail)``.
@@ -325,7 +349,7 @@ class TailFit:
         20 below ``ln xmin``: the power-law limit ``mu -> -inf``, ``sigma -> inf``). Its ratio
         is then an artefact and is not used.
     lognormal_at_boundary, lognormal_converged : bool
-        drumflow's fit ran to the edge of its box (``mu`` at its lower bound or ``sigma``
+        Whether drumflow's fit ran to the edge of its box (``mu`` at its lower bound or ``sigma``
         at its upper one: the power-law limit), or the optimiser did not converge.
     nested_lr, nested_p : float
         The power law is the ``mu -> -inf, sigma -> inf`` limit of the truncated
@@ -335,6 +359,14 @@ class TailFit:
         ``p_lognormal`` are the Vuong ratio on drumflow's fit, for reference only.
     lognormal_verdict : str
         The lognormal comparison in words.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = (1 - np.random.default_rng(1).random(500)) ** (-1 / 1.5)  # density ~ x^-2.5 above 1
+    >>> f = tail_fit(x, xmin=1.0)
+    >>> f.n_tail, round(f.alpha, 2), f.ks_rejects
+    (500, 2.55, False)
     """
 
     alpha: float
@@ -374,13 +406,42 @@ class TailFit:
 
     @property
     def ks_rejects(self) -> bool:
-        """``D > D_crit``: the KS distance alone rejects the power law at 5%."""
+        """``D > D_crit``: the KS distance alone rejects the power law at 5%.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> x = (1 - np.random.default_rng(1).random(500)) ** (-1 / 1.5)
+        >>> tail_fit(x, xmin=1.0).ks_rejects
+        False
+        """
         return bool(self.D > self.D_crit)
 
     def pdf(self, x, n_total: int | None = None) -> np.ndarray:
         """Fitted density at ``x >= xmin``, scaled by ``n_tail / n_total`` (the tail's share).
 
         ``p(x) = (n_tail/n_total) (alpha - 1)/xmin (x/xmin)^-alpha``; NaN below ``xmin``.
+
+        Parameters
+        ----------
+        x : float or array_like of float
+            Points.
+        n_total : int, optional
+            Size of the whole sample (default :attr:`n`).
+
+        Returns
+        -------
+        numpy.ndarray
+            The density at ``x``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> x = (1 - np.random.default_rng(1).random(500)) ** (-1 / 1.5)  # density ~ x^-2.5 above 1
+
+            >>> f = tail_fit(x, xmin=1.0)
+            >>> np.round(f.pdf([0.5, 1.0]), 4).tolist()
+            [nan, 1.5465]
         """
         x = np.asarray(x, dtype=float)
         share = self.n_tail / (n_total if n_total else self.n)
@@ -392,7 +453,20 @@ class TailFit:
         """JSON-safe dictionary: ``alpha, xmin, R_lognormal, p_lognormal, R_exponential, p_exponential``
         and the extras ``sigma, n, n_tail, D, D_crit, ks_rejects, lognormal_mu, lognormal_sigma,
         exponential_lambda, paper_p, one_plus_one_over_p, z_paper_p, z_one_plus_one_over_p,
-        lognormal_degenerate, verdict, fixed_xmin`` (``z = (alpha - exponent)/sigma``)."""
+        lognormal_degenerate, verdict, fixed_xmin`` (``z = (alpha - exponent)/sigma``).
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> x = (1 - np.random.default_rng(1).random(500)) ** (-1 / 1.5)
+        >>> tail_fit(x, xmin=1.0).to_dict()["n_tail"]
+        500
+        """
         keys = (
             "alpha",
             "xmin",
@@ -492,10 +566,25 @@ def fit_truncated_lognormal(x, xmin: float) -> dict:
     lower ``mu`` or upper ``sigma`` edge is the power-law limit of the family: it is
     flagged ``at_boundary`` (the fit failed to find an interior lognormal).
 
+    Parameters
+    ----------
+    x : array_like of float
+        The sample; values below ``xmin`` are dropped.
+    xmin : float
+        The truncation, ``> 0``.
+
     Returns
     -------
     dict
         ``mu, sigma, loglik, at_boundary, converged, n``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).lognormal(3.0, 1.0, 2000)
+    >>> fit = fit_truncated_lognormal(x, 10.0)
+    >>> round(fit["mu"], 1), round(fit["sigma"], 1), fit["at_boundary"]
+    (3.0, 1.0, False)
     """
     from scipy.optimize import minimize
 
@@ -678,6 +767,26 @@ def scan_verdict(fits: Sequence[TailFit], threshold: float = LR_SIGNIFICANCE) ->
     Returns ``xmin, alpha, alpha_stderr, n_tail, ks_rejects, lognormal_favoured,
     lognormal_at_limit`` (lists over the thresholds), ``alpha_drift_z`` (the largest
     ``|alpha_i - alpha_j|`` over the combined standard error), and ``verdict``.
+
+    Parameters
+    ----------
+    fits : sequence of TailFit
+        Fits at increasing thresholds (:func:`tail_scan`).
+    threshold : float
+        Likelihood-ratio p-values below it count as a preference.
+
+    Returns
+    -------
+    dict
+        The lists above, ``alpha_drift_z`` and ``verdict`` (a sentence).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = (1 - np.random.default_rng(1).random(500)) ** (-1 / 1.5)  # density ~ x^-2.5 above 1
+    >>> v = scan_verdict([tail_fit(x, xmin=1.0)])
+    >>> v["n_tail"], isinstance(v["verdict"], str)
+    ([500], True)
     """
     fits = [f for f in fits if math.isfinite(f.alpha)]
     if not fits:
@@ -760,6 +869,7 @@ def tail_fit(
     Returns
     -------
     TailFit
+        The fit, the tests and the verdict.
 
     Raises
     ------
@@ -853,13 +963,30 @@ def tail_scan(
     xmins : sequence of float, optional
         Thresholds. Default: the quantiles ``0.25, 0.5, 0.75, 0.9, 0.95, 0.98`` of the
         sample, keeping those that leave at least ``min_tail`` values.
-    p, min_tail, significance
-        As in :func:`tail_fit`.
+    p : float
+        The paper's exponent (as in :func:`tail_fit`).
+    min_tail : int
+        Fewest values a tail may have.
+    significance : float
+        Likelihood-ratio p-values below it count as a preference.
 
     Returns
     -------
     list of TailFit
         One per threshold, in increasing ``xmin``.
+
+    Raises
+    ------
+    ParameterError
+        For fewer than ``min_tail`` usable values, or a ``p`` or threshold that is not positive.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = (1 - np.random.default_rng(1).random(500)) ** (-1 / 1.5)  # density ~ x^-2.5 above 1
+    >>> fits = tail_scan(x, xmins=[1.0, 2.0])
+    >>> [f.xmin for f in fits], [f.n_tail > 50 for f in fits]
+    ([1.0, 2.0], [True, True])
     """
     p = check_finite("p", p, positive=True)
     x = _clean(tau_D, "tau_D")
@@ -883,6 +1010,24 @@ def deterministic_phases(model: DrumModel | None = None, omega: float = DEFAULT_
     Runs three noise-free avalanches (adaptive Dormand-Prince) and returns the last
     one's ``tau_A .. tau_D`` and ``theta_A``: from the second avalanche on the cycle
     repeats exactly.
+
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    omega : float
+        The fixed drive, ``> 0``.
+
+    Returns
+    -------
+    dict or None
+        ``tau_A``, ``tau_B``, ``tau_C``, ``tau_D`` and ``theta_A``; None in continuous flow.
+
+    Examples
+    --------
+    >>> ph = deterministic_phases(DrumModel(), 3e-4)
+    >>> round(ph["tau_A"], 2), round(ph["tau_D"], 2)
+    (489.36, 20.9)
     """
     from ..simulate import simulate
 
@@ -897,7 +1042,7 @@ def deterministic_phases(model: DrumModel | None = None, omega: float = DEFAULT_
 class StatsResult:
     """Avalanche statistics of one noisy run (or a given table).
 
-    Attributes
+    Parameters
     ----------
     omega : float
         The constant drive.
@@ -925,6 +1070,12 @@ class StatsResult:
         The parameters.
     table : pandas.DataFrame
         The avalanche table (not in :meth:`to_dict`).
+
+    Examples
+    --------
+    >>> r = analyse_statistics(omega=3e-4, noise=1e-8, avalanches=200, seed=1, scan=False)
+    >>> r.n_avalanches, r.regime, round(r.phases["tau_A"].mean, -1)
+    (200, 'intermittent', 490.0)
     """
 
     omega: float
@@ -946,6 +1097,17 @@ class StatsResult:
 
         If noise only shifted an effective ``omega`` symmetrically about its mean and
         ``tau(omega)`` were monotonic, this would be 1/2.
+
+        Returns
+        -------
+        dict or None
+            ``{phase: fraction}``; None without the noise-free values.
+
+        Examples
+        --------
+        >>> r = analyse_statistics(omega=3e-4, noise=1e-8, avalanches=200, seed=1, scan=False)
+        >>> sorted(r.frac_above_deterministic())
+        ['tau_A', 'tau_B', 'tau_C', 'tau_D']
         """
         if self.deterministic is None:
             return None
@@ -965,6 +1127,18 @@ class StatsResult:
         "p_exponential", ...}``, values ``None`` without a fit), ``tail_scan`` (a list
         of such), ``tau_A_check``, ``deterministic``, ``frac_above_deterministic``, ``regime``, ``n_microslips``,
         ``seed``, ``model``.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> r = analyse_statistics(omega=3e-4, noise=1e-8, avalanches=200, seed=1, scan=False, deterministic=False)
+        >>> d = r.to_dict()
+        >>> d["n_avalanches"], "table" in d
+        (200, False)
         """
         out: dict = {"omega": self.omega, "noise": self.noise, "n_avalanches": self.n_avalanches}
         for name in PHASES:
@@ -1044,6 +1218,7 @@ def analyse_statistics(
     Returns
     -------
     StatsResult
+        The phases, the tail fits and the noise-free reference.
 
     Raises
     ------

@@ -62,6 +62,24 @@ def vector_field(model: DrumModel, omega: float) -> Callable[[Sequence], list]:
 
     :func:`drumflow._equations.slip_drift` run by Python: it accepts floats, arrays and
     :class:`~drumflow.numerics.jets.Jet` alike.
+
+    Parameters
+    ----------
+    model : DrumModel
+        The parameters.
+    omega : float
+        The fixed drive.
+
+    Returns
+    -------
+    callable
+        ``f(x) -> [dv/dt, dtheta/dt]`` for ``x = (v, theta)``.
+
+    Examples
+    --------
+    >>> f = vector_field(DrumModel(), 3e-4)
+    >>> [round(float(y), 6) for y in f([0.5, 0.7])]
+    [0.056722, -0.000121]
     """
     p = model.kernel_params()
     drift = _eq.generic.slip_drift
@@ -78,6 +96,26 @@ def jacobian(model: DrumModel, theta, v) -> np.ndarray:
     """Analytic Jacobian of ``(dv/dt, dtheta/dt)`` with respect to ``(v, theta)``, shape ``(..., 2, 2)``.
 
     The entries are :func:`drumflow._equations.jacobian`'s.
+
+    Parameters
+    ----------
+    model : DrumModel
+        The parameters.
+    theta : float or array of float
+        Surface angle.
+    v : float or array of float
+        Avalanche velocity.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``J[..., i, j] = d f_i / d x_j`` with ``f = (dv/dt, dtheta/dt)``, ``x = (v, theta)``.
+
+    Examples
+    --------
+    >>> J = jacobian(DrumModel(), 0.7, 0.5)
+    >>> J.shape, round(float(J[0, 0]), 4)
+    ((2, 2), 0.2313)
     """
     theta = np.asarray(theta, dtype=float)
     v = np.asarray(v, dtype=float)
@@ -100,7 +138,7 @@ def _slip_accel(p, theta: float, v: float) -> float:
 class SteadyBranch:
     """Steady states of Eq. 5 for a set of drives; one entry per root.
 
-    Attributes
+    Parameters
     ----------
     omega, theta, v : arrays
         The drive and the steady state ``(theta*, v* = omega / (rho tan theta*))``.
@@ -111,12 +149,19 @@ class SteadyBranch:
     eigenvalues : (n, 2) complex array
         Its eigenvalues (sorted by real part).
     trace, det : arrays
+        Trace and determinant of the Jacobian.
     stable : bool array
         ``trace < 0`` and ``det > 0``.
     n_roots : int array
         Number of roots found for each input ``omega`` (in input order).
     omega_in : array
         The drives asked for.
+
+    Examples
+    --------
+    >>> br = steady_branch(DrumModel(), [3e-4, 6e-4])
+    >>> len(br), br.stable.tolist()
+    (2, [False, True])
     """
 
     omega: np.ndarray
@@ -135,7 +180,19 @@ class SteadyBranch:
         return int(self.omega.size)
 
     def to_dict(self) -> dict:
-        """Plain lists, JSON-ready."""
+        """Plain lists, JSON-ready.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> d = steady_branch(DrumModel(), [3e-4]).to_dict()
+        >>> d["omega"], d["stable"]
+        ([0.0003], [False])
+        """
         return {
             "omega": self.omega.tolist(),
             "theta": self.theta.tolist(),
@@ -195,6 +252,11 @@ def steady_branch(model: DrumModel | None, omegas: Any, *, grid: int = 4096) -> 
     -------
     SteadyBranch
         One entry per root, ordered by ``omega`` (input order) then ``theta``.
+
+    Raises
+    ------
+    ParameterError
+        For a bad model, a drive that is not finite and positive, or ``grid < 64``.
 
     Examples
     --------
@@ -267,7 +329,7 @@ def _trace_on_curve(model: DrumModel, v: float) -> float:
 class HopfPoint:
     """The Hopf bifurcation of the steady continuous flow.
 
-    Attributes
+    Parameters
     ----------
     omega_hopf, theta_hopf, v_hopf : float
         Where the trace of the Jacobian vanishes on the branch.
@@ -288,6 +350,12 @@ class HopfPoint:
         ``v_hopf > v_r(theta_hopf)``. It is False: the trace vanishes where ``F_v < 0``.
     omega_r_minus_hopf : float
         The paper's bound ``omega_r = rho v_r tan(theta_r)`` minus ``omega_hopf``.
+
+    Examples
+    --------
+    >>> h = hopf_point(DrumModel())
+    >>> round(h.omega_hopf, 10), h.hopf_kind
+    (0.0004739715, 'subcritical')
     """
 
     omega_hopf: float
@@ -303,7 +371,18 @@ class HopfPoint:
     omega_r_minus_hopf: float
 
     def to_dict(self) -> dict:
-        """Plain dictionary."""
+        """Plain dictionary.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> round(hopf_point(DrumModel()).to_dict()["period"], 2)
+        205.3
+        """
         return dict(self.__dict__)
 
 
@@ -318,6 +397,16 @@ def hopf_point(model: DrumModel | None = None) -> HopfPoint:
     by doubling steps and polished by Brent's method in ``v`` (to ``1e-15``), which
     gives ``omega_hopf`` to rounding error. The derivative tensors at that point come
     from :func:`derivative_tensors` and ``l1`` from :func:`first_lyapunov_coefficient`.
+
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+
+    Returns
+    -------
+    HopfPoint
+        ``omega_hopf``, the state there, its frequency, ``l1`` and the kind.
 
     Raises
     ------
@@ -379,7 +468,7 @@ def hopf_point(model: DrumModel | None = None) -> HopfPoint:
 class FlowExponent:
     """The flow curve ``v*(theta)`` near the angle of repose and its power law.
 
-    Attributes
+    Parameters
     ----------
     exponent, stderr : float
         ``x`` of ``v - v_r = A (theta - theta_r)^x`` (least squares in log-log) and its
@@ -393,6 +482,14 @@ class FlowExponent:
         ``theta - theta_r``, ``theta`` and the rising-branch ``v`` (``v > v_r(theta)``).
     v_r : float
         ``v_r(theta_r)``, the fold velocity that is subtracted.
+    theta_r : float
+        The angle of repose ``theta_r``, the origin of ``delta``.
+
+    Examples
+    --------
+    >>> f = flow_exponent(DrumModel())
+    >>> round(f.exponent, 3), round(f.prefactor_theory, 4)
+    (0.499, 1.118)
     """
 
     exponent: float
@@ -406,7 +503,18 @@ class FlowExponent:
     theta_r: float
 
     def to_dict(self) -> dict:
-        """Plain dictionary."""
+        """Plain dictionary.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> round(flow_exponent(DrumModel()).to_dict()["exponent"], 3)
+        0.499
+        """
         return {
             "exponent": self.exponent,
             "stderr": self.stderr,
@@ -447,10 +555,26 @@ def flow_exponent(
     Parameters
     ----------
     model : DrumModel, optional
+        Parameters (the paper's defaults if omitted).
     delta_min, delta_max : float
         The window of ``theta - theta_r``, ``0 < delta_min < delta_max <= theta_m - theta_r``.
     n : int
         Number of points (``>= 3``).
+
+    Returns
+    -------
+    FlowExponent
+        The fit and the points.
+
+    Raises
+    ------
+    ParameterError
+        For a window outside ``(0, theta_m - theta_r]`` or ``n < 3``.
+
+    Examples
+    --------
+    >>> round(flow_exponent(DrumModel()).exponent, 3)
+    0.499
     """
     model = _check_model(model)
     dmin = check_finite("delta_min", delta_min, positive=True)
@@ -493,6 +617,23 @@ class CycleExtent:
     The cycle is the last one of a run from rest, from the previous stop to the
     last avalanche's stop. ``v_max`` is the avalanche table's ``v_peak``;
     ``theta_max`` is ``theta_B``; the minima come from the samples.
+
+    Parameters
+    ----------
+    omega : float
+        The fixed drive.
+    v_min, v_max : float
+        Range of ``v`` over the cycle (``v_min = 0``: the pile stops).
+    theta_min, theta_max : float
+        Range of ``theta`` over the cycle.
+    period : float
+        Duration of the cycle (loading + avalanche).
+
+    Examples
+    --------
+    >>> c = cycle_extent(DrumModel(), 3e-4)
+    >>> c.v_min, round(c.theta_max, 4), round(c.period, 1)
+    (0.0, 0.7907, 875.9)
     """
 
     omega: float
@@ -517,6 +658,34 @@ def cycle_extent(
     for ``n_avalanches`` (``>= 2``: the first avalanche is a transient). The extremes
     of ``theta`` are read off samples every ``sample_every``; near them ``theta' = 0``,
     so the error is ``~ rho |v'| sample_every^2 / 8`` (``~1e-7`` at the default 0.1).
+
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    omega : float
+        The fixed drive, ``> 0``.
+    n_avalanches : int
+        Avalanches of the run, ``>= 2``.
+    sample_every : float
+        Sampling interval of the run.
+    max_slip : float, optional
+        Continuous-flow criterion of :func:`drumflow.simulate`.
+
+    Returns
+    -------
+    CycleExtent or None
+        The extent of the last cycle; None for continuous flow.
+
+    Raises
+    ------
+    ParameterError
+        For a bad model, an ``omega`` that is not finite and positive, or ``n_avalanches < 2``.
+
+    Examples
+    --------
+    >>> cycle_extent(DrumModel(), 3e-4).v_min, cycle_extent(DrumModel(), 9e-4)
+    (0.0, None)
     """
     model = _check_model(model)
     omega = check_finite("omega", omega, positive=True)
@@ -546,9 +715,10 @@ def cycle_extent(
 class UnstableCycle:
     """The unstable periodic orbit born at the subcritical Hopf point (``omega > omega_hopf``).
 
-    Attributes
+    Parameters
     ----------
     omega : float
+        The fixed drive.
     radius : float
         ``|z|`` where the orbit crosses the section ``arg z = 0``, with
         ``z = <p, x - x*>`` the Hopf coordinate (``<p, q> = 1``, see
@@ -558,6 +728,15 @@ class UnstableCycle:
     v_min, v_max, theta_min, theta_max : float
         Extent of the orbit.
     period : float
+        Period of the cycle.
+
+    Examples
+    --------
+    >>> m = DrumModel()
+    >>> h = hopf_point(m)
+    >>> cyc = unstable_cycle(m, h.omega_hopf * (1 + 1e-7), hopf=h)
+    >>> cyc.v_min < h.v_hopf < cyc.v_max
+    True
     """
 
     omega: float
@@ -634,6 +813,33 @@ def unstable_cycle(model: DrumModel | None, omega: float, *, hopf: HopfPoint | N
     ``1e-13``, and accepted only if the displacement there is below ``1e-10``
     (otherwise the sign change is the edge of the sticking orbits, not a cycle).
     Orbits are integrated by ``scipy.integrate.solve_ivp`` (DOP853, ``rtol = 1e-12``).
+
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    omega : float
+        The fixed drive, just above ``omega_hopf``.
+    hopf : HopfPoint, optional
+        The Hopf point (computed if omitted).
+
+    Returns
+    -------
+    UnstableCycle or None
+        The cycle's radius and extent; None where there is none.
+
+    Raises
+    ------
+    ParameterError
+        For a bad model or an ``omega`` that is not finite and positive.
+
+    Examples
+    --------
+    >>> m = DrumModel()
+    >>> h = hopf_point(m)
+    >>> cyc = unstable_cycle(m, h.omega_hopf * (1 + 1e-7), hopf=h)
+    >>> round(cyc.radius / cyc.radius_normal_form, 3)
+    1.0
     """
     model = _check_model(model)
     omega = check_finite("omega", omega, positive=True)
@@ -729,11 +935,23 @@ def find_cycle_end(
         Accepted for compatibility and ignored: the value no longer depends on them.
     max_slip : float, optional
         Continuous-flow criterion, passed to ``omega_c``.
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+
+    Returns
+    -------
+    float
+        ``omega_c``.
 
     Raises
     ------
     ParameterError
         If ``lo >= hi`` or ``omega_c`` lies outside ``(lo, hi)``.
+
+    Examples
+    --------
+    >>> round(find_cycle_end(DrumModel()), 10)
+    0.0004741227
     """
     from .slowdown import omega_c
 
@@ -759,7 +977,7 @@ def find_cycle_end(
 class BifurcationDiagram:
     """Steady branch and avalanche cycle against a fixed drive ``omega``.
 
-    Attributes
+    Parameters
     ----------
     omega : array
         The drives (sorted).
@@ -778,6 +996,12 @@ class BifurcationDiagram:
     window : (float, float) or None
         ``(omega_hopf, omega_cycle_end)``, the coexistence of a stable steady flow with
         the avalanche cycle (bistability); None if empty.
+
+    Examples
+    --------
+    >>> d = bifurcation_diagram(DrumModel(), [3e-4, 9e-4], unstable=False)
+    >>> d.omega.tolist(), round(float(d.cycle_v_max[0]), 4)
+    ([0.0003, 0.0009], 1.0294)
     """
 
     omega: np.ndarray
@@ -798,7 +1022,19 @@ class BifurcationDiagram:
     window: tuple[float, float] | None
 
     def to_dict(self) -> dict:
-        """Plain lists (None where there is no cycle)."""
+        """Plain lists (None where there is no cycle).
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> d = bifurcation_diagram(DrumModel(), [3e-4, 9e-4], unstable=False).to_dict()
+        >>> d["cycle_v_max"][1] is None
+        True
+        """
 
         def nan_to_none(a: np.ndarray) -> list:
             return [None if not math.isfinite(x) else float(x) for x in a]
@@ -854,6 +1090,7 @@ def bifurcation_diagram(
     Parameters
     ----------
     model : DrumModel or None
+        Parameters (the paper's defaults if None).
     omegas : array_like
         Drives (sorted on output).
     n_avalanches : int
@@ -868,6 +1105,24 @@ def bifurcation_diagram(
     unstable : bool
         Also trace the unstable cycle (:func:`unstable_cycle`) for
         ``omega_hopf < omega <= 2 omega_cycle_end - omega_hopf``.
+    tol : float
+        Tolerance of :func:`find_cycle_end` when ``omega_cycle_end`` is computed.
+
+    Returns
+    -------
+    BifurcationDiagram
+        Per drive: the steady state, its stability, and the cycle's extent (NaN where none).
+
+    Raises
+    ------
+    ParameterError
+        For a bad model, a drive that is not finite and positive, or ``dense < 0``.
+
+    Examples
+    --------
+    >>> d = bifurcation_diagram(DrumModel(), [3e-4, 9e-4], unstable=False)
+    >>> d.stable.tolist(), d.cycle.tolist()
+    ([False, True], [True, False])
     """
     model = _check_model(model)
     w = _check_omegas(omegas)
@@ -925,6 +1180,33 @@ class SteadyResult:
     """Steady continuous flow: branch, Hopf point, flow exponent, bifurcation diagram.
 
     See :meth:`to_dict` for the JSON contract.
+
+    Parameters
+    ----------
+    model : DrumModel
+        The parameters.
+    branch : SteadyBranch
+        The steady states (:func:`steady_branch`).
+    hopf : HopfPoint
+        The Hopf point (:func:`hopf_point`).
+    flow : FlowExponent
+        The flow curve near ``theta_r`` (:func:`flow_exponent`).
+    diagram : BifurcationDiagram
+        Steady flow and cycles against ``omega`` (:func:`bifurcation_diagram`).
+    quick : bool
+        Whether the reduced grids of ``analyse_steady(quick=True)`` were used.
+    meta : dict
+        Provenance (package version, elapsed time).
+
+    Examples
+    --------
+    >>> r = analyse_steady(quick=True)  # doctest: +SKIP
+    >>> r.hopf.hopf_kind  # doctest: +SKIP
+    'subcritical'
+
+    (Skipped: the full analysis runs many simulations, a minute or more; the parts are
+    shown in the examples of :func:`hopf_point`, :func:`flow_exponent` and
+    :func:`bifurcation_diagram`.)
     """
 
     model: DrumModel
@@ -937,12 +1219,33 @@ class SteadyResult:
 
     @property
     def omega_cycle_end(self) -> float:
-        """Largest fixed drive at which a run from rest still stops."""
+        """Largest fixed drive at which a run from rest still stops.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> res = SteadyResult(m, steady_branch(m, [3e-4, 6e-4]), hopf_point(m), flow_exponent(m),
+        ...                    bifurcation_diagram(m, [3e-4, 6e-4], unstable=False), quick=True)
+
+        >>> round(res.omega_cycle_end, 10)
+        0.0004741227
+        """
         return self.diagram.omega_cycle_end
 
     @property
     def window(self) -> tuple[float, float] | None:
-        """The bistable window ``(omega_hopf, omega_cycle_end)`` or None."""
+        """The bistable window ``(omega_hopf, omega_cycle_end)`` or None.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> res = SteadyResult(m, steady_branch(m, [3e-4, 6e-4]), hopf_point(m), flow_exponent(m),
+        ...                    bifurcation_diagram(m, [3e-4, 6e-4], unstable=False), quick=True)
+
+        >>> lo, hi = res.window
+        >>> round(hi - lo, 10)
+        1.511e-07
+        """
         return self.diagram.window
 
     def to_dict(self) -> dict:
@@ -956,6 +1259,20 @@ class SteadyResult:
         coexistence_width, omega_r, omega_m, theta_r, v_r, branch_omega, branch_theta,
         branch_v, branch_stable, branch_rising, branch_trace, branch_det, diagram,
         model, quick``.
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> res = SteadyResult(m, steady_branch(m, [3e-4, 6e-4]), hopf_point(m), flow_exponent(m),
+        ...                    bifurcation_diagram(m, [3e-4, 6e-4], unstable=False), quick=True)
+
+        >>> res.to_dict()["hopf_kind"]
+        'subcritical'
         """
         h, f, d, b = self.hopf, self.flow, self.diagram, self.branch
         return {
@@ -1011,6 +1328,21 @@ def analyse_steady(model: DrumModel | None = None, quick: bool = False) -> Stead
     Returns
     -------
     SteadyResult
+        The branch, the Hopf point, the flow exponent and the diagram.
+
+    Raises
+    ------
+    ParameterError
+        If ``model`` is not a DrumModel or ``quick`` not a bool.
+
+    Examples
+    --------
+    >>> res = analyse_steady(quick=True)  # doctest: +SKIP
+    >>> res.hopf.hopf_kind, res.to_dict()["flow_exponent"] < 0.5  # doctest: +SKIP
+    ('subcritical', True)
+
+    (Skipped: a few seconds, the runs of the bifurcation diagram; a smaller
+    :class:`SteadyResult` is built in the examples of its methods.)
     """
     model = _check_model(model)
     if not isinstance(quick, (bool, np.bool_)):

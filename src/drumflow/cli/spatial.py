@@ -110,3 +110,31 @@ def simulate_spatial_cmd(
     click.echo(f"mass drift: {run.mass_final - run.mass_initial:.3g} (sum of heights, round-off)")
     for path in written:
         click.echo(f"wrote {path}")
+
+
+@spatial.command("figures", cls=DrumCommand)
+@click.option(
+    "--out", "-o", "out_dir", type=click.Path(file_okay=False), required=True, help="Directory of the figures."
+)
+@click.option("--avalanches", "-n", type=int, default=1000, show_default=True, help="Avalanches per size run.")
+@click.option("--seed", type=int, default=1, show_default=True, help="Seed of the noisy runs.")
+@click.option("--quick", is_flag=True, help="Fewer runs (300 avalanches, N <= 8): about a minute.")
+@json_option
+def figures_cmd(out_dir, avalanches, seed, quick, as_json):
+    """Write the kymograph, the steady profiles, the size distributions (with their tail fits) and
+    omega_c against N, with results.json (a few minutes).
+
+    \b
+    Example:
+      drumflow spatial figures -o figs/spatial
+    """
+    if avalanches < 100:
+        raise OptionError(f"--avalanches {avalanches} must be >= 100 (the tail fit needs 100 sizes)")
+    from ..spatial.figures import make_figures
+
+    res = make_figures(out_dir, avalanches=avalanches, seed=seed, quick=quick, log=lambda s: click.echo(s, err=True))
+    if as_json:
+        emit_json(res)
+        return
+    for path in [*res["figures"], f"{out_dir}/results.json"]:
+        click.echo(f"wrote {path}")

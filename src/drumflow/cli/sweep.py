@@ -26,6 +26,7 @@ _GRID_HELP = "grid: v | start:stop:count[:log] | a,b,c (e.g. {ex})"
 _AXES = (
     ("omega", "3e-4:4.8e-4:16", "drum angular velocity omega"),
     ("noise", "0,1e-9,1e-8", "noise D0"),
+    ("cells", "2,4,8,16", "columns N of the spatial drum (spatial)"),
     ("rate", "1e-10:1e-8:5:log", "ramp rate |d omega/dt| (ramp)"),
     ("alpha", "0.9:1.1:3", "model parameter alpha"),
     ("alpha1", "2", "model parameter alpha1"),
@@ -50,6 +51,8 @@ _MEASURE_OPTIONS = (
     ("omega-low", "omega_low", float, f"lower end of the ramp (ramp) [{num(paper.RAMP_LOW)}]"),
     ("omega-high", "omega_high", float, f"upper end of the ramp (ramp) [{num(paper.RAMP_HIGH)}]"),
     ("rel-tol", "rel_tol", float, "relative width of the bracket of omega_c (slowdown) [1e-12]"),
+    ("layer", "layer", str, "flowing-layer thickness law, drum or cell (spatial) [drum]"),
+    ("kappa", "kappa", float, "momentum coupling of sliding neighbours (spatial) [0]"),
 )
 
 
@@ -59,11 +62,12 @@ def run_options(f):
         click.option(
             "--measure",
             "-m",
-            type=click.Choice(["stats", "regime", "ramp", "slowdown"]),
+            type=click.Choice(["stats", "regime", "ramp", "slowdown", "spatial"]),
             default="stats",
             show_default=True,
             help="stats: avalanche table summary and histograms; regime: intermittent/continuous/bistable "
-            "from stick and from the steady state; ramp: omega_+-; slowdown: omega_c.",
+            "from stick and from the steady state; ramp: omega_+-; slowdown: omega_c; spatial: the spatial drum "
+            "of --cells columns (avalanche durations, sizes, extents, regime).",
         ),
     ]
     for name, ex, text in _AXES:

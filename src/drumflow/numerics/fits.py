@@ -29,7 +29,33 @@ def least_squares_cov(
     through the SVD of ``J`` with the singular values floored at round-off, so that a
     direction the data do not constrain gets a huge variance rather than the zero a
     pseudo-inverse would report. Levenberg-Marquardt without bounds, trust-region
-    reflective with them.
+    reflective with them. See ``docs/theory/fits.md``.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(x) -> residuals`` (1-D array of ``n`` values) for ``k`` parameters ``x``.
+    x0 : numpy.ndarray
+        Starting parameters (``k`` values).
+    bounds : tuple of (float or array), optional
+        ``(lower, upper)`` bounds of :func:`scipy.optimize.least_squares`.
+
+    Returns
+    -------
+    x : numpy.ndarray
+        The fitted parameters.
+    cov : numpy.ndarray
+        Their ``(k, k)`` covariance.
+    rss : float
+        Residual sum of squares.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(5.0)
+    >>> x, cov, rss = least_squares_cov(lambda p: p[0] + p[1] * t - (1 + 2 * t), np.zeros(2))
+    >>> np.round(x, 6).tolist(), rss < 1e-20
+    ([1.0, 2.0], True)
     """
     finite = np.isfinite(np.asarray(bounds, dtype=float)).any()
     sol = least_squares(fun, x0, bounds=bounds, method="trf" if finite else "lm", x_scale="jac")
@@ -44,7 +70,27 @@ def least_squares_cov(
 
 
 def aic(rss: float, n: int, k: int) -> float:
-    """Akaike's criterion ``n ln(RSS / n) + 2 k`` (RSS floored at 1e-300: an exact fit stays finite)."""
+    """Akaike's criterion ``n ln(RSS / n) + 2 k`` (RSS floored at 1e-300: an exact fit stays finite).
+
+    Parameters
+    ----------
+    rss : float
+        Residual sum of squares.
+    n : int
+        Number of data points.
+    k : int
+        Number of fitted parameters.
+
+    Returns
+    -------
+    float
+        The AIC; lower is better.
+
+    Examples
+    --------
+    >>> round(aic(2.0, 10, 3), 4)
+    -10.0944
+    """
     return float(n * math.log(max(rss, 1e-300) / n) + 2 * k)
 
 
@@ -55,6 +101,32 @@ def bootstrap_std(
 
     Resamples with ``k`` or fewer distinct points, and fits that fail, are skipped; NaN
     when ``n_boot = 0``, without ``rng``, or with fewer than two successful fits.
+
+    Parameters
+    ----------
+    fit_once : callable
+        ``fit_once(idx) -> k estimates`` for an integer array of resampled indices.
+    n : int
+        Number of data points.
+    k : int
+        Number of estimates.
+    n_boot : int
+        Number of resamples.
+    rng : numpy.random.Generator or None
+        Random stream of the resampling.
+
+    Returns
+    -------
+    numpy.ndarray
+        The ``k`` standard deviations (``ddof=1``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> y = np.array([1.0, 2.0, 3.0, 4.0])
+    >>> err = bootstrap_std(lambda i: np.array([y[i].mean()]), 4, 1, 200, np.random.default_rng(0))
+    >>> 0.3 < float(err[0]) < 0.8, bootstrap_std(None, 4, 1, 0, None).tolist()
+    (True, [nan])
     """
     if n_boot <= 0 or rng is None:
         return np.full(k, np.nan)
@@ -75,6 +147,11 @@ def bootstrap_std(
 def fit_power_law(x: Any, y: Any) -> tuple[float, float, float]:
     """Least-squares fit of ``log y = log A + p log x``.
 
+    Parameters
+    ----------
+    x, y : array_like of float
+        1-D, of the same length ``>= 3``, finite and positive.
+
     Returns
     -------
     p : float
@@ -83,6 +160,18 @@ def fit_power_law(x: Any, y: Any) -> tuple[float, float, float]:
         Its standard error, ``sqrt(s^2 / sum (log x - mean)^2)`` with ``s^2 = RSS / (n - 2)``.
     A : float
         The prefactor.
+
+    Raises
+    ------
+    ParameterError
+        For arrays of different shapes or fewer than 3 points, values not finite and
+        positive, or fewer than two distinct ``x``.
+
+    Examples
+    --------
+    >>> p, err, A = fit_power_law([1, 2, 4, 8], [3, 12, 48, 192])
+    >>> round(p, 6), round(A, 6), err < 1e-6
+    (2.0, 3.0, True)
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)

@@ -28,11 +28,32 @@ def hopf_basis(A: np.ndarray) -> tuple[complex, np.ndarray, np.ndarray]:
     ``A q = lam q`` with ``<q, q> = 1/2`` and ``A^T p = conj(lam) p`` with ``<p, q> = 1``
     (``<a, b> = conj(a) . b``), so that ``x - x* = z q + conj(z q)`` with ``z = <p, x - x*>``
     and ``|z|`` is the Euclidean radius of a circular orbit of the textbook normal form.
+    See ``docs/theory/hopf.md``.
+
+    Parameters
+    ----------
+    A : (n, n) array_like of float
+        The Jacobian.
+
+    Returns
+    -------
+    lam : complex
+        The critical eigenvalue.
+    q : numpy.ndarray
+        Its eigenvector, ``<q, q> = 1/2``.
+    p : numpy.ndarray
+        The adjoint eigenvector, ``<p, q> = 1``.
 
     Raises
     ------
     ParameterError
         If ``A`` has no complex pair of eigenvalues.
+
+    Examples
+    --------
+    >>> lam, q, p = hopf_basis([[0.0, -1.0], [1.0, 0.0]])
+    >>> lam, round(float(abs(np.vdot(p, q))), 6)
+    (1j, 1.0)
     """
     A = np.asarray(A, dtype=float)
     lam, vecs = np.linalg.eig(A)
@@ -65,8 +86,24 @@ def first_lyapunov_coefficient(A: np.ndarray, H: np.ndarray, T: np.ndarray) -> t
     Returns
     -------
     l1 : float
+        The first Lyapunov coefficient: ``< 0`` supercritical, ``> 0`` subcritical.
     omega0 : float
         ``Im`` of the critical eigenvalue.
+
+    Raises
+    ------
+    ParameterError
+        If ``A`` has no complex pair of eigenvalues.
+
+    Examples
+    --------
+    The normal form ``x' = -y - x r^2``, ``y' = x - y r^2`` has ``a = -1``, ``w = 1``:
+
+    >>> from drumflow.numerics import derivative_tensors
+    >>> f = lambda x: [-x[1] - x[0] * (x[0] * x[0] + x[1] * x[1]), x[0] - x[1] * (x[0] * x[0] + x[1] * x[1])]
+    >>> A, H, T = derivative_tensors(f, [0.0, 0.0])
+    >>> [round(x, 6) for x in first_lyapunov_coefficient(A, H, T)]
+    [-1.0, 1.0]
     """
     A = np.asarray(A, dtype=float)
     lam, q, p = hopf_basis(A)

@@ -29,6 +29,12 @@ class Jet:
     ----------
     coef : array_like
         The coefficients ``c_0 .. c_K`` (real or complex).
+
+    Examples
+    --------
+    >>> t = Jet.variable(0.0, 1.0, 3)
+    >>> ((1 + t) * (1 + t)).c.tolist(), np.sin(t).c.round(4).tolist()
+    ([1.0, 2.0, 1.0, 0.0], [0.0, 1.0, 0.0, -0.1667])
     """
 
     __slots__ = ("c",)
@@ -39,7 +45,27 @@ class Jet:
 
     @classmethod
     def variable(cls, x0: complex, u: complex, order: int) -> Jet:
-        """The jet of ``x0 + t u`` truncated at ``t^order``."""
+        """The jet of ``x0 + t u`` truncated at ``t^order``.
+
+        Parameters
+        ----------
+        x0 : complex
+            Value at ``t = 0``.
+        u : complex
+            Direction (the coefficient of ``t``).
+        order : int
+            Highest power kept, ``K``.
+
+        Returns
+        -------
+        Jet
+            The series ``x0 + u t``.
+
+        Examples
+        --------
+        >>> Jet.variable(2.0, 1.0, 2).c.tolist()
+        [2.0, 1.0, 0.0]
+        """
         c = np.zeros(order + 1, dtype=np.result_type(type(x0), type(u), np.float64))
         c[0] = x0
         if order >= 1:
@@ -94,7 +120,18 @@ class Jet:
         return self._coerce(other) / self
 
     def sincos(self) -> tuple[Jet, Jet]:
-        """``(sin, cos)`` of the series, from ``s' = c u'``, ``c' = -s u'``."""
+        """``(sin, cos)`` of the series, from ``s' = c u'``, ``c' = -s u'``.
+
+        Returns
+        -------
+        tuple of Jet
+            ``(sin, cos)``.
+
+        Examples
+        --------
+        >>> [(j.c + 0.0).tolist() for j in Jet.variable(0.0, 1.0, 2).sincos()]
+        [[0.0, 1.0, 0.0], [1.0, 0.0, -0.5]]
+        """
         u = self.c
         n = u.size
         s = np.zeros(n, dtype=u.dtype)
@@ -107,15 +144,48 @@ class Jet:
         return Jet(s), Jet(c)
 
     def sin(self) -> Jet:
-        """``sin`` of the series."""
+        """``sin`` of the series.
+
+        Returns
+        -------
+        Jet
+            The series of ``sin``.
+
+        Examples
+        --------
+        >>> Jet.variable(0.0, 1.0, 1).sin().c.tolist()
+        [0.0, 1.0]
+        """
         return self.sincos()[0]
 
     def cos(self) -> Jet:
-        """``cos`` of the series."""
+        """``cos`` of the series.
+
+        Returns
+        -------
+        Jet
+            The series of ``cos``.
+
+        Examples
+        --------
+        >>> (Jet.variable(0.0, 1.0, 2).cos().c + 0.0).tolist()
+        [1.0, 0.0, -0.5]
+        """
         return self.sincos()[1]
 
     def exp(self) -> Jet:
-        """``exp`` of the series, from ``e' = e u'``: ``k e_k = sum_{j=1..k} j u_j e_{k-j}``."""
+        """``exp`` of the series, from ``e' = e u'``: ``k e_k = sum_{j=1..k} j u_j e_{k-j}``.
+
+        Returns
+        -------
+        Jet
+            The series of ``exp``.
+
+        Examples
+        --------
+        >>> Jet.variable(0.0, 1.0, 2).exp().c.tolist()
+        [1.0, 1.0, 0.5]
+        """
         u = self.c
         n = u.size
         e = np.zeros(n, dtype=u.dtype)
@@ -127,7 +197,23 @@ class Jet:
 
 
 def sincos(x: Any) -> tuple[Any, Any]:
-    """``(sin x, cos x)`` for a number, an array or a :class:`Jet` (one pass for a jet)."""
+    """``(sin x, cos x)`` for a number, an array or a :class:`Jet` (one pass for a jet).
+
+    Parameters
+    ----------
+    x : float, numpy.ndarray or Jet
+        The argument.
+
+    Returns
+    -------
+    tuple
+        ``(sin x, cos x)``, of the type of ``x``.
+
+    Examples
+    --------
+    >>> [float(v) for v in sincos(0.0)]
+    [0.0, 1.0]
+    """
     if isinstance(x, Jet):
         return x.sincos()
     return np.sin(x), np.cos(x)
@@ -149,6 +235,21 @@ def derivative_tensors(
         ``fun(x) -> sequence of n values`` for a sequence ``x`` of ``n`` jets.
     x0 : sequence of float
         The point.
+
+    Returns
+    -------
+    J : numpy.ndarray
+        ``(n, n)`` Jacobian.
+    H : numpy.ndarray
+        ``(n, n, n)`` second derivatives.
+    T : numpy.ndarray
+        ``(n, n, n, n)`` third derivatives.
+
+    Examples
+    --------
+    >>> J, H, T = derivative_tensors(lambda x: [x[0] * x[0] * x[1], x[1]], [1.0, 2.0])
+    >>> J.tolist(), float(H[0, 0, 1]), float(T[0, 0, 0, 1])
+    ([[4.0, 1.0], [0.0, 1.0]], 2.0, 2.0)
     """
     x0 = np.asarray(x0, dtype=float)
     n = x0.size

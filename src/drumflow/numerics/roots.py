@@ -27,6 +27,26 @@ def bisect_predicate(
     Stops when ``hi - lo <= max(atol, rtol * hi)`` or when the midpoint is no longer
     strictly inside (adjacent floats). The end points are not evaluated: the caller
     has checked them.
+
+    Parameters
+    ----------
+    pred : callable
+        ``pred(x) -> bool``, true below the threshold and false above it.
+    lo, hi : float
+        The bracket, ``lo < hi``.
+    atol, rtol : float
+        Stop when ``hi - lo <= max(atol, rtol * hi)``.
+
+    Returns
+    -------
+    tuple of float
+        The last bracket ``(lo, hi)``.
+
+    Examples
+    --------
+    >>> lo, hi = bisect_predicate(lambda x: x * x < 2.0, 1.0, 2.0, atol=1e-9)
+    >>> round(lo, 6), hi - lo <= 1e-9
+    (1.414214, True)
     """
     while hi - lo > max(atol, rtol * hi):
         mid = 0.5 * (lo + hi)
@@ -51,8 +71,30 @@ def roots_on_grid(
     """Every root of ``h`` that the sorted ``grid`` brackets, in increasing order.
 
     Grid points where ``h`` is exactly zero are roots; each sign change between
-    neighbours is polished by :func:`scipy.optimize.brentq`. ``values`` (``h`` on the
-    grid, e.g. computed vectorised) saves the scalar evaluations.
+    neighbours is polished by :func:`scipy.optimize.brentq`.
+
+    Parameters
+    ----------
+    h : callable
+        ``h(x) -> float``.
+    grid : numpy.ndarray
+        Sorted points.
+    values : numpy.ndarray, optional
+        ``h`` on the grid (e.g. computed vectorised), to save the scalar evaluations.
+    xtol, rtol : float
+        Tolerances of :func:`scipy.optimize.brentq`.
+    maxiter : int
+        Iteration limit of :func:`scipy.optimize.brentq`.
+
+    Returns
+    -------
+    list of float
+        The roots, increasing.
+
+    Examples
+    --------
+    >>> [round(r, 6) for r in roots_on_grid(np.sin, np.linspace(-1.0, 7.0, 9))]
+    [0.0, 3.141593, 6.283185]
     """
     grid = np.asarray(grid, dtype=float)
     hv = np.array([h(float(t)) for t in grid]) if values is None else np.asarray(values, dtype=float)

@@ -54,7 +54,18 @@ def plot_fig1(
 
     Returns
     -------
-    Figure
+    matplotlib.figure.Figure
+        The figure drawn on.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from drumflow.analysis.hysteresis import ramp_hysteresis
+    >>> r = ramp_hysteresis(rate=1e-8)
+    >>> fig = plot_fig1(r)
+    >>> len(fig.axes)
+    3
+    >>> plt.close(fig)
     """
     r = ramp_result
     fig = new_figure(fig, (7.5, 7.0))
@@ -176,6 +187,13 @@ def loop_bins(ramp_result: RampResult, window: float | None = None) -> pd.DataFr
     cycle cut short by the end of the protocol are left out: they are not whole cycles. A float ``window``: windows of
     that length on each branch, as :attr:`RampResult.loop`.
 
+    Parameters
+    ----------
+    ramp_result : RampResult
+        From :func:`drumflow.analysis.hysteresis.ramp_hysteresis` (with samples).
+    window : float, optional
+        Fixed window length instead of one point per cycle.
+
     Returns
     -------
     DataFrame
@@ -183,6 +201,18 @@ def loop_bins(ramp_result: RampResult, window: float | None = None) -> pd.DataFr
         (time average over the stretch), ``v_mean``, ``kind`` (``"cycle"``, ``"flow"`` or
         ``"window"``), and in ``attrs``: ``window`` (the length used for continuous flow
         or the fixed windows) and ``binning`` (``"cycles"`` or ``"window"``).
+
+    Raises
+    ------
+    ParameterError
+        If ``window`` is not a positive number.
+
+    Examples
+    --------
+    >>> from drumflow.analysis.hysteresis import ramp_hysteresis
+    >>> bins = loop_bins(ramp_hysteresis(rate=1e-8))
+    >>> sorted(set(bins["branch"])), bins.attrs["binning"]
+    (['down', 'up'], 'cycles')
     """
     r = ramp_result
     cols = ["branch", "t_start", "t_stop", "omega", "v_mean", "kind"]
@@ -257,9 +287,31 @@ def plot_loop(
     dotted lines and the interval between them is shaded. ``mark_note`` goes after their
     names in the legend (as in :func:`plot_fig1`).
 
+    Parameters
+    ----------
+    ramp_result : RampResult
+        From :func:`drumflow.analysis.hysteresis.ramp_hysteresis` (with samples).
+    ax : matplotlib.axes.Axes, optional
+        Drawn into; a new figure if omitted.
+    window : float, optional
+        Fixed windows instead of one point per cycle (:func:`loop_bins`).
+    mark_note : str
+        Put after the names of ``omega_+`` and ``omega_-`` in the legend.
+
     Returns
     -------
-    Figure
+    matplotlib.figure.Figure
+        The figure drawn on.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from drumflow.analysis.hysteresis import ramp_hysteresis
+    >>> r = ramp_hysteresis(rate=1e-8)
+    >>> fig = plot_loop(r)
+    >>> len(fig.axes)
+    1
+    >>> plt.close(fig)
     """
     if ax is None:
         fig = Figure(figsize=(7.0, 5.0), layout="constrained")
@@ -356,9 +408,24 @@ def plot_rate_dependence(result: HysteresisResult, ax: Axes | None = None) -> Fi
     they use). Points where ``omega_- > omega_+`` (strong noise) are circled and a
     note says what that means.
 
+    Parameters
+    ----------
+    result : HysteresisResult
+        From :func:`drumflow.analysis.hysteresis.analyse_hysteresis`.
+    ax : matplotlib.axes.Axes, optional
+        Drawn into; a new figure if omitted.
+
     Returns
     -------
-    Figure
+    matplotlib.figure.Figure
+        The figure drawn on.
+
+    Examples
+    --------
+    >>> from drumflow.analysis.hysteresis import analyse_hysteresis
+    >>> fig = plot_rate_dependence(analyse_hysteresis(quick=True))  # doctest: +SKIP
+
+    (Skipped: its input, the whole hysteresis study, takes minutes to compute.)
     """
     if ax is None:
         fig = Figure(figsize=(12.0, 5.6), layout="constrained")

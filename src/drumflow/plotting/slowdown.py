@@ -58,6 +58,22 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        The figure drawn on.
+
+    Raises
+    ------
+    ParameterError
+        If ``result`` is not a SlowdownResult.
+
+    Examples
+    --------
+    >>> from drumflow.analysis.slowdown import analyse_slowdown
+    >>> fig = plot_slowdown(analyse_slowdown(quick=True))  # doctest: +SKIP
+    >>> len(fig.axes)  # doctest: +SKIP
+    4
+
+    (Skipped: its input, :func:`~drumflow.analysis.slowdown.analyse_slowdown`, takes
+    about a minute.)
     """
     if not isinstance(result, SlowdownResult):
         raise ParameterError(f"result must be a SlowdownResult (from analyse_slowdown), not {type(result).__name__}")

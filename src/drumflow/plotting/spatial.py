@@ -7,13 +7,44 @@ import numpy as np
 from ..model import ParameterError
 from ._figure import new_figure
 
-__all__ = ["kymograph", "profiles", "size_distributions"]
+__all__ = ["kymograph", "profiles", "size_distributions", "plot_spatial_sweep", "omega_c_vs_cells"]
 
 
 def kymograph(ds, *, fig=None, t_range=None, title: str | None = None):
     """``v(x, t)`` as an image (time across, position up), with the mean angle below.
 
     ``ds`` is ``run.profiles`` (:func:`drumflow.spatial.simulate_spatial` with ``sample_every``).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The profiles ``h``, ``v`` against time (``run.profiles``).
+    fig : matplotlib.figure.Figure, optional
+        Figure to draw on (cleared first); a new one if omitted.
+    t_range : tuple of float, optional
+        Time window shown (default: all samples).
+    title : str, optional
+        Title of the figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The image, its colour bar and the mean angle.
+
+    Raises
+    ------
+    ParameterError
+        If ``ds`` holds no profiles (a run without ``sample_every``).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from drumflow.spatial import SpatialModel, simulate_spatial
+    >>> run = simulate_spatial(SpatialModel(cells=4), 3e-4, avalanches=5, sample_every=5.0)
+    >>> fig = kymograph(run.profiles)
+    >>> len(fig.axes)
+    3
+    >>> plt.close(fig)
     """
     if ds is None or "v" not in ds:
         raise ParameterError("kymograph needs profiles: run with sample_every")
@@ -47,6 +78,36 @@ def profiles(curves, *, fig=None, theta_m: float | None = None, theta_r: float |
 
     ``curves``: a list of dicts with ``x``, ``h``, ``x_if``, ``theta`` and a ``label``; optional
     ``predicted`` (a dict of the same arrays from :func:`drumflow.spatial.steady_profile`) is drawn dashed.
+
+    Parameters
+    ----------
+    curves : list of dict
+        The profiles, as above.
+    fig : matplotlib.figure.Figure, optional
+        Figure to draw on (cleared first); a new one if omitted.
+    theta_m, theta_r : float, optional
+        Angles drawn as reference lines in the right panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels.
+
+    Raises
+    ------
+    ParameterError
+        If ``curves`` is empty.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> x = np.arange(4.0)
+    >>> curve = {"x": x, "h": 1.0 - x, "x_if": x[:-1] + 0.5, "theta": np.full(3, 0.7), "label": "a ramp"}
+    >>> fig = profiles([curve], theta_m=0.785, theta_r=0.644)
+    >>> len(fig.axes)
+    2
+    >>> plt.close(fig)
     """
     if not curves:
         raise ParameterError("profiles needs at least one curve")
@@ -69,18 +130,55 @@ def profiles(curves, *, fig=None, theta_m: float | None = None, theta_r: float |
     for val, name in ((theta_m, "theta_m"), (theta_r, "theta_r")):
         if val is not None:
             ax2.axhline(np.degrees(val), color="0.5", lw=0.7, ls=":")
-            ax2.annotate(name, (0.01, np.degrees(val)), fontsize=7, color="0.4", va="bottom")
+            ax2.annotate(
+                name, (0.01, np.degrees(val)), xycoords=ax2.get_yaxis_transform(), fontsize=7, color="0.4", va="bottom"
+            )
     ax2.set_xlabel("x / L")
     ax2.set_ylabel("local angle theta (deg)")
-    ax2.set_title("local angles (dashed: mass-balance prediction)")
-    ax2.legend(fontsize=7)
+    ax2.set_title("local angles (dashed: mass-balance prediction)", fontsize=10)
+    ax2.legend(fontsize=7, loc="lower center")
     return fig
 
 
-def size_distributions(tables, *, fig=None, column: str = "size", bins: int = 30):
+def size_distributions(tables, *, fig=None, column: str = "size", bins: int = 30, tails=None):
     """Complementary cumulative distributions of avalanche ``size`` (and extent) on log axes.
 
     ``tables``: a mapping label -> avalanche table (:data:`drumflow.spatial.COLUMNS`).
+    ``tails``: optional mapping label -> :class:`drumflow.analysis.statistics.TailFit` of that
+    table's sizes; its power law is drawn dashed from its ``x_min`` (marked).
+
+    Parameters
+    ----------
+    tables : mapping of str to pandas.DataFrame
+        Avalanche tables by label.
+    fig : matplotlib.figure.Figure, optional
+        Figure to draw on (cleared first); a new one if omitted.
+    column : str
+        The column whose distribution is drawn (``size`` or ``extent``).
+    bins : int
+        Number of logarithmic bins.
+    tails : mapping of str to TailFit, optional
+        Power-law fits to draw, by label.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels.
+
+    Raises
+    ------
+    ParameterError
+        If ``tables`` is empty.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from drumflow.spatial import SpatialModel, simulate_spatial
+    >>> run = simulate_spatial(SpatialModel(cells=4), 3e-4, avalanches=5, sample_every=5.0)
+    >>> fig = size_distributions({"N = 4": run.avalanches})
+    >>> len(fig.axes)
+    2
+    >>> plt.close(fig)
     """
     if not tables:
         raise ParameterError("size_distributions needs at least one table")
@@ -93,6 +191,12 @@ def size_distributions(tables, *, fig=None, column: str = "size", bins: int = 30
             continue
         ccdf = 1.0 - np.arange(x.size) / x.size
         ax.loglog(x, ccdf, drawstyle="steps-post", color=f"C{i}", label=f"{label} ({x.size})")
+        fit = (tails or {}).get(label)
+        if fit is not None and np.isfinite(fit.alpha):
+            p0 = float(np.mean(x >= fit.xmin))
+            xs = np.geomspace(fit.xmin, x[-1], 50)
+            ax.loglog(xs, p0 * (xs / fit.xmin) ** (1.0 - fit.alpha), "--", color=f"C{i}", lw=0.9)
+            ax.plot([fit.xmin], [p0], "|", color=f"C{i}", ms=10, mew=1.5)
         ext = tab["n_slipped"].to_numpy(dtype=float)
         n_if = max(1.0, float(tab.attrs.get("interfaces", ext.max())))
         ax2.hist(
@@ -105,10 +209,169 @@ def size_distributions(tables, *, fig=None, column: str = "size", bins: int = 30
         )
     ax.set_xlabel(f"avalanche {column} (mass carried across interfaces)")
     ax.set_ylabel("P(size >= s)")
-    ax.set_title("size distributions")
+    ax.set_title("size distributions" + (" (dashed: power law above its x_min)" if tails else ""), fontsize=10)
+    n_max = max((int(np.sum(np.isfinite(t[column].to_numpy(dtype=float)))) for t in tables.values()), default=1)
+    ax.set_ylim(0.4 / max(n_max, 1), 1.6)  # the fitted lines may fall far below the data
     ax.legend(fontsize=7)
     ax2.set_xlabel("extent: fraction of interfaces that slipped")
     ax2.set_ylabel("fraction of avalanches")
     ax2.set_yscale("log")
     ax2.set_title("extent")
+    return fig
+
+
+def plot_spatial_sweep(ds, *, fig=None):
+    """A ``spatial`` sweep against ``N``: durations, sizes, extent and local fraction, time sliding.
+
+    One line per ``omega`` (colour) and noise (line style); points whose chunks ended in
+    continuous flow are drawn hollow. Other gridded dimensions must have one value.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Results of a ``spatial`` sweep gridded over ``cells`` (:func:`drumflow.sweep.load_sweep`).
+    fig : matplotlib.figure.Figure, optional
+        Figure to draw on (cleared first); a new one if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Four panels against ``N``.
+
+    Raises
+    ------
+    ParameterError
+        If ``ds`` is not a ``spatial`` sweep over ``cells``, or another gridded dimension has several values.
+
+    Examples
+    --------
+    >>> from drumflow.sweep import load_sweep
+    >>> ds, cfg = load_sweep("spatial.nc")  # doctest: +SKIP
+    >>> fig = plot_spatial_sweep(ds)  # doctest: +SKIP
+    >>> len(fig.axes)  # doctest: +SKIP
+    4
+
+    (Skipped: the results come from a sweep on a Dask cluster, :func:`drumflow.sweep.run_sweep`.)
+    """
+    if ds.attrs.get("measurement") != "spatial":
+        raise ParameterError(f"this figure needs a 'spatial' sweep, the results are of {ds.attrs.get('measurement')!r}")
+    if "cells" not in ds["done"].dims:
+        raise ParameterError("this figure needs a grid over cells (--cells 2,4,8,16)")
+    for d in ds["done"].dims:
+        if d not in ("cells", "omega", "noise"):
+            if ds.sizes[d] != 1:
+                raise ParameterError(f"the results have {ds.sizes[d]} values of {d!r}: select one first")
+            ds = ds.isel({d: 0})
+    omegas = ds["omega"].values if "omega" in ds["done"].dims else [float(ds["omega"])]
+    noises = ds["noise"].values if "noise" in ds["done"].dims else [float(ds["noise"])]
+    fig = new_figure(fig, (10.0, 6.4))
+    axs = fig.subplots(2, 2, sharex=True).ravel()
+    panels = (
+        ("duration", "mean duration (time units)", True),
+        ("size", "mean size (mass carried)", True),
+        ("extent", "extent (fraction of interfaces)", False),
+        ("frac_sliding", "fraction of time sliding", False),
+    )
+    styles = ("-", "--", "-.", ":")
+    n = ds["cells"].values
+    for i, w in enumerate(omegas):
+        for k, d0 in enumerate(noises):
+            sel = {}
+            if "omega" in ds["done"].dims:
+                sel["omega"] = w
+            if "noise" in ds["done"].dims:
+                sel["noise"] = d0
+            p = ds.sel(sel)
+            cont = p["regime"].values != 0
+            lab = rf"$\omega$ = {w:.3g}" + (rf", $D_0$ = {d0:.0e}" if len(noises) > 1 else "")
+            for ax, (q, ylab, logy) in zip(axs, panels, strict=True):
+                if q in ("frac_sliding",):
+                    y, e = p[q].values, None
+                else:
+                    y, e = p[f"{q}_mean"].values, p[f"{q}_std"].values
+                col = f"C{i}"
+                ax.errorbar(n, y, yerr=e, color=col, ls=styles[k % 4], lw=1.0, capsize=2, label=lab)
+                ax.plot(n[~cont], y[~cont], "o", color=col, ms=4)
+                ax.plot(n[cont], y[cont], "o", mfc="white", mec=col, ms=5)
+                if q == "extent":
+                    ax.plot(n, p["frac_local"].values, "s", color=col, ls=styles[k % 4], lw=0.7, ms=3, alpha=0.7)
+                ax.set_ylabel(ylab)
+                if logy:
+                    ax.set_yscale("log")
+    axs[2].set_ylim(-0.03, 1.05)
+    axs[2].annotate(
+        "squares: fraction of avalanches not reaching both walls",
+        (0.02, 0.5),
+        xycoords="axes fraction",
+        fontsize=7,
+        color="0.3",
+    )
+    axs[3].set_ylim(0, 1.05)
+    for ax in axs:
+        ax.set_xscale("log", base=2)
+        ax.set_xticks(n, [str(int(c)) for c in n])
+        ax.grid(alpha=0.3, which="both")
+    for ax in axs[2:]:
+        ax.set_xlabel("columns N")
+    axs[0].legend(fontsize=7)
+    axs[1].plot([], [], "o", mfc="white", mec="0.3", label="ended in continuous flow")
+    axs[1].legend(fontsize=7)
+    nav = int(np.nansum(ds["n_avalanches"].values))
+    fig.suptitle(f"spatial drum sweep: {nav} avalanches, seed {ds.attrs.get('seed')} (error bars: std)", fontsize=10)
+    return fig
+
+
+def omega_c_vs_cells(table, *, fig=None, omega_c_0d: float | None = None):
+    """``omega_c`` against ``N`` (:func:`drumflow.spatial.transition.transition_vs_cells`-like table).
+
+    ``table`` has ``cells``, ``omega_c`` columns (several ``omega_c_K`` columns are drawn as
+    separate lines), and optionally ``omega_plus`` and ``omega_minus`` of an up-down ramp.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Columns ``cells`` and ``omega_c`` (or ``omega_c_K``), optionally ``omega_plus``, ``omega_minus``.
+    fig : matplotlib.figure.Figure, optional
+        Figure to draw on (cleared first); a new one if omitted.
+    omega_c_0d : float, optional
+        The mean-field ``omega_c``, drawn as a reference line.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import pandas as pd
+    >>> table = pd.DataFrame({"cells": [2, 4, 8], "omega_c": [4.74e-4, 4.6e-4, 4.5e-4]})
+    >>> fig = omega_c_vs_cells(table, omega_c_0d=4.741e-4)
+    >>> len(fig.axes)
+    1
+    >>> plt.close(fig)
+    """
+    fig = new_figure(fig, (6.8, 4.4))
+    ax = fig.subplots()
+    n = np.asarray(table["cells"], dtype=float)
+    cols = [c for c in table.columns if c.startswith("omega_c") and not c.endswith(("_lo", "_hi"))]
+    for i, c in enumerate(cols):
+        lab = c.replace("omega_c_", "")
+        lab = rf"$\omega_c$ (stops {lab} times)" if lab.isdigit() else r"$\omega_c$"
+        ax.plot(n, table[c], "o-", color=f"C{i}", label=lab)
+    if "omega_plus" in table:
+        ax.plot(n, table["omega_plus"], "^--", color="C3", ms=5, lw=0.8, label=r"ramp $\omega_+$ (up)")
+        ax.plot(n, table["omega_minus"], "v--", color="C2", ms=5, lw=0.8, label=r"ramp $\omega_-$ (down)")
+    if omega_c_0d is not None:
+        ax.plot(n, (n - 1) * omega_c_0d, ":", color="0.5", label=r"$(N - 1)\,\omega_c^{0D}$")
+        ax.axhline(omega_c_0d, color="0.7", lw=0.7)
+    ax.set_xscale("log", base=2)
+    ax.set_xticks(n, [str(int(c)) for c in n])
+    top = np.nanmax(np.asarray(table[cols[0]], dtype=float))
+    ax.set_ylim(0, 1.35 * top)
+    ax.set_xlabel("columns N")
+    ax.set_ylabel(r"$\omega$")
+    ax.set_title(r"end of the intermittent regime against N ($D_0 = 0$)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, loc="lower right")
     return fig

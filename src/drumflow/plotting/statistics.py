@@ -71,6 +71,22 @@ def plot_fig3(result: StatsResult, fig: Figure | None = None, deterministic: dic
     Returns
     -------
     matplotlib.figure.Figure
+        The figure drawn on.
+
+    Raises
+    ------
+    ParameterError
+        If ``result`` is not a StatsResult.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from drumflow.analysis.statistics import analyse_statistics
+    >>> res = analyse_statistics(omega=3e-4, noise=1e-8, avalanches=200, seed=1, scan=False)
+    >>> fig = plot_fig3(res)
+    >>> len(fig.axes)
+    4
+    >>> plt.close(fig)
     """
     result = _check_result(result)
     det = result.deterministic if deterministic is None else deterministic
@@ -143,6 +159,22 @@ def plot_fig4b(result: StatsResult, fig: Figure | None = None, bins: int = 60) -
     Returns
     -------
     matplotlib.figure.Figure
+        The figure drawn on.
+
+    Raises
+    ------
+    ParameterError
+        If ``result`` is not a StatsResult.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from drumflow.analysis.statistics import analyse_statistics
+    >>> res = analyse_statistics(omega=3e-4, noise=1e-8, avalanches=200, seed=1, scan=False)
+    >>> fig = plot_fig4b(res)
+    >>> len(fig.axes)
+    4
+    >>> plt.close(fig)
     """
     from matplotlib.ticker import FuncFormatter, LogLocator
 

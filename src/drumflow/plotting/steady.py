@@ -65,6 +65,37 @@ def plot_flow_curve(result: SteadyResult, ax: Axes | None = None) -> Figure:
     steady states and the fit ``v_r + A (theta - theta_r)^x``; inset (placed clear of the
     data): log-log of ``v - v_r`` against ``theta - theta_r`` with the fit and Eq. 7's
     leading order ``A_0 delta^(1/2)``, whose symbols a caption under the axes defines.
+
+    Parameters
+    ----------
+    result : SteadyResult
+        From :func:`drumflow.analysis.steady.analyse_steady` (its ``flow``).
+    ax : matplotlib.axes.Axes, optional
+        Drawn into; a new figure if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the axes.
+
+    Raises
+    ------
+    ParameterError
+        If ``result`` is not a SteadyResult.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from drumflow import DrumModel
+    >>> from drumflow.analysis import steady as st
+    >>> m = DrumModel()
+    >>> res = st.SteadyResult(m, st.steady_branch(m, [3e-4, 6e-4]), st.hopf_point(m), st.flow_exponent(m),
+    ...                       st.bifurcation_diagram(m, [3e-4, 6e-4], unstable=False), quick=True)
+
+    >>> fig = plot_flow_curve(res)
+    >>> fig.axes[0].get_xlabel() != ""
+    True
+    >>> plt.close(fig)
     """
     result = _check_result(result)
     fig, ax = _axes(ax, (6.6, 5.2))
@@ -135,8 +166,33 @@ def plot_bifurcation(result: SteadyResult, axes: Sequence[Axes] | None = None) -
     Parameters
     ----------
     result : SteadyResult
+        From :func:`drumflow.analysis.steady.analyse_steady`.
     axes : sequence of 4 Axes, optional
         In the order v-full, v-zoom, theta-full, theta-zoom.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the axes.
+
+    Raises
+    ------
+    ParameterError
+        If ``result`` is not a SteadyResult or ``axes`` not 4 Axes.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from drumflow import DrumModel
+    >>> from drumflow.analysis import steady as st
+    >>> m = DrumModel()
+    >>> res = st.SteadyResult(m, st.steady_branch(m, [3e-4, 6e-4]), st.hopf_point(m), st.flow_exponent(m),
+    ...                       st.bifurcation_diagram(m, [3e-4, 6e-4], unstable=False), quick=True)
+
+    >>> fig = plot_bifurcation(res)
+    >>> len(fig.axes)
+    4
+    >>> plt.close(fig)
     """
     result = _check_result(result)
     own = axes is None
@@ -327,6 +383,34 @@ def plot_friction_loop(
     D = C + ``tau_C``, A = D + ``tau_D`` (interpolated in the samples); arrows give the
     direction A -> B -> C -> D -> A; the fold ``(v_r, sin theta_r)``, next to D, is a
     large open square drawn over D.
+
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    omega : float
+        The fixed drive of the avalanche drawn, ``> 0``.
+    ax : matplotlib.axes.Axes, optional
+        Drawn into; a new figure if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the axes.
+
+    Raises
+    ------
+    ParameterError
+        If ``model`` is not a DrumModel, ``omega`` not finite and positive, or the run at ``omega`` does not
+        give two stopping avalanches.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> fig = plot_friction_loop()
+    >>> len(fig.axes)
+    1
+    >>> plt.close(fig)
     """
     model = DrumModel() if model is None else model
     if not isinstance(model, DrumModel):

@@ -121,10 +121,26 @@ def plot_phase_diagram(ds, axes=None) -> Figure:
     ds : xarray.Dataset
         Results of a ``regime`` sweep with an ``omega`` axis (and optionally ``noise``).
     axes : sequence of 3 Axes, optional
+        Drawn into; a new figure if omitted.
 
     Returns
     -------
     matplotlib.figure.Figure
+        The figure drawn on.
+
+    Raises
+    ------
+    ParameterError
+        If ``ds`` is not a ``regime`` sweep with an ``omega`` axis.
+
+    Examples
+    --------
+    >>> from drumflow.sweep import load_sweep
+    >>> ds, cfg = load_sweep("sweep.nc")  # doctest: +SKIP
+    >>> fig = plot_phase_diagram(ds)  # doctest: +SKIP
+    >>> fig.savefig("sweep.png")  # doctest: +SKIP
+
+    (Skipped: the results come from a sweep on a Dask cluster, :func:`drumflow.sweep.run_sweep`.)
     """
     _measurement(ds, "regime")
     if "omega" not in ds["done"].dims:
@@ -270,6 +286,32 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
     fixed ``omega`` are drawn for reference (their distance is stated: on this scale they
     are one line). Points where ``omega_- > omega_+`` (strong noise) are circled, and a
     note under the legend says what that means.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Results of a sweep (:func:`drumflow.sweep.run_sweep` or :func:`drumflow.sweep.load_sweep`).
+    ax : matplotlib.axes.Axes, optional
+        Drawn into; a new figure if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    ParameterError
+        If ``ds`` is not the results of a sweep of that measurement, or lacks the axis drawn.
+
+    Examples
+    --------
+    >>> from drumflow.sweep import load_sweep
+    >>> ds, cfg = load_sweep("sweep.nc")  # doctest: +SKIP
+    >>> fig = plot_hysteresis(ds)  # doctest: +SKIP
+    >>> fig.savefig("sweep.png")  # doctest: +SKIP
+
+    (Skipped: the results come from a sweep on a Dask cluster, :func:`drumflow.sweep.run_sweep`.)
     """
     _measurement(ds, "ramp")
     if "rate" not in ds["done"].dims:
@@ -375,7 +417,34 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
 
 # ======================================================================= stats, slowdown
 def plot_stats(ds, axes=None) -> Figure:
-    """Mean ``tau_A..tau_D`` of a ``stats`` sweep against ``omega`` (log scale), one line style per noise."""
+    """Mean ``tau_A..tau_D`` of a ``stats`` sweep against ``omega`` (log scale), one line style per noise.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Results of a sweep (:func:`drumflow.sweep.run_sweep` or :func:`drumflow.sweep.load_sweep`).
+    axes : sequence of 4 Axes, optional
+        One per phase; a new figure if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    ParameterError
+        If ``ds`` is not the results of a sweep of that measurement, or lacks the axis drawn.
+
+    Examples
+    --------
+    >>> from drumflow.sweep import load_sweep
+    >>> ds, cfg = load_sweep("sweep.nc")  # doctest: +SKIP
+    >>> fig = plot_stats(ds)  # doctest: +SKIP
+    >>> fig.savefig("sweep.png")  # doctest: +SKIP
+
+    (Skipped: the results come from a sweep on a Dask cluster, :func:`drumflow.sweep.run_sweep`.)
+    """
     _measurement(ds, "stats")
     if "omega" not in ds["done"].dims:
         raise ParameterError("this figure needs an omega axis in the results")
@@ -420,7 +489,34 @@ def plot_stats(ds, axes=None) -> Figure:
 
 
 def plot_slowdown(ds, ax: Axes | None = None) -> Figure:
-    """``omega_c`` of a ``slowdown`` sweep against its one gridded parameter."""
+    """``omega_c`` of a ``slowdown`` sweep against its one gridded parameter.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Results of a sweep (:func:`drumflow.sweep.run_sweep` or :func:`drumflow.sweep.load_sweep`).
+    ax : matplotlib.axes.Axes, optional
+        Drawn into; a new figure if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    ParameterError
+        If ``ds`` is not the results of a sweep of that measurement, or lacks the axis drawn.
+
+    Examples
+    --------
+    >>> from drumflow.sweep import load_sweep
+    >>> ds, cfg = load_sweep("sweep.nc")  # doctest: +SKIP
+    >>> fig = plot_slowdown(ds)  # doctest: +SKIP
+    >>> fig.savefig("sweep.png")  # doctest: +SKIP
+
+    (Skipped: the results come from a sweep on a Dask cluster, :func:`drumflow.sweep.run_sweep`.)
+    """
     _measurement(ds, "slowdown")
     dims = [d for d in ds["done"].dims if ds.sizes[d] > 1] or list(ds["done"].dims)
     if len(dims) != 1:
@@ -437,9 +533,40 @@ def plot_slowdown(ds, ax: Axes | None = None) -> Figure:
 
 
 def plot_sweep(ds) -> Figure:
-    """The figure for the results' measurement (``regime``, ``ramp``, ``stats`` or ``slowdown``)."""
+    """The figure for the results' measurement (``regime``, ``ramp``, ``stats`` or ``slowdown``).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Results of a sweep (:func:`drumflow.sweep.run_sweep` or :func:`drumflow.sweep.load_sweep`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The measurement's figure: :func:`plot_phase_diagram`, :func:`plot_hysteresis`,
+        :func:`plot_stats`, :func:`plot_slowdown` or, for a ``spatial`` sweep,
+        :func:`drumflow.plotting.spatial.plot_spatial_sweep`.
+
+    Raises
+    ------
+    ParameterError
+        If ``ds`` is not the results of a sweep.
+
+    Examples
+    --------
+    >>> from drumflow.sweep import load_sweep
+    >>> ds, cfg = load_sweep("sweep.nc")  # doctest: +SKIP
+    >>> fig = plot_sweep(ds)  # doctest: +SKIP
+    >>> fig.savefig("sweep.png")  # doctest: +SKIP
+
+    (Skipped: the results come from a sweep on a Dask cluster, :func:`drumflow.sweep.run_sweep`.)
+    """
     m = ds.attrs.get("measurement")
     funcs = {"regime": plot_phase_diagram, "ramp": plot_hysteresis, "stats": plot_stats, "slowdown": plot_slowdown}
+    if m == "spatial":
+        from .spatial import plot_spatial_sweep
+
+        return plot_spatial_sweep(ds)
     if m not in funcs:
         raise ParameterError(f"not a drumflow sweep result (measurement {m!r})")
     return funcs[m](ds)

@@ -143,6 +143,27 @@ def make_report(r: dict, sources: dict | None = None) -> str:
     Every number comes from ``r`` (computed by the model); the verdicts are computed
     from those numbers, not written in advance. ``sources``, if given, is filled with
     the ``results.json`` path of every number of the table (:func:`table_sources`).
+
+    Parameters
+    ----------
+    r : dict
+        The ``results`` of :func:`drumflow.report.reproduce` (``results.json``).
+    sources : dict, optional
+        Filled in place with the ``results.json`` path of every number of the table.
+
+    Returns
+    -------
+    str
+        The Markdown text of ``report.md``.
+
+    Examples
+    --------
+    >>> import json
+    >>> r = json.load(open("drumflow-results/results.json"))  # doctest: +SKIP
+    >>> make_report(r).splitlines()[0]  # doctest: +SKIP
+    '# drumflow: the paper reproduced'
+
+    (Skipped: needs the ``results.json`` that :func:`drumflow.report.reproduce` writes.)
     """
     if "derived" not in r:
         r = {**r, "derived": derived_numbers(r)}

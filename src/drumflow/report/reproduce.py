@@ -46,7 +46,25 @@ OFFSET0_NOTE = " (run from offset 0)"
 
 @dataclass
 class ReproduceResult:
-    """Everything ``reproduce`` computed: ``results`` (JSON-ready) and the files written."""
+    """Everything ``reproduce`` computed: ``results`` (JSON-ready) and the files written.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        The output folder.
+    results : dict
+        Every number computed, JSON-ready (``results.json``).
+    files : list of pathlib.Path
+        The files written.
+
+    Examples
+    --------
+    >>> res = reproduce("drumflow-results", quick=True)  # doctest: +SKIP
+    >>> sorted(p.name for p in res.files)[:2]  # doctest: +SKIP
+    ['fig1.png', 'fig2a.png']
+
+    (Skipped: runs every analysis, minutes even with ``quick``, and writes files.)
+    """
 
     out_dir: Path
     results: dict
@@ -116,6 +134,19 @@ def reproduce(
         Stage lines / progress bars on stderr.
     seed : int
         Seed of the noisy runs (Fig. 3 uses ``seed``, Fig. 4(b) ``seed + 1``).
+
+    Returns
+    -------
+    ReproduceResult
+        The results and the files written.
+
+    Examples
+    --------
+    >>> res = reproduce("drumflow-results", quick=True)  # doctest: +SKIP
+    >>> (res.out_dir / "report.md").exists()  # doctest: +SKIP
+    True
+
+    (Skipped: runs every analysis, minutes even with ``quick``, and writes the folder.)
     """
     import matplotlib
 

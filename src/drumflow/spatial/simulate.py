@@ -57,10 +57,18 @@ class SpatialRun:
     n_steps: int
     metadata: dict = field(default_factory=dict)
     profiles: Any = None
+    #: Onset time of the episode still running at the end (NaN if the surface ended at rest).
+    episode_start: float = math.nan
 
     @property
     def n_avalanches(self) -> int:
         return len(self.avalanches)
+
+    @property
+    def sliding_time(self) -> float:
+        """Time during which some interface slid in an avalanche: the durations, plus the episode running at the end."""
+        d = float(np.sum(self.avalanches["duration"].to_numpy(dtype=float)))
+        return d + (self.t_final - self.episode_start if math.isfinite(self.episode_start) else 0.0)
 
     @property
     def theta_final(self) -> np.ndarray:
@@ -329,6 +337,7 @@ def simulate_spatial(
         n_steps=int(R[K.R_N_STEPS]),
         metadata=meta,
         profiles=profiles,
+        episode_start=float(R[K.R_T_B]) if R[K.R_INAV] != 0.0 else math.nan,
     )
 
 

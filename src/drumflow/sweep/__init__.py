@@ -50,10 +50,36 @@ __all__ = [
 def load_sweep(path):
     """The results Dataset of a sweep and its :class:`SweepConfig`.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The merged netCDF file of :func:`run_sweep`.
+
+    Returns
+    -------
+    dataset : xarray.Dataset
+        The results, in memory.
+    config : SweepConfig
+        The configuration that made them.
+
     Raises
     ------
     drumflow.ParameterError
         If the file is missing, unreadable or not a sweep's results.
+
+    Examples
+    --------
+    >>> ds, cfg = load_sweep("stats.nc")  # doctest: +SKIP
+    >>> cfg.measurement  # doctest: +SKIP
+    'stats'
+
+    (Skipped: needs the results file of a sweep, which :func:`run_sweep` writes.) A
+    missing file:
+
+    >>> load_sweep("no-such-file.nc")
+    Traceback (most recent call last):
+    ...
+    drumflow.model.ParameterError: results file 'no-such-file.nc' does not exist
     """
     import json
 

@@ -34,7 +34,7 @@ MAX_CHUNKS = 1_000_000
 class SweepConfig:
     """A validated sweep configuration.
 
-    Attributes
+    Parameters
     ----------
     measurement : str
         ``stats``, ``regime``, ``ramp`` or ``slowdown`` (see :mod:`drumflow.sweep.measurements`).
@@ -54,6 +54,12 @@ class SweepConfig:
         that placed extra ``omega`` points).
     version : str
         The package version that made the results.
+
+    Examples
+    --------
+    >>> cfg = make_config("stats", {"omega": "3e-4:4e-4:3", "noise": "0,1e-9"}, chunk_size=100)
+    >>> cfg.measurement, cfg.grid.shape, cfg.chunk_size
+    ('stats', (2, 3), 100)
     """
 
     measurement: str
@@ -74,15 +80,57 @@ class SweepConfig:
         return dict(self.options)
 
     def n_chunks(self, coords: Mapping[str, float | None]) -> int:
-        """Chunks (tasks) at a point."""
+        """Chunks (tasks) at a point.
+
+        Parameters
+        ----------
+        coords : mapping of str to float or None
+            The point's coordinates (:meth:`Grid.coords`).
+
+        Returns
+        -------
+        int
+            The number of chunks; 1 where the measurement is deterministic at the point.
+
+        Examples
+        --------
+        >>> cfg = make_config("stats", {"omega": "3e-4:4e-4:3", "noise": "0,1e-9"}, chunk_size=100)
+        >>> cfg.n_chunks(cfg.grid.coords((0, 0)))
+        1
+        """
         return self.spec.n_chunks(coords, self.chunks)
 
     def n_tasks(self) -> int:
-        """Chunks over the whole grid."""
+        """Chunks over the whole grid.
+
+        Returns
+        -------
+        int
+            The sum of :meth:`n_chunks` over the grid.
+
+        Examples
+        --------
+        >>> cfg = make_config("stats", {"omega": "3e-4:4e-4:3", "noise": "0,1e-9"}, chunk_size=100)
+        >>> cfg.n_tasks()
+        6
+        """
         return sum(self.n_chunks(self.grid.coords(i)) for i in self.grid.indices())
 
     def to_dict(self) -> dict:
-        """JSON-ready dictionary (what is stored with the results)."""
+        """JSON-ready dictionary (what is stored with the results).
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> cfg = make_config("stats", {"omega": "3e-4:4e-4:3", "noise": "0,1e-9"}, chunk_size=100)
+        >>> d = cfg.to_dict()
+        >>> d["measurement"], d["seed"]
+        ('stats', 0)
+        """
         return to_jsonable(
             {
                 "format": CONFIG_FORMAT,
@@ -103,12 +151,37 @@ class SweepConfig:
 
     @property
     def identity(self) -> str:
-        """SHA-256 of the canonical JSON: equal identities, equal results."""
+        """SHA-256 of the canonical JSON: equal identities, equal results.
+
+        Examples
+        --------
+        >>> cfg = make_config("stats", {"omega": "3e-4:4e-4:3", "noise": "0,1e-9"}, chunk_size=100)
+        >>> same = make_config("stats", {"omega": "3e-4:4e-4:3", "noise": "0,1e-9"}, chunk_size=100)
+        >>> len(cfg.identity), cfg.identity == same.identity
+        (64, True)
+        """
         return hashlib.sha256(self.to_json().encode()).hexdigest()
 
     @classmethod
     def from_dict(cls, d: Mapping) -> SweepConfig:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        d : mapping
+            A dictionary from :meth:`to_dict` (or its JSON).
+
+        Returns
+        -------
+        SweepConfig
+            The configuration.
+
+        Examples
+        --------
+        >>> cfg = make_config("stats", {"omega": "3e-4:4e-4:3", "noise": "0,1e-9"}, chunk_size=100)
+        >>> SweepConfig.from_dict(cfg.to_dict()) == cfg
+        True
+        """
         if d.get("format") != CONFIG_FORMAT:
             raise ParameterError(f"sweep configuration format {d.get('format')!r} is not {CONFIG_FORMAT}")
         return cls(
@@ -159,6 +232,13 @@ def make_config(
         Work per task and tasks per point (the measurement's defaults).
     options : mapping, optional
         The measurement's options (e.g. ``dt``, ``hist_bins``).
+    notes : mapping, optional
+        Derived facts to record with the configuration.
+
+    Returns
+    -------
+    SweepConfig
+        The validated configuration.
 
     Raises
     ------
@@ -215,6 +295,24 @@ def coexistence_window(model=None, *, tol: float = 1e-11) -> tuple[float, float]
     from rest keeps stopping (:func:`drumflow.analysis.steady.find_cycle_end`,
     bisection to ``tol``). In between, both regimes coexist: the run's history
     decides. At the paper's parameters the window is about 1.5e-7 wide.
+
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+    tol : float
+        Tolerance of :func:`drumflow.analysis.steady.find_cycle_end`.
+
+    Returns
+    -------
+    tuple of float
+        ``(omega_H, omega_end)``.
+
+    Examples
+    --------
+    >>> lo, hi = coexistence_window()
+    >>> round(lo, 10), round(hi - lo, 10)
+    (0.0004739715, 1.511e-07)
     """
     from ..analysis.steady import find_cycle_end, hopf_point
     from ..model import DrumModel
@@ -231,6 +329,31 @@ def window_omegas(n: int, model=None) -> tuple[tuple[float, ...], dict[str, floa
     Returns the drives and ``{"omega_hopf", "omega_cycle_end"}`` (for the configuration's notes).
     An even grid over the intermittent range misses the window: it is about
     ``1e-3`` of that range wide.
+
+    Parameters
+    ----------
+    n : int
+        Number of drives, ``>= 1``.
+    model : DrumModel or None
+        Parameters (the paper's defaults if None).
+
+    Returns
+    -------
+    omegas : tuple of float
+        The drives, increasing.
+    notes : dict of str to float
+        ``omega_hopf`` and ``omega_cycle_end``.
+
+    Raises
+    ------
+    ParameterError
+        If there is no coexistence window (``omega_H >= omega_end``).
+
+    Examples
+    --------
+    >>> omegas, notes = window_omegas(5)
+    >>> len(omegas), omegas[0] < notes["omega_hopf"] < notes["omega_cycle_end"] < omegas[-1]
+    (5, True)
     """
     n = _int("omega window points", n, 2, 10_000)
     wh, we = coexistence_window(model)

@@ -63,13 +63,14 @@ class SweepInterrupted(KeyboardInterrupt):
 class SweepResult:
     """What :func:`run_sweep` did.
 
-    Attributes
+    Parameters
     ----------
     dataset : xarray.Dataset
         The results (as written to ``path``).
     path : pathlib.Path
         The merged netCDF file.
     config : SweepConfig
+        The configuration that was run.
     n_points : int
         Grid points.
     n_computed : int
@@ -84,6 +85,16 @@ class SweepResult:
         Dask workers seen at the start (0 when nothing had to be computed).
     dashboard : str or None
         The Dask dashboard's address, when there is one.
+
+    Examples
+    --------
+    >>> from drumflow.sweep import make_config, run_sweep
+    >>> cfg = make_config("stats", {"omega": "3e-4:4e-4:3"}, chunk_size=100)
+    >>> res = run_sweep(cfg, "stats.nc", workers=2)  # doctest: +SKIP
+    >>> res.n_points, res.path.name  # doctest: +SKIP
+    (3, 'stats.nc')
+
+    (Skipped: starts a Dask cluster and writes files.)
     """
 
     dataset: Any
@@ -98,7 +109,20 @@ class SweepResult:
     dashboard: str | None
 
     def to_dict(self) -> dict:
-        """JSON-ready summary (the ``drumflow sweep --json`` contract)."""
+        """JSON-ready summary (the ``drumflow sweep --json`` contract).
+
+        Returns
+        -------
+        dict
+            The fields as plain, JSON-ready values.
+
+        Examples
+        --------
+        >>> res.to_dict()["n_points"]  # doctest: +SKIP
+        3
+
+        (Skipped: ``res`` comes from :func:`run_sweep`, which starts a Dask cluster.)
+        """
         return {
             "path": str(self.path),
             "measurement": self.config.measurement,
@@ -116,7 +140,18 @@ class SweepResult:
 
 
 def default_workers() -> int:
-    """Worker processes of the embedded cluster: the CPU cores this process may use."""
+    """Worker processes of the embedded cluster: the CPU cores this process may use.
+
+    Returns
+    -------
+    int
+        The number of usable CPU cores, ``>= 1``.
+
+    Examples
+    --------
+    >>> default_workers() >= 1
+    True
+    """
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
@@ -240,6 +275,7 @@ def run_sweep(
     Returns
     -------
     SweepResult
+        The results and what was computed or reused.
 
     Raises
     ------
@@ -250,6 +286,16 @@ def run_sweep(
     SweepInterrupted
         Ctrl-C (a :class:`KeyboardInterrupt`): the finished points are saved and
         the merged file is written; the same call resumes.
+
+    Examples
+    --------
+    >>> from drumflow.sweep import make_config
+    >>> cfg = make_config("stats", {"omega": "3e-4:4e-4:3", "noise": "1e-9"}, chunk_size=100)
+    >>> res = run_sweep(cfg, "stats.nc", workers=2)  # doctest: +SKIP
+    >>> res.dataset["tau_D_mean"].shape  # doctest: +SKIP
+    (3,)
+
+    (Skipped: starts a Dask cluster and writes ``stats.nc`` and its parts.)
     """
     t_start = time.perf_counter()
     log = log or (lambda s: None)

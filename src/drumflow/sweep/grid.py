@@ -34,7 +34,9 @@ __all__ = [
 ]
 
 #: Dimensions a sweep can grid over, in the canonical order of the result's axes.
-DIMS: tuple[str, ...] = ("alpha", "alpha1", "beta", "rho", "noise", "rate", "omega", "replicate")
+#: ``cells`` (the spatial drum's columns, ``spatial`` measurement) comes last so that the seed words of
+#: the other dimensions keep their indices.
+DIMS: tuple[str, ...] = ("alpha", "alpha1", "beta", "rho", "noise", "rate", "omega", "replicate", "cells")
 MODEL_DIMS: tuple[str, ...] = ("alpha", "alpha1", "beta", "rho")
 #: Value of a dimension that is not gridded (``None``: the measurement needs it gridded or does not use it).
 #: The model parameters' values are :class:`drumflow.model.DrumModel`'s defaults (the paper's).
@@ -44,7 +46,11 @@ BASE_DEFAULTS: dict[str, float | None] = {
     "rate": None,
     "omega": None,
     "replicate": 0.0,
+    "cells": None,
 }
+#: Dimensions left out of a grid's ``base`` when unused, so that configurations made before they
+#: existed keep their identity.
+_OPTIONAL_DIMS: tuple[str, ...] = ("cells",)
 #: Largest number of grid points (a guard against a typo such as ``1e-4:1e-3:100000``).
 MAX_POINTS = 1_000_000
 
@@ -63,6 +69,8 @@ def _check_value(name: str, x: float) -> float:
         raise ParameterError(f"--{name}: {x:g} must be > 0")
     if name == "replicate" and (x < 0 or x != int(x)):
         raise ParameterError(f"replicate {x:g} must be a non-negative integer")
+    if name == "cells" and (x < 2 or x != int(x)):
+        raise ParameterError(f"--cells: {x:g} must be an integer >= 2 (columns of the spatial drum)")
     return x + 0.0  # -0.0 -> 0.0: the seed words use the bits
 
 
@@ -83,6 +91,7 @@ def parse_axis(name: str, text: str | Sequence[float] | float) -> tuple[float, .
     name : str
         The dimension (one of :data:`DIMS`), for messages and range checks.
     text : str or sequence of float or float
+        The axis in the syntax above, or its values.
 
     Returns
     -------
@@ -150,12 +159,18 @@ def parse_axis(name: str, text: str | Sequence[float] | float) -> tuple[float, .
 class Grid:
     """The Cartesian product of the gridded axes, plus the base value of every other dimension.
 
-    Attributes
+    Parameters
     ----------
     axes : tuple of (name, values)
         Gridded dimensions in canonical order (:data:`DIMS`), each with sorted values.
     base : tuple of (name, value)
         Every dimension that is not gridded, with its fixed value (``None``: unused).
+
+    Examples
+    --------
+    >>> g = Grid.make({"omega": "3e-4:4e-4:3", "noise": "0,1e-9"})
+    >>> g.dims, g.shape
+    (('noise', 'omega'), (2, 3))
     """
 
     axes: tuple[tuple[str, tuple[float, ...]], ...]
@@ -163,7 +178,30 @@ class Grid:
 
     @classmethod
     def make(cls, axes: Mapping[str, object], base: Mapping[str, float | None] | None = None) -> Grid:
-        """Build and validate a grid from ``{dim: axis}`` (axis as in :func:`parse_axis`) and base values."""
+        """Build and validate a grid from ``{dim: axis}`` (axis as in :func:`parse_axis`) and base values.
+
+        Parameters
+        ----------
+        axes : mapping of str to axis
+            ``{dimension: axis}``, each axis as :func:`parse_axis` takes it.
+        base : mapping of str to float or None, optional
+            Values of the dimensions that are not gridded (default :data:`BASE_DEFAULTS`).
+
+        Returns
+        -------
+        Grid
+            The validated grid.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown dimension or a bad axis.
+
+        Examples
+        --------
+        >>> Grid.make({"omega": [3e-4, 4e-4]}).shape
+        (2,)
+        """
         if not axes:
             raise ParameterError("the grid is empty: give at least one axis (e.g. --omega 3e-4:4.8e-4:16)")
         parsed = {}
@@ -180,7 +218,7 @@ class Grid:
             b[name] = None if val is None else _check_value(name, float(val))
         grid = cls(
             axes=tuple((d, parsed[d]) for d in DIMS if d in parsed),
-            base=tuple((d, b[d]) for d in DIMS if d not in parsed),
+            base=tuple((d, b[d]) for d in DIMS if d not in parsed and not (d in _OPTIONAL_DIMS and b[d] is None)),
         )
         if grid.size > MAX_POINTS:
             raise ParameterError(f"the grid has {grid.size} points, more than {MAX_POINTS}")
@@ -208,14 +246,43 @@ class Grid:
         return int(np.prod(self.shape, dtype=np.int64))
 
     def coords(self, index: tuple[int, ...]) -> dict[str, float | None]:
-        """All coordinates (gridded and base) of the point at ``index``, in canonical order."""
+        """All coordinates (gridded and base) of the point at ``index``, in canonical order.
+
+        Parameters
+        ----------
+        index : tuple of int
+            The point's index, one entry per gridded axis.
+
+        Returns
+        -------
+        dict of str to float or None
+            Every dimension's value at the point.
+
+        Examples
+        --------
+        >>> g = Grid.make({"omega": "3e-4:4e-4:3", "noise": "0,1e-9"})
+        >>> c = g.coords((1, 2))
+        >>> c["noise"], c["omega"], c["alpha"]
+        (1e-09, 0.0004, 1.0)
+        """
         c = dict(self.base)
         for (d, vals), i in zip(self.axes, index, strict=True):
             c[d] = vals[i]
-        return {d: c[d] for d in DIMS}
+        return {d: c.get(d) for d in DIMS}
 
     def indices(self) -> Iterator[tuple[int, ...]]:
-        """Grid indices in C order."""
+        """Grid indices in C order.
+
+        Returns
+        -------
+        iterator of tuple of int
+            Every point's index, the last axis fastest.
+
+        Examples
+        --------
+        >>> list(Grid.make({"omega": [3e-4, 4e-4], "noise": [0.0, 1e-9]}).indices())
+        [(0, 0), (0, 1), (1, 0), (1, 1)]
+        """
         return product(*(range(n) for n in self.shape))
 
     def to_dict(self) -> dict:
@@ -254,5 +321,26 @@ def chunk_seed(seed: int, coords: Mapping[str, float | None], chunk: int) -> np.
     It depends only on the sweep's seed, the point's coordinate values and the
     chunk index, so results do not depend on the grid's shape, the number of
     workers or the order of completion.
+
+    Parameters
+    ----------
+    seed : int
+        The sweep's seed.
+    coords : mapping of str to float or None
+        The point's coordinates (:meth:`Grid.coords`).
+    chunk : int
+        The chunk's index at the point.
+
+    Returns
+    -------
+    numpy.random.SeedSequence
+        The chunk's seed.
+
+    Examples
+    --------
+    >>> a = chunk_seed(0, {"omega": 3e-4, "noise": 1e-9}, 1)
+    >>> b = chunk_seed(0, {"noise": 1e-9, "omega": 3e-4}, 1)
+    >>> a.entropy, a.spawn_key == b.spawn_key, a.spawn_key[-1]
+    (0, True, 1)
     """
     return np.random.SeedSequence(int(seed), spawn_key=(*point_words(coords), int(chunk)))

@@ -284,6 +284,7 @@ _COORD_ATTRS = {
     "alpha1": {"long_name": "velocity scale alpha1 of the dry-friction weakening"},
     "beta": {"long_name": "collisional friction coefficient beta"},
     "rho": {"long_name": "mass-transport rate rho"},
+    "cells": {"long_name": "columns N of the spatial drum (N - 1 interfaces)"},
 }
 assert set(_COORD_ATTRS) == set(DIMS)
 
@@ -291,10 +292,26 @@ assert set(_COORD_ATTRS) == set(DIMS)
 def read_dataset(path: str | os.PathLike):
     """Open a sweep's netCDF results fully into memory (the file is closed again).
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The netCDF file.
+
+    Returns
+    -------
+    xarray.Dataset
+        The file's contents, loaded.
+
     Raises
     ------
     ParameterError
         If the file is missing or not readable as netCDF.
+
+    Examples
+    --------
+    >>> ds = read_dataset("stats.nc")  # doctest: +SKIP
+
+    (Skipped: needs the results file of a sweep, which :func:`~drumflow.sweep.run_sweep` writes.)
     """
     import xarray as xr
 

@@ -1,0 +1,154 @@
+"""``drumflow spatial figures``: the spatial drum's figures and their numbers, in one directory.
+
+``kymograph.png``
+    ``v(x, t)`` of a noisy run (``N = 16``, ``omega = 3e-4``, ``D0 = 1e-8``).
+``profiles.png``
+    Steady surfaces at several ``omega`` (``N = 8``, ``D0 = 0``) with the mass-balance prediction.
+``sizes_omega_*.png``
+    Size distributions at several ``N`` (noisy), with the power law fitted above ``x_min``.
+``omega_c.png``
+    ``omega_c`` against ``N`` (runs that stop 5 and 50 times) and the up-down ramp's ``omega_+-``.
+``results.json``
+    The numbers: the tail analysis (:func:`drumflow.spatial.sizes.size_tail`), ``omega_c`` and
+    the ramps (:mod:`drumflow.spatial.transition`), the profiles' angles.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..model import DrumModel
+from .model import SpatialModel
+from .simulate import simulate_spatial
+from .sizes import size_tail
+from .steady import steady_profile
+from .transition import spatial_omega_c, spatial_ramp
+
+__all__ = ["make_figures", "OMEGA_C_0D"]
+
+#: ``drumflow.analysis.slowdown.omega_c()`` at the paper's parameters.
+OMEGA_C_0D = 4.7412266e-4
+
+
+def _save(fig, path: Path, written: list) -> None:
+    from ..io import save_figure
+
+    save_figure(fig, path, dpi=130)
+    written.append(str(path))
+
+
+def make_figures(
+    out_dir,
+    *,
+    avalanches: int = 1000,
+    seed: int = 1,
+    quick: bool = False,
+    log: Callable[[str], None] | None = None,
+) -> dict:
+    """Compute and write the figures and ``results.json`` into ``out_dir``; returns the numbers."""
+    from ..io import to_jsonable
+    from ..plotting.spatial import kymograph, omega_c_vs_cells, profiles, size_distributions
+
+    say = log or (lambda s: None)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    model = DrumModel()
+    written: list[str] = []
+    res: dict = {"seed": seed, "avalanches": avalanches, "quick": quick}
+    t0 = time.perf_counter()
+
+    # ---------------------------------------------------------------- kymograph
+    run = simulate_spatial(SpatialModel(cells=16), omega=3e-4, noise=1e-8, t_end=2500.0, seed=seed, sample_every=1.0)
+    _save(
+        kymograph(run.profiles, title=f"v(x, t): N = 16, omega = 3e-4, D0 = 1e-8 ({run.n_avalanches} avalanches)"),
+        out / "kymograph.png",
+        written,
+    )
+    say(f"kymograph ({time.perf_counter() - t0:.0f} s)")
+
+    # ---------------------------------------------------------------- steady profiles
+    sp8 = SpatialModel(cells=8)
+    curves, prof = [], {}
+    for w in (4e-3, 5e-3, 6e-3):
+        r = simulate_spatial(sp8, omega=w, t_end=1.2e4, stop_on_continuous=False)
+        pred = steady_profile(sp8, w)
+        th = r.theta_final
+        flowing = bool(r.sliding_final.all())
+        lab = f"omega = {w:.2g}" + ("" if flowing else " (snapshot: walls stick-slip)")
+        curves.append({"x": sp8.positions(), "h": r.h_final, "x_if": sp8.interface_positions(), "theta": th,
+                       "label": lab, "predicted": pred if flowing else None})  # fmt: skip
+        prof[f"{w:g}"] = {
+            "all_flowing": flowing,
+            "theta_deg": np.degrees(th).tolist(),
+            "centre_minus_wall_deg": float(np.degrees(th[len(th) // 2] - th[0])),
+            "max_dev_from_prediction_deg": float(np.nanmax(np.abs(np.degrees(th - pred["theta"]))))
+            if flowing
+            else None,
+        }
+    res["profiles"] = prof
+    _save(profiles(curves, theta_m=model.theta_m, theta_r=model.theta_r), out / "profiles.png", written)
+    say(f"profiles ({time.perf_counter() - t0:.0f} s)")
+
+    # ---------------------------------------------------------------- sizes and their tail
+    n_av = 300 if quick else avalanches
+    cells = (4, 8) if quick else (4, 8, 16)
+    res["sizes"] = {}
+    for w in (3e-4, 4.6e-4):
+        tables, tails = {}, {}
+        for n in cells:
+            r = simulate_spatial(SpatialModel(cells=n), omega=w, noise=1e-8, avalanches=n_av, seed=seed)
+            tab = r.avalanches
+            tab.attrs["interfaces"] = n - 1
+            label = f"N = {n}"
+            tables[label] = tab
+            t = size_tail(tab)
+            tails[label] = t.pop("fit")
+            walls = (tab.j_first == 0) & (tab.j_last == n - 2)
+            t["frac_local"] = float(1.0 - walls.mean())
+            t["regime"] = r.regime
+            res["sizes"][f"N={n}, omega={w:g}"] = t
+            say(f"sizes N = {n}, omega = {w:g}: {t['scan']['verdict'][:60]}... ({time.perf_counter() - t0:.0f} s)")
+        fig = size_distributions(tables, tails=tails)
+        fig.suptitle(f"avalanche sizes, omega = {w:g}, D0 = 1e-8, {n_av} avalanches per N", fontsize=10)
+        _save(fig, out / f"sizes_omega_{w:g}.png", written)
+
+    # ---------------------------------------------------------------- omega_c and the ramp against N
+    cells = (2, 3, 4, 6) if quick else (2, 3, 4, 6, 8)
+    rows = []
+    for n in cells:
+        sp = SpatialModel(cells=n)
+        row: dict = {"cells": n}
+        for k in (5, 50):
+            w = spatial_omega_c(sp, rel_tol=1e-6, avalanches=k, scan=(2e-4, 4e-3, 14))
+            row[f"omega_c_{k}"] = w.omega_c
+            row[f"monotone_{k}"] = w.monotone
+        wc = row["omega_c_50"]
+        rp = spatial_ramp(sp, 1e-8, 0.5 * wc, 1.2 * wc)
+        row.update(
+            omega_plus=rp.omega_plus,
+            omega_minus=rp.omega_minus,
+            ramp_straddling=rp.transitions.straddling,
+            ramp_longest_before=rp.transitions.longest_before,
+        )
+        rows.append(row)
+        say(f"omega_c N = {n}: {row['omega_c_5']:.6g} / {row['omega_c_50']:.6g} ({time.perf_counter() - t0:.0f} s)")
+    import pandas as pd
+
+    table = pd.DataFrame(rows)
+    res["omega_c"] = rows
+    _save(
+        omega_c_vs_cells(
+            table[["cells", "omega_c_5", "omega_c_50", "omega_plus", "omega_minus"]], omega_c_0d=OMEGA_C_0D
+        ),
+        out / "omega_c.png",
+        written,
+    )
+    res["figures"] = written
+    res["wall_s"] = time.perf_counter() - t0
+    (out / "results.json").write_text(json.dumps(to_jsonable(res), indent=1, allow_nan=False))
+    return res
