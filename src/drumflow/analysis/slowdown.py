@@ -64,7 +64,7 @@ LAWS = ("power_law_paper", "power_law_fitted", "logarithmic")
 #: Display names of the fits of ``SlowdownResult.to_dict`` (report, figures, command line): the
 #: power law with a free end is fitted twice, on the paper's window and near ``omega_c``.
 FIT_NAMES = {
-    "p_paper_omega_plus": "paper's power law (omega_+ = 4.76e-4 fixed), on the paper's window",
+    "p_paper_omega_plus": f"paper's power law (omega_+ = {paper.OMEGA_PLUS:.2e} fixed), on the paper's window",
     "window_p_fitted": "window power law (omega_+ fitted), on the paper's window",
     "near_end_p": "near-end power law (end fitted), on the points near omega_c",
     "log_coefficient": "logarithmic law, on the points near omega_c",
