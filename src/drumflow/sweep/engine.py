@@ -27,6 +27,7 @@ import math
 import os
 import sys
 import time
+import uuid
 from collections import deque
 from collections.abc import Callable, Mapping
 from contextlib import contextmanager
@@ -400,7 +401,9 @@ def _compute(client, config: SweepConfig, store: Store, todo, done, progress: bo
     results: dict[tuple[int, ...], dict[int, dict]] = {idx: {} for idx in todo}
     in_flight: dict[str, tuple[tuple[int, ...], int]] = {}
     futures: dict[str, Any] = {}
-    tag = config.identity[:12]
+    # a key of its own for every run: a rerun on the same client right after a failed one must not
+    # meet the cancelled futures of that run under the same keys (Dask reports them as cancelled)
+    tag = f"{config.identity[:12]}-{uuid.uuid4().hex[:8]}"
     ac = as_completed(loop=client.loop)
     threads = [0, -math.inf]  # [count, time of the last look]
 
