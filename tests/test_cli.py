@@ -409,9 +409,10 @@ def test_bad_input_touches_nothing(capsys, tmp_path, monkeypatch, args, words):
 
 
 def test_noise_ratio_is_the_spread_over_one_loading_in_units_of_the_range():
-    from drumflow.cli._common import NOISE_RATIO_LIMIT, noise_ratio, noise_warning
+    from drumflow.cli._common import NOISE_RATIO_LIMIT, noise_warning
 
     m = df.DrumModel()
+    noise_ratio = df.DrumModel.noise_ratio
     span = m.theta_m - m.theta_r
     assert noise_ratio(m, 3e-4, 1e-8) == pytest.approx(math.sqrt(1e-8 * span / 3e-4) / span, rel=1e-12)
     assert noise_ratio(m, 3e-4, 1e-8) < 0.02  # the paper's noise: the drive sets the cycle

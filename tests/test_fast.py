@@ -174,10 +174,9 @@ def test_bridge_keeps_one_brownian_path():
     st = chain_seeds(11, 1)[0].copy()
     sq, a, n = 1e-4, 0.3, 40000
     parts = np.empty((n, 2))
-    spare, have = 0.0, False
     for i in range(n):
-        X, tf, R, spare, have = FK._increment(st, sq, 0.0, 0.0, 0.0, 1.0, spare, have)  # fresh, over [0, 1]
-        Y, tf, R, spare, have = FK._increment(st, sq, 0.0, tf, X, a, spare, have)  # the part over [0, a]
+        X, tf, R = FK._increment(st, sq, 0.0, 0.0, 0.0, 1.0)  # fresh, over [0, 1]
+        Y, tf, R = FK._increment(st, sq, 0.0, tf, X, a)  # the part over [0, a]
         assert tf == 1.0 and R == pytest.approx(X - Y)
         parts[i] = Y, R
     cov = np.cov(parts.T) / sq**2

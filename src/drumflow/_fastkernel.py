@@ -467,32 +467,24 @@ def _exprb32_step(v, th, fv, ft, jv, jt, a21, a22, s0, c0, h, omega, p):
 
 # ---------------------------------------------------------------- noise on one Brownian path
 @_jit
-def _draw(state, spare, have_spare):
-    """A standard normal (:func:`normal`; ``spare`` and ``have_spare`` pass through unused)."""
-    return normal(state), spare, have_spare
-
-
-@_jit
-def _increment(state, sq, tc, tf, R, b, spare, have_spare):
+def _increment(state, sq, tc, tf, R, b):
     """The Brownian increment ``sqrt(D0) (W(b) - W(tc))`` on a path partly known already.
 
     ``R`` is the known, not yet used increment over ``[tc, tf]`` (none when ``tf <= tc``).
     For ``b < tf`` the increment is drawn from the Brownian bridge
     ``N(R (b - tc)/(tf - tc), D0 (b - tc)(tf - b)/(tf - tc))``, for ``b >= tf`` it is ``R``
     plus a fresh ``N(0, D0 (b - tf))``. Returns ``(X, tf, R)`` with the known rest over
-    ``[b, tf]`` (``tf = b``, ``R = 0`` when nothing is left) and the spare normal.
+    ``[b, tf]`` (``tf = b``, ``R = 0`` when nothing is left).
     """
     if b >= tf:
         X = R
         if b > tf:
-            z, spare, have_spare = _draw(state, spare, have_spare)
-            X += sq * math.sqrt(b - max(tf, tc)) * z
-        return X, b, 0.0, spare, have_spare
+            X += sq * math.sqrt(b - max(tf, tc)) * normal(state)
+        return X, b, 0.0
     span = tf - tc
     a = b - tc
-    z, spare, have_spare = _draw(state, spare, have_spare)
-    X = R * (a / span) + sq * math.sqrt(a * (tf - b) / span) * z
-    return X, tf, R - X, spare, have_spare
+    X = R * (a / span) + sq * math.sqrt(a * (tf - b) / span) * normal(state)
+    return X, tf, R - X
 
 
 # ---------------------------------------------------------------- fast chain
@@ -551,16 +543,13 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
     n_rej = 0
     rej_bc = 0
     rej_cd = 0
-    have_spare = False
-    spare = 0.0
     status = STATUS_TARGET
     while E[K.E_N_ROWS] < n_keep:
         # ---- loading: exact first passage of theta_m (no step, no discretisation error)
         L = thm - th
         if L > 0.0:
             if noisy:
-                z, spare, have_spare = _draw(state, spare, have_spare)
-                tau = inverse_gaussian(state, L / omega, L * L / d0, z)
+                tau = inverse_gaussian(state, L / omega, L * L / d0, normal(state))
             else:
                 tau = L / omega
             n_draws += 1
@@ -635,7 +624,7 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
             while True:
                 # ---- Strang splitting: the noise over [tc, t + hh/2] as one kick at t, then the flow
                 if noisy:
-                    X, tf1, R1, spare, have_spare = _increment(state, sq, tc0, tf, R, t + 0.5 * hh, spare, have_spare)
+                    X, tf1, R1 = _increment(state, sq, tc0, tf, R, t + 0.5 * hh)
                 else:
                     X, tf1, R1 = 0.0, tf, 0.0
                 th_k = th + X
@@ -729,11 +718,11 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
                 if noisy:
                     if t_a > tc:
                         # the kick carried the noise up to t + hh/2: add what the slip lasted beyond
-                        X2, _, _, spare, have_spare = _increment(state, sq, tc, tf, R, t_a, spare, have_spare)
+                        X2, _, _ = _increment(state, sq, tc, tf, R, t_a)
                         th_a += X2
                     elif t_a < tc:
                         # the kick carried noise beyond the stop: keep only its part up to t_a (bridge)
-                        z, spare, have_spare = _draw(state, spare, have_spare)
+                        z = normal(state)
                         span = tc - tc0
                         a = t_a - tc0
                         th_a += -X + X * (a / span) + sq * math.sqrt(a * (tc - t_a) / span) * z

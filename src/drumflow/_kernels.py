@@ -215,6 +215,41 @@ def dense_coeffs(K7, Q):
 
 
 @_jit
+def illinois_done(a, b, gb):
+    """Whether the Illinois bracket ``[a, b]`` (``g(b) = gb``) has converged to round-off."""
+    return gb == 0.0 or b - a <= 4e-16 * max(1.0, abs(b))
+
+
+@_jit
+def illinois_point(a, b, ga, gb):
+    """Next trial point: regula falsi on ``[a, b]``, bisection when it falls outside."""
+    x = (a * gb - b * ga) / (gb - ga)
+    if not (a < x < b):
+        x = 0.5 * (a + b)
+    return x
+
+
+@_jit
+def illinois_update(a, b, ga, gb, side, x, gx):
+    """Shrink the bracket to the side of ``x`` where the sign changes; halve the stale end's value.
+
+    Returns ``(a, b, ga, gb, side)``. The halving of the end kept twice in a row (Illinois)
+    keeps regula falsi from stalling on one side.
+    """
+    if (gx > 0.0) == (ga > 0.0):
+        a, ga = x, gx
+        if side == -1:
+            gb *= 0.5
+        side = -1
+    else:
+        b, gb = x, gx
+        if side == 1:
+            ga *= 0.5
+        side = 1
+    return a, b, ga, gb, side
+
+
+@_jit
 def dense_root(kind, Q, y0v, y0t, h, s_lo, s_hi, g_lo, g_hi, p):
     """Root of ``event_fn(kind)`` on the interpolant between ``s_lo`` and ``s_hi``.
 
@@ -224,25 +259,11 @@ def dense_root(kind, Q, y0v, y0t, h, s_lo, s_hi, g_lo, g_hi, p):
     a, b, ga, gb = s_lo, s_hi, g_lo, g_hi
     side = 0
     for _ in range(200):
-        if gb == 0.0:
-            return b
-        if b - a <= 4e-16 * max(1.0, abs(b)):
+        if illinois_done(a, b, gb):
             break
-        s = (a * gb - b * ga) / (gb - ga)
-        if not (a < s < b):
-            s = 0.5 * (a + b)
+        s = illinois_point(a, b, ga, gb)
         vs, ths = dense(Q, y0v, y0t, h, s)
-        gs = event_fn(kind, vs, ths, p)
-        if (gs > 0.0) == (ga > 0.0):
-            a, ga = s, gs
-            if side == -1:
-                gb *= 0.5
-            side = -1
-        else:
-            b, gb = s, gs
-            if side == 1:
-                ga *= 0.5
-            side = 1
+        a, b, ga, gb, side = illinois_update(a, b, ga, gb, side, s, event_fn(kind, vs, ths, p))
     return b
 
 

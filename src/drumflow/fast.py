@@ -21,7 +21,7 @@ import numpy as np
 from ._version import __version__
 from .avalanches import to_frame
 from .defaults import DEFAULT_CHAINS, DEFAULT_MAX_SLIP, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
-from .model import DrumModel, ParameterError, check_finite
+from .model import DrumModel, ParameterError, check_count, check_finite
 from .run import Run, chain_seed, seed_repr, seed_sequence
 
 __all__ = ["FastSteps", "simulate_fast", "chain_seeds", "check_threads", "DEFAULT_CHAINS"]
@@ -148,9 +148,7 @@ def check_threads(threads) -> int:
     n_max = numba.config.NUMBA_NUM_THREADS
     if threads is None:
         return n_max
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= n_max:
-        raise ParameterError(f"threads = {threads!r} must be an integer in [1, {n_max}] (the cores numba may use)")
-    return int(threads)
+    return check_count("threads", threads, 1, n_max, " (the cores numba may use)")
 
 
 def _check(model, omega, noise, avalanches, chains, threads, theta0, microslip_threshold, max_slip, burn_in):
@@ -169,12 +167,8 @@ def _check(model, omega, noise, avalanches, chains, threads, theta0, microslip_t
         raise ParameterError(
             "noise = 0: the fast path is for noisy runs; use simulate(..., method='dopri5') for D0 = 0"
         )
-    if isinstance(avalanches, bool) or not isinstance(avalanches, (int, np.integer)) or avalanches < 1:
-        raise ParameterError(f"avalanches = {avalanches!r} must be an integer >= 1")
-    avalanches = int(avalanches)
-    if isinstance(chains, bool) or not isinstance(chains, (int, np.integer)) or chains < 1:
-        raise ParameterError(f"chains = {chains!r} must be an integer >= 1")
-    chains = min(int(chains), avalanches)
+    avalanches = check_count("avalanches", avalanches)
+    chains = min(check_count("chains", chains), avalanches)
     threads = check_threads(threads)
     theta0 = model.theta_r if theta0 is None else check_finite("theta0", theta0)
     if not (0.0 < theta0 < math.pi / 2):
@@ -184,9 +178,8 @@ def _check(model, omega, noise, avalanches, chains, threads, theta0, microslip_t
         max_slip = max(DEFAULT_MAX_SLIP, 20.0 / model.rho)
     elif not (isinstance(max_slip, float) and math.isinf(max_slip) and max_slip > 0):
         max_slip = check_finite("max_slip", max_slip, positive=True)
-    if isinstance(burn_in, bool) or not isinstance(burn_in, (int, np.integer)) or burn_in < 0:
-        raise ParameterError(f"burn_in = {burn_in!r} must be an integer >= 0")
-    return model, omega, noise, avalanches, chains, threads, theta0, thr, max_slip, int(burn_in)
+    burn_in = check_count("burn_in", burn_in, 0)
+    return model, omega, noise, avalanches, chains, threads, theta0, thr, max_slip, burn_in
 
 
 def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc,

@@ -28,7 +28,7 @@ import numpy as np
 from . import friction as _friction
 from .friction import DEFAULT_LAW, LAWS, Params
 
-__all__ = ["DrumModel", "ParameterError", "NoiseWarning", "NOISE_RATIO_LIMIT"]
+__all__ = ["DrumModel", "ParameterError", "NoiseWarning", "NOISE_RATIO_LIMIT", "check_finite", "check_count"]
 
 #: Above this :meth:`DrumModel.noise_ratio` the noise, not the drive, moves the pile.
 NOISE_RATIO_LIMIT = 0.5
@@ -75,6 +75,51 @@ class NoiseWarning(UserWarning):
     >>> issubclass(NoiseWarning, UserWarning)
     True
     """
+
+
+def check_count(name: str, value, minimum: int = 1, maximum: int | None = None, why: str = "") -> int:
+    """Return ``value`` as an ``int``, or raise :class:`ParameterError` naming it.
+
+    ``value`` must be an integer (not a bool, not a float) in ``[minimum, maximum]``
+    (no upper bound when ``maximum`` is ``None``); ``why`` is appended to the message.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : object
+        The value to check.
+    minimum, maximum : int, optional
+        The allowed range.
+    why : str
+        Appended to the message, e.g. ``" (the cores numba may use)"``.
+
+    Returns
+    -------
+    int
+        ``value`` as a Python ``int``.
+
+    Raises
+    ------
+    ParameterError
+        If ``value`` is not an integer in range.
+
+    Examples
+    --------
+    >>> check_count("avalanches", 5)
+    5
+    >>> check_count("avalanches", 0)
+    Traceback (most recent call last):
+    ...
+    drumflow.model.ParameterError: avalanches = 0 must be an integer >= 1
+    """
+    ok = not isinstance(value, bool) and isinstance(value, (int, np.integer)) and value >= minimum
+    if ok and maximum is not None:
+        ok = value <= maximum
+    if not ok:
+        allowed = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+        raise ParameterError(f"{name} = {value!r} must be an integer {allowed}{why}")
+    return int(value)
 
 
 @dataclass(frozen=True)

@@ -42,7 +42,7 @@ from .defaults import (
     MICROSLIP_THRESHOLD,
 )
 from .fast import FastSteps, check_threads, simulate_fast
-from .model import NOISE_RATIO_LIMIT, DrumModel, NoiseWarning, ParameterError, check_finite
+from .model import NOISE_RATIO_LIMIT, DrumModel, NoiseWarning, ParameterError, check_count, check_finite
 from .protocol import Protocol, constant
 from .run import Regime, Run, chain_seed, seed_repr, seed_sequence
 
@@ -81,12 +81,6 @@ _UNUSED = {
 def stability_limit(model: DrumModel) -> float:
     """Largest stable stochastic-Heun step: ``2 / max |d(dv/dt)/dv|`` (real-axis RK2 limit)."""
     return 2.0 / model.fast_jacobian_bound()
-
-
-def _count(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ParameterError(f"{name} = {value!r} must be an integer >= 1")
-    return int(value)
 
 
 #: Bytes one avalanche costs in memory: the kernel rows and the table (9 floats and the chain, twice).
@@ -259,11 +253,17 @@ def simulate(
     if avalanches is not None and t_end is not None:
         raise ParameterError("give only one of avalanches and t_end")
     if avalanches is not None:
-        avalanches = _count("avalanches", avalanches)
+        avalanches = check_count("avalanches", avalanches)
     if chains is not None:
-        chains = _count("chains", chains)
+        chains = check_count("chains", chains)
     v0 = check_finite("v0", v0, nonneg=True)
     t0 = check_finite("t0", t0)
+    if t_end is not None:
+        t_end = check_finite("t_end", t_end)
+        if not t_end > t0:
+            raise ParameterError(f"t_end = {t_end:g} must be > t0 = {t0:g}")
+    if sample_every is not None:
+        sample_every = check_finite("sample_every", sample_every, positive=True)
     why_not_fast = _fast_unsupported(protocol, avalanches, t_end, sample_every, v0, t0, stop_on_continuous)
 
     chosen = method
@@ -283,12 +283,9 @@ def simulate(
             raise ParameterError(f"{name} = {given[name]!r} is not used by {how}: {why}")
     if chosen == "dopri5" and chains not in (None, 1):
         raise ParameterError(f"chains = {chains} needs noise > 0: a noise-free run is one trajectory")
-    n_samples = 0.0
-    if sample_every is not None and t_end is not None:
-        se = check_finite("sample_every", sample_every, positive=True)
-        n_samples = (check_finite("t_end", t_end) - t0) / se
-    elif sample_every is not None and protocol is not None and avalanches is None:
-        n_samples = (protocol.t_end - t0) / check_finite("sample_every", sample_every, positive=True)
+    # the time span sampled: t_end, or a protocol's end when neither t_end nor a count is given
+    span = t_end if t_end is not None else (protocol.t_end if protocol is not None and avalanches is None else None)
+    n_samples = (span - t0) / sample_every if sample_every is not None and span is not None else 0.0
     _check_memory(avalanches, max(n_samples, 0.0))
     w_ref = omega if protocol is None else float(np.max(protocol.omegas))
     ratio = model.noise_ratio(w_ref, noise) if w_ref > 0 else math.nan
@@ -307,10 +304,8 @@ def simulate(
             chains=DEFAULT_CHAINS if chains is None else chains, threads=threads, theta0=theta0,
             microslip_threshold=microslip_threshold, max_slip=max_slip, t_max=t_max, steps=steps, progress=progress,
         )  # fmt: skip
-    if chains not in (None, 1):
-        reason = _fast_unsupported(protocol, avalanches, t_end, sample_every, v0, t0, stop_on_continuous)
-        if reason is not None:
-            raise ParameterError(f"chains = {chains} does not support {reason}; use chains=1")
+    if chains not in (None, 1) and why_not_fast is not None:
+        raise ParameterError(f"chains = {chains} does not support {why_not_fast}; use chains=1")
     return _simulate_trajectories(
         model, protocol if protocol is not None else constant(omega), chosen, noise=noise, avalanches=avalanches,
         t_end=t_end, seed=seed, chains=chains or 1, dt=dt, rtol=rtol, atol=atol, threads=threads, v0=v0,
@@ -325,19 +320,18 @@ def _simulate_trajectories(
 ) -> Run:  # fmt: skip
     """``dopri5`` and ``heun``: one trajectory, or independent ``heun`` chains on threads."""
     use_sde = method == "heun"
-    if avalanches is None and t_end is None:
+    if avalanches is None and t_end is None:  # t_end and sample_every are checked by simulate()
         if proto.is_constant:
             raise ParameterError("give avalanches (a count) or t_end (a time)")
         t_end = proto.t_end
-    if t_end is not None:
-        t_end = check_finite("t_end", t_end)
         if not t_end > t0:
             raise ParameterError(f"t_end = {t_end:g} must be > t0 = {t0:g}")
     if use_sde:
         dt = check_finite("dt", DEFAULT_DT if dt is None else dt, positive=True)
-        if dt > stability_limit(model):
+        limit = stability_limit(model)
+        if dt > limit:
             raise ParameterError(
-                f"dt = {dt:g} is too large: stochastic Heun is stable only for dt <= {stability_limit(model):.4g} "
+                f"dt = {dt:g} is too large: stochastic Heun is stable only for dt <= {limit:.4g} "
                 "(2 / the fastest rate of the model)"
             )
     else:
@@ -349,8 +343,6 @@ def _simulate_trajectories(
     if not (0.0 < theta0 < math.pi / 2):
         raise ParameterError(f"theta0 = {theta0:g} must lie in (0, pi/2)")
     thr = check_finite("microslip_threshold", microslip_threshold, positive=True)
-    if sample_every is not None:
-        sample_every = check_finite("sample_every", sample_every, positive=True)
     if max_slip is None:
         max_slip = max(DEFAULT_MAX_SLIP, 20.0 / model.rho)
     elif not (isinstance(max_slip, float) and math.isinf(max_slip) and max_slip > 0):

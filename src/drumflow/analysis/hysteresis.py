@@ -23,7 +23,7 @@ from scipy.optimize import curve_fit
 
 from .. import paper
 from ..io import to_jsonable as _json
-from ..model import DrumModel, ParameterError, check_finite
+from ..model import DrumModel, ParameterError, check_count, check_finite
 from ..protocol import Protocol, up_down
 from ..simulate import DEFAULT_DT, DEFAULT_RTOL, simulate
 from ._checks import check_model as _check_model
@@ -937,8 +937,7 @@ def offset_spread(
     [0.0004556, 0.0004556]
     """
     model = _check_model(model)
-    if isinstance(n_offsets, bool) or not isinstance(n_offsets, (int, np.integer)) or n_offsets < 1:
-        raise ParameterError(f"n_offsets = {n_offsets!r} must be an integer >= 1")
+    n_offsets = check_count("n_offsets", n_offsets, 1)
     _check_ramp(rate, noise, omega_low, omega_high, 0.0)
     period = avalanche_period(model, omega_low)
     if not math.isfinite(period):

@@ -27,7 +27,7 @@ from scipy.optimize import brentq, least_squares
 from .. import _equations as _eq
 from .. import paper
 from ..io import to_jsonable as _json
-from ..model import DrumModel, ParameterError, check_finite
+from ..model import DrumModel, ParameterError, check_count, check_finite
 from ..numerics.fits import aic as _aic
 from ..numerics.fits import bootstrap_std as _bootstrap
 from ..numerics.fits import least_squares_cov as _lsq
@@ -1349,8 +1349,7 @@ def canard_profile(
     v_end = model.v_r / 20.0 if v_end is None else check_finite("v_end", v_end, positive=True)
     if not v_end < model.v_r:
         raise ParameterError(f"v_end = {v_end:g} must lie below v_r = {model.v_r:g}")
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 101:
-        raise ParameterError(f"n = {n!r} must be an integer >= 101")
+    n = check_count("n", n, 101)
     sol = _backward_canard(model, omega, v_end, rtol, dense=True)
     total = float(sol.t_events[0][0])
     s = np.linspace(0.0, total, int(n))

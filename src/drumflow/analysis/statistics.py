@@ -26,7 +26,7 @@ from .. import paper
 from ..avalanches import PHASES
 from ..io import to_jsonable as _jsonable
 from ..io import to_jsonable as _none_if_nan
-from ..model import DrumModel, ParameterError, check_finite
+from ..model import DrumModel, ParameterError, check_count, check_finite
 
 __all__ = [
     "DEFAULT_OMEGA",
@@ -886,10 +886,8 @@ def tail_fit(
     """
     p = check_finite("p", p, positive=True)
     significance = check_finite("significance", significance, positive=True)
-    if isinstance(min_tail, bool) or not isinstance(min_tail, (int, np.integer)) or min_tail < 10:
-        raise ParameterError(f"min_tail = {min_tail!r} must be an integer >= 10")
-    if isinstance(n_candidates, bool) or not isinstance(n_candidates, (int, np.integer)) or n_candidates < 2:
-        raise ParameterError(f"n_candidates = {n_candidates!r} must be an integer >= 2")
+    min_tail = check_count("min_tail", min_tail, 10)
+    n_candidates = check_count("n_candidates", n_candidates, 2)
     x = _clean(tau_D, "tau_D")
     if x.size < min_tail:
         raise ParameterError(

@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import _equations as _eq
-from ..model import DrumModel, ParameterError, check_finite
+from ..model import DrumModel, ParameterError, check_count, check_finite
 from ..numerics.fits import fit_power_law
 from ..numerics.hopf import first_lyapunov_coefficient, hopf_basis
 from ..numerics.jets import derivative_tensors, sincos
@@ -266,8 +266,7 @@ def steady_branch(model: DrumModel | None, omegas: Any, *, grid: int = 4096) -> 
     """
     model = _check_model(model)
     w = _check_omegas(omegas)
-    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 64:
-        raise ParameterError(f"grid = {grid!r} must be an integer >= 64")
+    grid = check_count("grid", grid, 64)
     th = _theta_grid(model, int(grid))
     s, c = np.sin(th), np.cos(th)
     p = model.kernel_params()
@@ -584,8 +583,7 @@ def flow_exponent(
             f"need 0 < delta_min < delta_max <= theta_m - theta_r = {model.theta_m - model.theta_r:.4g}, "
             f"got {dmin:g}, {dmax:g}"
         )
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 3:
-        raise ParameterError(f"n = {n!r} must be an integer >= 3")
+    n = check_count("n", n, 3)
     d = np.geomspace(dmin, dmax, int(n))
     th = model.theta_r + d
     v = np.array([_v_rising(model, float(t)) for t in th])
@@ -689,8 +687,7 @@ def cycle_extent(
     """
     model = _check_model(model)
     omega = check_finite("omega", omega, positive=True)
-    if isinstance(n_avalanches, bool) or not isinstance(n_avalanches, (int, np.integer)) or n_avalanches < 2:
-        raise ParameterError(f"n_avalanches = {n_avalanches!r} must be an integer >= 2")
+    n_avalanches = check_count("n_avalanches", n_avalanches, 2)
     run = simulate(
         model, omega, avalanches=int(n_avalanches), sample_every=sample_every, max_slip=_max_slip(model, max_slip)
     )
@@ -1126,8 +1123,7 @@ def bifurcation_diagram(
     """
     model = _check_model(model)
     w = _check_omegas(omegas)
-    if isinstance(dense, bool) or not isinstance(dense, (int, np.integer)) or dense < 0:
-        raise ParameterError(f"dense = {dense!r} must be an integer >= 0")
+    dense = check_count("dense", dense, 0)
     hopf = hopf_point(model)
     oh = hopf.omega_hopf if omega_hopf is None else check_finite("omega_hopf", omega_hopf, positive=True)
     if omega_cycle_end is None:

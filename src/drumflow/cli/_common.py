@@ -34,7 +34,6 @@ __all__ = [
     "check_figure_path",
     "check_output_path",
     "seed_option",
-    "noise_ratio",
     "noise_warning",
     "NOISE_RATIO_LIMIT",
     "warn",
@@ -143,14 +142,9 @@ seed_option = click.option(
 NOISE_RATIO_LIMIT = _model.NOISE_RATIO_LIMIT
 
 
-def noise_ratio(model: DrumModel, omega: float, noise: float) -> float:
-    """:meth:`drumflow.DrumModel.noise_ratio` (kept here for the commands that import it)."""
-    return model.noise_ratio(omega, noise)
-
-
 def noise_warning(model: DrumModel, omega: float, noise: float, option: str = "--noise") -> str | None:
-    """One line of warning when :func:`noise_ratio` exceeds :data:`NOISE_RATIO_LIMIT`, else ``None``."""
-    r = noise_ratio(model, omega, noise)
+    """One line of warning when :meth:`drumflow.DrumModel.noise_ratio` exceeds :data:`NOISE_RATIO_LIMIT`, else ``None``."""
+    r = model.noise_ratio(omega, noise)
     if not r > NOISE_RATIO_LIMIT:
         return None
     span = model.theta_m - model.theta_r

@@ -18,7 +18,7 @@ from .. import paper
 from ..friction import LAWS
 from ..io import to_jsonable
 from ..model import ParameterError
-from ._common import MODEL_DEFAULTS, noise_ratio, num, translate, warn_noise
+from ._common import MODEL_DEFAULTS, num, translate, warn_noise
 
 __all__ = ["sweep"]
 
@@ -213,7 +213,7 @@ def _in_options(fn, *args, **kwargs):
 
 
 def _warn_noise(config) -> None:
-    """One warning for the grid point where the noise swamps the model most (see ``noise_ratio``)."""
+    """One warning for the grid point where the noise swamps the model most (see ``DrumModel.noise_ratio``)."""
     from ..sweep.measurements import model_of
 
     opts = config.options_dict
@@ -224,7 +224,7 @@ def _warn_noise(config) -> None:
         omega = c.get("omega") if c.get("omega") is not None else opts.get("omega_high")
         if noise > 0 and omega:
             model = model_of(c, opts)
-            r = noise_ratio(model, omega, noise)
+            r = model.noise_ratio(omega, noise)
             if worst is None or r > worst[0]:
                 worst = (r, model, omega, noise)
     if worst is not None:

@@ -14,7 +14,15 @@ from matplotlib.transforms import Bbox
 
 from ..model import ParameterError
 
-__all__ = ["new_figure", "data_points", "overlap_count", "place_legend", "free_region", "loop_closes_note"]
+__all__ = [
+    "new_figure",
+    "data_points",
+    "overlap_count",
+    "place_legend",
+    "free_region",
+    "loop_closes_note",
+    "notes_below_legend",
+]
 
 # inside positions tried in this order; "outside" is the last resort
 _LOCS = (
@@ -158,6 +166,43 @@ def free_region(
         if overlap_count(bb, pts) == 0 and not any(bb.overlaps(b) for b in boxes):
             return (x0, y0, w, h)
     return None
+
+
+def notes_below_legend(ax: Axes, legend: Legend, notes: Sequence[str], gap: float = 10.0) -> None:
+    """Write ``notes`` (paragraphs) below ``legend``, left-aligned with it, ``gap`` points under it.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes the legend belongs to.
+    legend : matplotlib.legend.Legend
+        The legend the notes hang from (typically placed outside the axes).
+    notes : sequence of str
+        The paragraphs, separated by a blank line.
+    gap : float
+        Vertical offset below the legend, in points.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> ax = Figure().add_subplot()
+    >>> _ = ax.plot([0, 1], label="a")
+    >>> notes_below_legend(ax, ax.legend(), ["a note"])
+    >>> ax.texts[-1].get_text()
+    'a note'
+    """
+    ax.annotate(
+        "\n\n".join(notes),
+        (0.0, 0.0),
+        xycoords=legend,
+        xytext=(0, -gap),
+        textcoords="offset points",
+        ha="left",
+        va="top",
+        fontsize=7.5,
+        color="0.15",
+        annotation_clip=False,
+    )
 
 
 def loop_closes_note(noises: str) -> str:

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from .. import paper
 from ..analysis.hysteresis import HysteresisResult, RampResult, _stop_times
 from ..model import ParameterError
-from ._figure import free_region, loop_closes_note, new_figure, place_legend
+from ._figure import free_region, loop_closes_note, new_figure, notes_below_legend, place_legend
 
 __all__ = ["plot_fig1", "plot_loop", "plot_rate_dependence", "loop_bins"]
 
@@ -565,16 +565,5 @@ def plot_rate_dependence(result: HysteresisResult, ax: Axes | None = None) -> Fi
         notes.append(loop_closes_note(lab))
     # the data first, then fits and reference lines
     leg = ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-    ax.annotate(
-        "\n\n".join(notes),
-        (0.0, 0.0),
-        xycoords=leg,
-        xytext=(0, -10),
-        textcoords="offset points",
-        ha="left",
-        va="top",
-        fontsize=7.5,
-        color="0.15",
-        annotation_clip=False,
-    )
+    notes_below_legend(ax, leg, notes)
     return _fig_of(ax)

@@ -28,7 +28,7 @@ from matplotlib.patches import Patch
 
 from .. import paper
 from ..model import ParameterError
-from ._figure import loop_closes_note
+from ._figure import loop_closes_note, notes_below_legend
 
 __all__ = ["plot_phase_diagram", "plot_hysteresis", "plot_stats", "plot_slowdown", "plot_sweep"]
 
@@ -400,18 +400,7 @@ def plot_hysteresis(ds, ax: Axes | None = None) -> Figure:
                 ", ".join("0" if d == 0 else f"${_sci(d)}$" for i, d in enumerate(noises) if closes[i].any())
             )
         )
-    ax.annotate(
-        "\n\n".join(notes),
-        (0.0, 0.0),
-        xycoords=leg,
-        xytext=(0, -6),
-        textcoords="offset points",
-        ha="left",
-        va="top",
-        fontsize=7.5,
-        color="0.15",
-        annotation_clip=False,
-    )
+    notes_below_legend(ax, leg, notes, gap=6)
     return fig
 
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import _dopri as DP
 from .._equations import accel
-from .._kernels import next_break, omega_at
+from .._kernels import illinois_done, illinois_point, illinois_update, next_break, omega_at
 
 # ---------------------------------------------------------------- run record (float vector R)
 (R_INAV, R_T_B, R_J_B, R_TH_B, R_OM_B, R_T_C, R_T_D, R_T_AL, R_PH, R_JB_DONE, R_V_PEAK, R_M_B,
@@ -257,27 +257,15 @@ def event_value(kind, j, Q, y0, hh, tau, n, ell, sm, k):
 
 @_jit
 def event_root(kind, j, Q, y0, hh, a, b, ga, gb, n, ell, sm, k):
-    """Root of :func:`event_value` between fractions ``a`` and ``b`` (opposite signs): Illinois with bisection."""
+    """Root of :func:`event_value` between fractions ``a`` and ``b`` (opposite signs): the Illinois
+    method of the 0-D kernels (:func:`drumflow._kernels.dense_root`)."""
     side = 0
     for _ in range(200):
-        if gb == 0.0:
-            return b
-        if b - a <= 4e-16 * max(1.0, abs(b)):
+        if illinois_done(a, b, gb):
             break
-        x = (a * gb - b * ga) / (gb - ga)
-        if not (a < x < b):
-            x = 0.5 * (a + b)
+        x = illinois_point(a, b, ga, gb)
         gx = event_value(kind, j, Q, y0, hh, x, n, ell, sm, k)
-        if (gx > 0.0) == (ga > 0.0):
-            a, ga = x, gx
-            if side == -1:
-                gb *= 0.5
-            side = -1
-        else:
-            b, gb = x, gx
-            if side == 1:
-                ga *= 0.5
-            side = 1
+        a, b, ga, gb, side = illinois_update(a, b, ga, gb, side, x, gx)
     return b
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .._version import __version__
 from ..defaults import DEFAULT_ATOL, DEFAULT_DT, DEFAULT_MAX_SLIP, DEFAULT_RTOL, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
-from ..model import ParameterError, check_finite
+from ..model import ParameterError, check_count, check_finite
 from ..protocol import Protocol, constant
 from ..run import seed_repr, seed_sequence
 from .model import SpatialModel
@@ -101,12 +101,6 @@ def heun_step_limit(spatial: SpatialModel) -> float:
     return 2.0 / (m.fast_jacobian_bound() + 4.0 * spatial.kappa + 4.0 * spatial.coupling / math.sqrt(m.beta))
 
 
-def _count(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ParameterError(f"{name} = {value!r} must be an integer >= 1")
-    return int(value)
-
-
 def simulate_spatial(
     spatial: SpatialModel | None = None,
     omega: float | None = None,
@@ -175,7 +169,7 @@ def simulate_spatial(
     if avalanches is not None and t_end is not None:
         raise ParameterError("give only one of avalanches and t_end")
     if avalanches is not None:
-        avalanches = _count("avalanches", avalanches)
+        avalanches = check_count("avalanches", avalanches)
     if avalanches is None and t_end is None:
         if proto.is_constant:
             raise ParameterError("give avalanches (a count) or t_end (a time)")

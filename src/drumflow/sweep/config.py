@@ -18,7 +18,7 @@ import numpy as np
 
 from .._version import __version__
 from ..io import to_jsonable
-from ..model import ParameterError
+from ..model import ParameterError, check_count
 from .grid import DIMS, Grid
 from .measurements import Measurement, get_measurement
 
@@ -196,12 +196,6 @@ class SweepConfig:
         )
 
 
-def _int(name: str, x: Any, lo: int, hi: int) -> int:
-    if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or not lo <= x <= hi:
-        raise ParameterError(f"{name} = {x!r} must be an integer in [{lo}, {hi}]")
-    return int(x)
-
-
 def make_config(
     measurement: str,
     axes: Mapping[str, Any],
@@ -271,9 +265,9 @@ def make_config(
     for d in spec.needs:
         if coords0[d] is None:
             raise ParameterError(f"the {measurement!r} measurement needs --{d} (a value or a grid)")
-    seed = _int("seed", seed, 0, 2**63 - 1)
-    chunk_size = _int("chunk_size", spec.chunk_size if chunk_size is None else chunk_size, 1, 10**9)
-    chunks = _int("chunks", spec.chunks if chunks is None else chunks, 1, MAX_CHUNKS)
+    seed = check_count("seed", seed, 0, 2**63 - 1)
+    chunk_size = check_count("chunk_size", spec.chunk_size if chunk_size is None else chunk_size, 1, 10**9)
+    chunks = check_count("chunks", spec.chunks if chunks is None else chunks, 1, MAX_CHUNKS)
     opts = spec.check_options(options)
     return SweepConfig(
         measurement=measurement,
@@ -355,7 +349,7 @@ def window_omegas(n: int, model=None) -> tuple[tuple[float, ...], dict[str, floa
     >>> len(omegas), omegas[0] < notes["omega_hopf"] < notes["omega_cycle_end"] < omegas[-1]
     (5, True)
     """
-    n = _int("omega window points", n, 2, 10_000)
+    n = check_count("omega window points", n, 2, 10_000)
     wh, we = coexistence_window(model)
     d = we - wh
     if not d > 0:  # pragma: no cover - not seen at any tested parameters

@@ -56,7 +56,7 @@ import numpy as np
 from .. import paper
 from ..avalanches import PHASES
 from ..friction import DEFAULT_LAW, LAWS
-from ..model import DrumModel, ParameterError, check_finite
+from ..model import DrumModel, ParameterError, check_count, check_finite
 from ..simulate import DEFAULT_DT, simulate
 from .grid import MODEL_DIMS
 
@@ -190,10 +190,7 @@ def _check_stats(opts: dict[str, Any]) -> dict[str, Any]:
     opts["microslip_threshold"] = check_finite("microslip_threshold", opts["microslip_threshold"], positive=True)
     if opts["max_slip"] is not None:  # None: simulate's default, max(2e4, 20 / rho)
         opts["max_slip"] = check_finite("max_slip", opts["max_slip"], positive=True)
-    nb = opts["hist_bins"]
-    if isinstance(nb, bool) or not isinstance(nb, (int, np.integer)) or not 1 <= nb <= 10_000:
-        raise ParameterError(f"hist_bins = {nb!r} must be an integer in [1, 10000]")
-    opts["hist_bins"] = int(nb)
+    opts["hist_bins"] = check_count("hist_bins", opts["hist_bins"], 1, 10_000)
     lo = check_finite("hist_min", opts["hist_min"], positive=True)
     hi = check_finite("hist_max", opts["hist_max"], positive=True)
     if not hi > lo:
