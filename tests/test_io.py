@@ -298,3 +298,24 @@ def test_round_trip_is_exact(tmp_path, avalanche_table):
     back, _ = read_table(tmp_path / "t.csv")
     for c in table.columns:
         np.testing.assert_array_equal(back[c].to_numpy(), table[c].to_numpy())
+
+
+@pytest.mark.parametrize("suffix", [".parquet", ".csv"])
+def test_columns_and_frame_write_the_same_table(tmp_path, suffix):
+    """A run's columns (the command line's path, no pandas) and its frame give the same file."""
+    import pyarrow.parquet as pq
+
+    run = df.simulate(omega=3e-4, noise=1e-8, avalanches=12, seed=3, chains=2)
+    assert np.isnan(run.columns["tau_A"]).any()  # the first row of a chain: a missing value to carry
+    write_table(tmp_path / f"c{suffix}", run.columns, run.metadata)
+    write_table(tmp_path / f"f{suffix}", run.avalanches, run.metadata)
+    a, meta_a = read_table(tmp_path / f"c{suffix}")
+    b, meta_b = read_table(tmp_path / f"f{suffix}")
+    pd.testing.assert_frame_equal(a, b)
+    pd.testing.assert_frame_equal(a, run.avalanches)
+    assert meta_a == meta_b
+    if suffix == ".parquet":  # missing values are Arrow nulls in both, as from_pandas writes them
+        ta, tb = pq.read_table(tmp_path / "c.parquet"), pq.read_table(tmp_path / "f.parquet")
+        assert ta.schema.types == tb.schema.types
+        assert [c.null_count for c in ta.columns] == [c.null_count for c in tb.columns]
+        assert ta.column("tau_A").null_count == int(np.isnan(run.columns["tau_A"]).sum())

@@ -29,6 +29,7 @@ The definitions of the phases, micro-slips and the first row are in ``docs/model
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -36,13 +37,44 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["COLUMNS", "KERNEL_COLUMNS", "PHASES", "to_frame", "summary"]
+__all__ = ["COLUMNS", "KERNEL_COLUMNS", "PHASES", "columns", "to_frame", "summary"]
 
 #: The columns the compiled kernels write, in their order.
 KERNEL_COLUMNS: tuple[str, ...] = ("t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B")
 #: The columns of the avalanche table (see the module's docstring).
 COLUMNS: tuple[str, ...] = KERNEL_COLUMNS + ("chain",)
 PHASES: tuple[str, ...] = ("tau_A", "tau_B", "tau_C", "tau_D")
+
+
+def columns(rows: np.ndarray, chain=None) -> dict[str, np.ndarray]:
+    """An ``(n, 9)`` array of kernel rows as the avalanche table's columns, without pandas.
+
+    The command line writes and summarises a run from these arrays, so that a run that
+    only writes a Parquet file never imports pandas (a sixth of the process's fixed cost).
+
+    Parameters
+    ----------
+    rows : array_like of float
+        Kernel rows, reshaped to ``(n, 9)`` (columns :data:`KERNEL_COLUMNS`).
+    chain : array_like of int, optional
+        Each row's chain (length ``n``); all rows are chain 0 when it is omitted.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``{column: values}`` in the order of :data:`COLUMNS` (float64, and int64 for ``chain``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> cols = columns(np.arange(18.0))
+    >>> list(cols) == list(COLUMNS), cols["tau_A"].tolist(), cols["chain"].tolist()
+    (True, [1.0, 10.0], [0, 0])
+    """
+    rows = np.asarray(rows, dtype=np.float64).reshape(-1, len(KERNEL_COLUMNS))
+    out = {name: np.ascontiguousarray(rows[:, i]) for i, name in enumerate(KERNEL_COLUMNS)}
+    out["chain"] = np.zeros(len(rows), dtype=np.int64) if chain is None else np.asarray(chain, dtype=np.int64)
+    return out
 
 
 def to_frame(rows: np.ndarray, chain=None) -> pd.DataFrame:
@@ -58,7 +90,7 @@ def to_frame(rows: np.ndarray, chain=None) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        The avalanche table, columns :data:`COLUMNS`.
+        The avalanche table, columns :data:`COLUMNS` (the arrays of :func:`columns`).
 
     Examples
     --------
@@ -69,19 +101,17 @@ def to_frame(rows: np.ndarray, chain=None) -> pd.DataFrame:
     """
     import pandas as pd
 
-    rows = np.asarray(rows, dtype=np.float64).reshape(-1, len(KERNEL_COLUMNS))
-    frame = pd.DataFrame(rows, columns=list(KERNEL_COLUMNS))
-    frame["chain"] = np.zeros(len(rows), dtype=np.int64) if chain is None else np.asarray(chain, dtype=np.int64)
-    return frame
+    return pd.DataFrame(columns(rows, chain))
 
 
-def summary(table: pd.DataFrame) -> dict[str, dict[str, float | None]]:
+def summary(table: pd.DataFrame | Mapping[str, np.ndarray]) -> dict[str, dict[str, float | None]]:
     """Mean and standard deviation (``ddof=1``) of each phase, ignoring missing values.
 
     Parameters
     ----------
-    table : pandas.DataFrame
-        An avalanche table (at least the columns :data:`PHASES`).
+    table : pandas.DataFrame or mapping of str to array_like
+        An avalanche table (at least the columns :data:`PHASES`), as a frame or as the
+        arrays of :func:`columns`.
 
     Returns
     -------
@@ -98,7 +128,7 @@ def summary(table: pd.DataFrame) -> dict[str, dict[str, float | None]]:
     """
     out: dict[str, dict[str, float | None]] = {}
     for name in PHASES:
-        x = table[name].to_numpy(dtype=float)
+        x = np.asarray(table[name], dtype=float)
         x = x[np.isfinite(x)]
         mean = float(x.mean()) if x.size else None
         std = float(x.std(ddof=1)) if x.size > 1 else None

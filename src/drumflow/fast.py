@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from ._version import __version__
-from .avalanches import to_frame
+from .avalanches import columns as table_columns
 from .defaults import DEFAULT_CHAINS, DEFAULT_MAX_SLIP, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
 from .model import DrumModel, ParameterError, check_count, check_finite
 from .run import Run, chain_seed, seed_repr, seed_sequence
@@ -257,7 +257,7 @@ def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, 
         },
     }
     return Run(
-        avalanches=to_frame(rows[keep], chain),
+        columns=table_columns(rows[keep], chain),
         regime=regime,
         n_microslips=int(outs[:, FK.O_NMICRO].sum()),
         samples=None,

@@ -23,8 +23,11 @@ import secrets
 import stat
 import sys
 import warnings
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from .model import ParameterError
 
@@ -388,7 +391,27 @@ def sidecar_path(path: str | os.PathLike) -> Path:
     return p.with_name(p.name + ".meta.json")
 
 
-def write_table(path: str | os.PathLike, table: pd.DataFrame, metadata: dict) -> list[Path]:
+def _arrow_column(pa, values):
+    """A float64 or int64 column as an Arrow array, NaN as null (as ``Table.from_pandas`` writes it).
+
+    Built from the buffers: ``pyarrow.array`` imports pandas to look for pandas types, which costs
+    a command that writes a Parquet table from arrays a sixth of its fixed cost.
+    """
+    a = np.ascontiguousarray(values)
+    if a.dtype.kind == "f":
+        a = a.astype(np.float64, copy=False)
+        missing = np.isnan(a)
+        if missing.any():
+            valid = pa.py_buffer(np.packbits(~missing, bitorder="little"))
+            return pa.Array.from_buffers(pa.float64(), len(a), [valid, pa.py_buffer(a)], null_count=int(missing.sum()))
+        return pa.Array.from_buffers(pa.float64(), len(a), [None, pa.py_buffer(a)])
+    if a.dtype.kind not in "iu":
+        raise TypeError(f"a table column of dtype {a.dtype} (float64 and int64 columns only)")
+    a = a.astype(np.int64, copy=False)
+    return pa.Array.from_buffers(pa.int64(), len(a), [None, pa.py_buffer(a)])
+
+
+def write_table(path: str | os.PathLike, table: pd.DataFrame | Mapping[str, np.ndarray], metadata: dict) -> list[Path]:
     """Write the avalanche table and its metadata; return the files written.
 
     CSV: the table (``%.17g``, so floats round-trip) and its sidecar ``<file>.meta.json``,
@@ -400,8 +423,9 @@ def write_table(path: str | os.PathLike, table: pd.DataFrame, metadata: dict) ->
     ----------
     path : str or os.PathLike
         ``.csv``, ``.parquet`` or ``.pq`` file.
-    table : pandas.DataFrame
-        The table.
+    table : pandas.DataFrame or mapping of str to numpy.ndarray
+        The table, as a frame or as columns (:attr:`drumflow.Run.columns`). Columns are
+        written to Parquet without pandas; the file reads back as the same frame.
     metadata : dict
         JSON-ready metadata (:func:`to_jsonable` is applied).
 
@@ -428,14 +452,25 @@ def write_table(path: str | os.PathLike, table: pd.DataFrame, metadata: dict) ->
     """
     p = check_output_path(path)
     fmt = table_format(p)
+    if isinstance(table, Mapping):
+        names = [str(c) for c in table]
+        n_rows = len(next(iter(table.values()))) if names else 0
+    else:
+        names = [str(c) for c in table.columns]
+        n_rows = len(table)
     meta = dict(metadata)
-    meta[TABLE_KEY] = {"rows": int(len(table)), "columns": [str(c) for c in table.columns]}
+    meta[TABLE_KEY] = {"rows": int(n_rows), "columns": names}
     meta_json = json.dumps(to_jsonable(meta), allow_nan=False, default=str)
     if fmt == "csv":
         side = sidecar_path(p)
 
         def w_csv(tmp: str) -> None:
-            table.to_csv(tmp, index=False, float_format="%.17g", lineterminator="\n")
+            frame = table
+            if isinstance(frame, Mapping):
+                import pandas as pd
+
+                frame = pd.DataFrame(frame)
+            frame.to_csv(tmp, index=False, float_format="%.17g", lineterminator="\n")
 
         atomic_write_all([(side, lambda tmp: Path(tmp).write_text(meta_json + "\n")), (p, w_csv)], "table")
         return [p, side]
@@ -444,9 +479,15 @@ def write_table(path: str | os.PathLike, table: pd.DataFrame, metadata: dict) ->
     import pyarrow.parquet as pq
 
     def w(tmp: str) -> None:
-        tab = pa.Table.from_pandas(table, preserve_index=False)
+        if isinstance(table, Mapping):
+            tab = pa.Table.from_arrays([_arrow_column(pa, v) for v in table.values()], names=names)
+        else:
+            tab = pa.Table.from_pandas(table, preserve_index=False)
         tab = tab.replace_schema_metadata({**(tab.schema.metadata or {}), b"drumflow": meta_json.encode()})
-        pq.write_table(tab, tmp)
+        # dictionary-encode the integer columns only: float columns are almost all distinct
+        # values, and trying a dictionary on them costs most of the write (4x) for a larger file
+        ints = [f.name for f in tab.schema if pa.types.is_integer(f.type)]
+        pq.write_table(tab, tmp, use_dictionary=ints)
 
     atomic_write(p, w, "table")
     return [p]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
@@ -29,9 +30,9 @@ class Run:
 
     Parameters
     ----------
-    avalanches : pandas.DataFrame
-        The avalanche table (columns :data:`drumflow.avalanches.COLUMNS`), ordered by
-        chain, then by time.
+    columns : dict of str to numpy.ndarray
+        The avalanche table as arrays (:func:`drumflow.avalanches.columns`), ordered by
+        chain, then by time. :attr:`avalanches` is the same table as a pandas frame.
     regime : {"intermittent", "continuous"}
         ``"continuous"`` when the run (or any of its chains) ended in a slip longer than ``max_slip``.
     n_microslips : int
@@ -58,7 +59,7 @@ class Run:
     ('intermittent', 3, 333.77)
     """
 
-    avalanches: pd.DataFrame
+    columns: dict[str, np.ndarray]
     regime: Regime
     n_microslips: int
     samples: pd.DataFrame | None
@@ -68,6 +69,23 @@ class Run:
     n_steps: int
     metadata: dict = field(default_factory=dict)
     sliding_for: float = 0.0
+
+    @cached_property
+    def avalanches(self) -> pd.DataFrame:
+        """The avalanche table (columns :data:`drumflow.avalanches.COLUMNS`), one row per avalanche.
+
+        Built from :attr:`columns` on first use, so that a run that is only written to
+        Parquet or summarised never imports pandas.
+
+        Examples
+        --------
+        >>> import drumflow as df
+        >>> df.simulate(omega=3e-4, avalanches=2).avalanches.shape
+        (2, 10)
+        """
+        import pandas as pd
+
+        return pd.DataFrame(self.columns)
 
     @property
     def n_avalanches(self) -> int:
@@ -79,7 +97,7 @@ class Run:
         >>> df.simulate(omega=3e-4, avalanches=2).n_avalanches
         2
         """
-        return len(self.avalanches)
+        return len(self.columns["t_B"])
 
     def summary(self) -> dict:
         """Mean and standard deviation of each ``tau_*``.
@@ -96,7 +114,7 @@ class Run:
         >>> round(s["tau_B"]["mean"], 2), s["tau_A"]["n"]
         (31.91, 2)
         """
-        return summary(self.avalanches)
+        return summary(self.columns)
 
     def to_dict(self, include_rows: bool = True) -> dict:
         """JSON-ready dictionary (the ``drumflow simulate --json`` contract).

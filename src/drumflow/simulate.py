@@ -31,7 +31,7 @@ import numpy as np
 
 from . import _kernels as K
 from ._version import __version__
-from .avalanches import to_frame
+from .avalanches import columns as table_columns
 from .defaults import (
     DEFAULT_ATOL,
     DEFAULT_CHAINS,
@@ -429,7 +429,7 @@ def _simulate_trajectories(
         meta["chain_rows"] = [len(r[0]) for r in results]
         meta["chains_continuous"] = int(sum(continuous))
     return Run(
-        avalanches=to_frame(rows, chain_col),
+        columns=table_columns(rows, chain_col),
         regime=regime,
         n_microslips=int(sum(r[2][K.N_MICRO] for r in results)),
         samples=samples,

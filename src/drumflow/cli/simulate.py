@@ -19,6 +19,7 @@ from ._common import (
     model_options,
     quiet_option,
     seed_option,
+    start_numba,
     warn_noise,
 )
 
@@ -126,6 +127,7 @@ def simulate_cmd(
     warn_noise(model, omega if rate is None else max(omega, omega_stop), noise)
     given = {"dt": dt, "method": method, "rtol": rtol, "atol": atol, "chains": chains}
     extra = {k: given[k] for k in ONLY_IF_GIVEN if given[k] is not None}
+    start_numba()
     from ..simulate import simulate
 
     run = simulate(
@@ -147,7 +149,7 @@ def simulate_cmd(
     meta = {**run.metadata, "seed_int": seed if run.metadata.get("seed") is not None else None}
     written = []
     if out is not None:
-        written += write_table(out, run.avalanches, meta)
+        written += write_table(out, run.columns, meta)
     if samples_out is not None:
         written += write_table(samples_out, run.samples, meta)
     if as_json:
