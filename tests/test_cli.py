@@ -443,3 +443,16 @@ def test_noise_check_runs_before_anything_is_computed(capsys, monkeypatch):
     code, _, err = run_cli(capsys, "simulate", "--omega", "3e-4", "--noise", "1", "-n", "3")
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 2 and "swamps the model" in lines[0] and "stopped here" in lines[1]
+
+
+def test_a_run_cut_by_its_time_limit_says_so(capsys):
+    """Fewer avalanches than asked, because --t-max came first, is one warning line, not a silent short table."""
+    # one loading cycle at omega = 3e-4 takes about 520 time units: by t = 600 one avalanche has ended
+    code, out, err = run_cli(capsys, "simulate", "--omega", "3e-4", "-n", "3", "--t-max", "600")
+    assert code == 0
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "--t-max" in lines[0] and "of the 3 avalanches" in lines[0], err
+    n = int(out.split("avalanches:")[1].split()[0])
+    assert n < 3 and f"with {n} of the 3" in lines[0]
+    code, out, err = run_cli(capsys, "simulate", "--omega", "3e-4", "-n", "2")
+    assert code == 0 and err == ""

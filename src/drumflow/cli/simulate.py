@@ -20,6 +20,7 @@ from ._common import (
     quiet_option,
     seed_option,
     start_numba,
+    warn,
     warn_noise,
 )
 
@@ -146,6 +147,18 @@ def simulate_cmd(
         progress=not quiet,
         **extra,
     )
+    if avalanches is not None and run.regime == "intermittent" and run.n_avalanches < avalanches:
+        # the run met its time limit first: say so, or a short table reads as the answer
+        limit = "--t-end" if t_end is not None and run.t_final >= t_end else "--t-max"
+        msg = (
+            f"the run reached its time limit ({limit}) with {run.n_avalanches} of the {avalanches} avalanches asked for"
+        )
+        if run.n_microslips:
+            msg += (
+                f"; {run.n_microslips} slips peaked below --microslip-threshold {microslip_threshold:g} and count as "
+                "micro-slips (at slow drives the pile can creep in them instead of avalanching)"
+            )
+        warn(msg + (f"; give a larger {limit} to go on" if limit == "--t-max" else ""))
     meta = {**run.metadata, "seed_int": seed if run.metadata.get("seed") is not None else None}
     written = []
     if out is not None:
