@@ -99,6 +99,12 @@ def test_omega_c_agrees_with_canard_connection(crit):
     assert abs(wc - crit.omega_c) / crit.omega_c < 5e-12
 
 
+def test_canard_omega_c_on_its_default_bracket(crit):
+    """The default bracket finds the root by itself (it used to raise for the paper's parameters)."""
+    wc = sd.canard_omega_c()
+    assert abs(wc - crit.omega_c) / crit.omega_c < 5e-12
+
+
 def test_paper_model_omega_c_constant(crit):
     assert crit.omega_c == pytest.approx(sd.PAPER_MODEL_OMEGA_C, rel=1e-10)
 

@@ -1144,6 +1144,25 @@ def _backward_canard(model: DrumModel, omega: float, v_start: float, rtol: float
     return sol
 
 
+#: Half-widths, relative to ``omega_r``, of the default brackets of :func:`canard_omega_c`.
+CANARD_BRACKET_WIDTHS = (0.002, 0.005, 0.01, 0.02, 0.05)
+
+
+def _canard_bracket(model: DrumModel, gap) -> tuple[float, float]:
+    """The narrowest ``(1 -+ d) omega_r`` (``d`` in :data:`CANARD_BRACKET_WIDTHS`) where ``gap`` changes sign."""
+    for d in CANARD_BRACKET_WIDTHS:
+        lo, hi = (1.0 - d) * model.omega_r, (1.0 + d) * model.omega_r
+        try:
+            if gap(lo) * gap(hi) < 0:
+                return lo, hi
+        except ParameterError:  # one orbit misses the fold line there: wider brackets will too
+            break
+    raise ParameterError(
+        f"no default bracket of omega_r = {model.omega_r:g} (+- {CANARD_BRACKET_WIDTHS[0]:g} .. "
+        f"{CANARD_BRACKET_WIDTHS[-1]:g} relative) holds the meeting of the orbit with the canard; give bracket="
+    )
+
+
 def canard_omega_c(
     model: DrumModel | None = None,
     bracket: tuple[float, float] | None = None,
@@ -1168,7 +1187,10 @@ def canard_omega_c(
     model : DrumModel or None
         Parameters (the paper's if ``None``).
     bracket : (float, float), optional
-        Where ``theta_fwd - theta_bwd`` changes sign; default ``(0.9, 1.1) omega_r``.
+        Where ``theta_fwd - theta_bwd`` changes sign. By default the narrowest of
+        ``(1 -+ d) omega_r``, ``d = 0.002, 0.005, 0.01, 0.02, 0.05``, where it does: ``omega_c``
+        lies close below ``omega_r``, and far from it one of the two orbits no longer reaches
+        the fold line (for the paper's parameters, outside about ``(0.99, 1.01) omega_r``).
     rtol : float
         Tolerance of both integrations.
 
@@ -1180,7 +1202,8 @@ def canard_omega_c(
     Raises
     ------
     ParameterError
-        For a bad model or ``rtol``, or a ``bracket`` that is not two numbers ``lo < hi`` around the root.
+        For a bad model or ``rtol``, a ``bracket`` that is not two numbers ``lo < hi`` around the root,
+        or no default bracket found.
 
     Examples
     --------
@@ -1192,8 +1215,13 @@ def canard_omega_c(
     """
     model = _check_model(model)
     rtol = _check_rtol(rtol)
+    v_start = 0.5 * model.v_r
+
+    def gap(w: float) -> float:
+        return float(_forward_to_fold(model, w, rtol)[1] - _backward_canard(model, w, v_start, rtol).y_events[0][0][1])
+
     if bracket is None:
-        lo, hi = 0.9 * model.omega_r, 1.1 * model.omega_r
+        lo, hi = _canard_bracket(model, gap)
     else:
         try:
             lo, hi = (
@@ -1203,11 +1231,6 @@ def canard_omega_c(
             raise ParameterError(f"bracket = {bracket!r} must be two numbers (lo, hi)") from exc
         if not lo < hi:
             raise ParameterError(f"bracket = ({lo:g}, {hi:g}) needs lo < hi")
-    v_start = 0.5 * model.v_r
-
-    def gap(w: float) -> float:
-        return float(_forward_to_fold(model, w, rtol)[1] - _backward_canard(model, w, v_start, rtol).y_events[0][0][1])
-
     g_lo, g_hi = gap(lo), gap(hi)
     if not g_lo * g_hi < 0:
         raise ParameterError(f"bracket ({lo:g}, {hi:g}) does not bracket the meeting of the orbit with the canard")
