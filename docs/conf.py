@@ -73,9 +73,7 @@ numpydoc_attributes_as_param_list = True
 # known and in order, a summary that is a sentence, a docstring at all), parameters
 # that exist, and every documented parameter and return value with a type and a
 # meaning. Not checked (yet): the sections a short docstring may leave out (See Also,
-# Extended Summary), and three that a few objects do not pass yet: PR01 and RT01
-# (drumflow.fast.chain_seeds and check_threads, drumflow.sweep.Measurement and
-# get_measurement) and EX01 (those and the module constants). Run the whole set with
+# Extended Summary), and EX01 (examples: the module constants and a few helpers have none). Run the whole set with
 # DRUMFLOW_DOCS_ALLCHECKS=1 to see what is left.
 numpydoc_validation_checks = {
     "GL01",  # blank lines before the summary
@@ -90,12 +88,14 @@ numpydoc_validation_checks = {
     "SS02",  # summary does not start with a capital letter
     "SS03",  # summary does not end with a period
     "SS04",  # summary with leading whitespace
+    "PR01",  # a parameter of the signature that is not documented
     "PR02",  # a documented parameter the signature does not have
     "PR04",  # a documented parameter without a type
     "PR05",  # a parameter type ending with a period
     "PR06",  # type "integer"/"boolean"/"string" instead of int/bool/str
     "PR07",  # a documented parameter without a description
     "PR10",  # "name: type" without the space before the colon
+    "RT01",  # no Returns section
     "RT02",  # the first line of a Returns entry is the type, not a name
     "RT03",  # a return value without a description
     "SA02",  # See Also: description does not end with a period

@@ -130,6 +130,24 @@ def chain_seeds(seed, chains: int) -> np.ndarray:
     Chain ``i`` is seeded from ``SeedSequence(entropy, spawn_key + (i,))``, the
     ``i``-th child that ``SeedSequence.spawn`` would give, without changing ``seed``
     when it is a ``SeedSequence`` (so the same object always gives the same run).
+
+    Parameters
+    ----------
+    seed : None, int, numpy.random.SeedSequence or numpy.random.Generator
+        The run's seed (:func:`drumflow.run.seed_sequence`).
+    chains : int
+        Number of chains.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(chains, 4)`` uint64: each chain's generator state, never all zero.
+
+    Examples
+    --------
+    >>> s = chain_seeds(1, 3)
+    >>> s.shape, s.dtype.name, bool((chain_seeds(1, 2) == s[:2]).all())
+    ((3, 4), 'uint64', True)
     """
     ss = seed_sequence(seed)
     out = np.empty((chains, 4), dtype=np.uint64)
@@ -142,7 +160,28 @@ def chain_seeds(seed, chains: int) -> np.ndarray:
 
 
 def check_threads(threads) -> int:
-    """``threads`` (``None``: all numba may use) as a valid thread count."""
+    """``threads`` (``None``: all numba may use) as a valid thread count.
+
+    Parameters
+    ----------
+    threads : int or None
+        Threads asked for; ``None`` for all that numba may use (``NUMBA_NUM_THREADS``).
+
+    Returns
+    -------
+    int
+        The thread count, between 1 and ``NUMBA_NUM_THREADS``.
+
+    Raises
+    ------
+    ParameterError
+        For a count that is not an integer in that range.
+
+    Examples
+    --------
+    >>> check_threads(1)
+    1
+    """
     import numba
 
     n_max = numba.config.NUMBA_NUM_THREADS

@@ -51,7 +51,32 @@ class ParameterError(ValueError):
 
 
 def check_finite(name: str, value: float, *, positive: bool = False, nonneg: bool = False) -> float:
-    """Return ``value`` as a float, or raise :class:`ParameterError` naming it."""
+    """Return ``value`` as a float, or raise :class:`ParameterError` naming it.
+
+    Parameters
+    ----------
+    name : str
+        The name the message gives the value (an argument or an option).
+    value : object
+        The value to check.
+    positive, nonneg : bool
+        Also require ``value > 0`` or ``value >= 0``.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+
+    Raises
+    ------
+    ParameterError
+        For a value that is not a finite number, or breaks ``positive`` or ``nonneg``.
+
+    Examples
+    --------
+    >>> check_finite("omega", "3e-4", positive=True)
+    0.0003
+    """
     try:
         x = float(value)
     except (TypeError, ValueError):

@@ -74,9 +74,10 @@ Result = dict[str, Any]
 class Measurement:
     """A measurement the sweep can run at each grid point.
 
-    Attributes
+    Parameters
     ----------
     name : str
+        Its name on the command line (``drumflow sweep -m NAME``).
     uses : tuple of str
         Grid dimensions it reads (others may not be gridded).
     needs : tuple of str
@@ -84,6 +85,7 @@ class Measurement:
     chunk_size : int
         Default work per chunk (its unit is given by ``chunk_unit``).
     chunk_unit : str
+        What a chunk counts (e.g. ``"avalanches"``).
     chunks : int
         Default number of chunks per point.
     deterministic_one_chunk : bool
@@ -109,7 +111,20 @@ class Measurement:
     coords: Callable[[Mapping[str, Any]], dict[str, tuple[str, np.ndarray, dict]]] = field(default=lambda opts: {})
 
     def n_chunks(self, coords: Mapping[str, float | None], chunks: int) -> int:
-        """Chunks at a point: ``chunks``, or 1 for a noise-free point when all chunks would be identical."""
+        """Chunks at a point: ``chunks``, or 1 for a noise-free point when all chunks would be identical.
+
+        Parameters
+        ----------
+        coords : mapping of str to float or None
+            The point's grid values (``noise`` is the one read).
+        chunks : int
+            Chunks asked for per point.
+
+        Returns
+        -------
+        int
+            The chunks to run at this point.
+        """
         if self.deterministic_one_chunk and not coords.get("noise"):
             return 1
         return int(chunks)
@@ -120,6 +135,21 @@ class Measurement:
         ``law`` (the friction law of every model of the grid) is an option of every
         measurement; it is kept only when it is not the model's default, so that the
         configurations (and identities) of sweeps of the paper's law stay as they were.
+
+        Parameters
+        ----------
+        options : mapping of str to object or None
+            Options given by the user (``None``: none).
+
+        Returns
+        -------
+        dict
+            Every option of the measurement, the defaults filled in.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown option or a bad ``law``.
         """
         opts = dict(self.defaults)
         for k, v in (options or {}).items():
@@ -739,7 +769,28 @@ MEASUREMENTS: dict[str, Measurement] = {
 
 
 def get_measurement(name: str) -> Measurement:
-    """The measurement called ``name``, else :class:`ParameterError` listing the choices."""
+    """The measurement called ``name``, else :class:`ParameterError` listing the choices.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`MEASUREMENTS`.
+
+    Returns
+    -------
+    Measurement
+        Its description.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name (the message lists the known ones).
+
+    Examples
+    --------
+    >>> get_measurement("stats").name
+    'stats'
+    """
     if name not in MEASUREMENTS:
         raise ParameterError(f"measurement {name!r} is unknown; use one of {', '.join(MEASUREMENTS)}")
     return MEASUREMENTS[name]
