@@ -51,8 +51,8 @@ def test_results_json(quick_run):
     assert r["steady"]["omega_hopf"] < r["slowdown"]["omega_c"] < r["constants"]["omega_r"]
     # the slow end, far below: the kernel's bisection within 1 % of the normal form's leading order
     low = r["slowdown"]
-    assert 0 < low["omega_low"] < 0.05 * low["omega_c"]
-    assert abs(low["omega_low"] / low["omega_low_estimate"] - 1) < 1e-2
+    assert 0 < low["omega_creep"] < 0.05 * low["omega_c"]
+    assert abs(low["omega_creep"] / low["omega_creep_estimate"] - 1) < 1e-2
 
 
 def test_report_table(quick_run):
@@ -70,7 +70,7 @@ def test_report_table(quick_run):
         "paper's bound ρ v_r tan θ_r",
         "paper's bound ρ v_m tan θ_m",
         "end of the intermittent regime ω_c",
-        "slow-drive end of the intermittent regime ω_low",
+        "slow-drive end of the intermittent regime ω_creep",
         "stability change",
     ):
         assert f"| {q}" in text, q
@@ -196,7 +196,7 @@ def test_report_defines_its_symbols_and_one_notation(quick_run):
     text = (quick_run.out_dir / "report.md").read_text()
     body, symbols = text.split("## Symbols")
     assert "tau_" not in body and "omega_" not in body.replace("omega_plus", "").replace("omega_minus", "")
-    for term in ("canard", "ω_c", "ω_low", "ω_H", "x_min", "KS", "AIC", "nested LR", "s.e.m.", "start offset"):
+    for term in ("canard", "ω_c", "ω_creep", "ω_H", "x_min", "KS", "AIC", "nested LR", "s.e.m.", "start offset"):
         assert term in body and any(term in k for k in GLOSSARY), term
     for sym in ("Λ", "λ_n", "T0"):
         assert sym not in body  # used only where defined

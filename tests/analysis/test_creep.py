@@ -1,4 +1,4 @@
-"""The slow-drive end omega_low: the normal form's leading order, its measured order in rho, both laws."""
+"""The slow-drive end omega_creep: the normal form's leading order, its measured order in rho, both laws."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from drumflow.analysis import creep
 
 @pytest.fixture(scope="module")
 def ends():
-    return {rho: creep.omega_low(DrumModel(rho=rho), rel_tol=1e-6) for rho in (4e-3, 1e-3, 2.5e-4)}
+    return {rho: creep.omega_creep(DrumModel(rho=rho), rel_tol=1e-6) for rho in (4e-3, 1e-3, 2.5e-4)}
 
 
 def test_normal_form_threshold_is_tolerance_independent():
@@ -25,7 +25,7 @@ def test_normal_form_threshold_is_tolerance_independent():
 
 def test_leading_order_is_exact_and_the_correction_is_first_order_in_rho(ends):
     """kernel / estimate - 1 must shrink like rho (measured order in [0.8, 1.2]) and be < 1 % at the paper's rho."""
-    err = {rho: e.omega_low / e.estimate - 1.0 for rho, e in ends.items()}
+    err = {rho: e.omega_creep / e.estimate - 1.0 for rho, e in ends.items()}
     assert all(e.hi - e.lo <= 1e-6 * e.hi for e in ends.values())
     assert abs(err[1e-3]) < 1e-2
     for big, small in ((4e-3, 1e-3), (1e-3, 2.5e-4)):
@@ -36,10 +36,10 @@ def test_leading_order_is_exact_and_the_correction_is_first_order_in_rho(ends):
 def test_both_laws_share_the_leading_order():
     """The laws agree to first order in v^2 at onset: the same estimate, kernels within 1 % of it."""
     paper, expo = DrumModel(), DrumModel(law="exponential")
-    assert creep.omega_low_estimate(paper) == creep.omega_low_estimate(expo)
+    assert creep.omega_creep_estimate(paper) == creep.omega_creep_estimate(expo)
     for m in (paper, expo):
-        e = creep.omega_low(m, rel_tol=1e-5)
-        assert abs(e.omega_low / e.estimate - 1.0) < 1e-2
+        e = creep.omega_creep(m, rel_tol=1e-5)
+        assert abs(e.omega_creep / e.estimate - 1.0) < 1e-2
 
 
 def test_below_the_bracket_the_pile_creeps_above_it_avalanches(ends):
@@ -55,10 +55,10 @@ def test_below_the_bracket_the_pile_creeps_above_it_avalanches(ends):
 
 def test_bad_input():
     with pytest.raises(ParameterError, match="already avalanches"):
-        creep.omega_low(bracket=(1e-5, 2e-5))
+        creep.omega_creep(bracket=(1e-5, 2e-5))
     with pytest.raises(ParameterError, match="still creeps"):
-        creep.omega_low(bracket=(1e-6, 2e-6))
+        creep.omega_creep(bracket=(1e-6, 2e-6))
     with pytest.raises(ParameterError, match="lo < hi"):
-        creep.omega_low(bracket=(2e-6, 1e-6))
+        creep.omega_creep(bracket=(2e-6, 1e-6))
     with pytest.raises(ParameterError, match="rel_tol"):
-        creep.omega_low(rel_tol=-1)
+        creep.omega_creep(rel_tol=-1)

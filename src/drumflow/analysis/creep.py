@@ -1,4 +1,4 @@
-"""The slow-drive end of stick-slip: below ``omega_low`` the pile creeps in micro-slips.
+"""The slow-drive end of stick-slip: below ``omega_creep`` the pile creeps in micro-slips.
 
 At onset the paper's friction has no jump (``tan theta_m = alpha`` is both the static and
 the ``v -> 0`` dynamic friction) and weakens only as ``v^2``. Near ``(v, theta) = (0, theta_m)``
@@ -15,9 +15,9 @@ leaves one parameter, ``Omega = omega b / ((rho alpha)^{3/2} sqrt(a))``:
 
 For ``Omega`` above a threshold ``Omega*`` the slip runs away (an avalanche); below it ``V``
 returns to 0 at ``X < 0``, the surface sticks, reloads to ``theta_m`` and repeats the same
-micro-slip forever. So ``omega_low ~ Omega* (rho alpha)^{3/2} sqrt(a) / b``.
+micro-slip forever. So ``omega_creep ~ Omega* (rho alpha)^{3/2} sqrt(a) / b``.
 :func:`normal_form_threshold` computes ``Omega*`` (scipy, on the normal form), and
-:func:`omega_low` brackets the end on the model's own kernel. ``docs/theory/creep.md`` derives
+:func:`omega_creep` brackets the end on the model's own kernel. ``docs/theory/creep.md`` derives
 it and gives the numbers.
 """
 
@@ -32,7 +32,7 @@ import numpy as np
 from ..model import DrumModel, ParameterError, check_finite
 from ._checks import check_model
 
-__all__ = ["LowDriveEnd", "normal_form_threshold", "omega_low_estimate", "omega_low"]
+__all__ = ["CreepBracket", "normal_form_threshold", "omega_creep_estimate", "omega_creep"]
 
 #: The normal form's runaway level: ``V`` this large is an avalanche (it blows up in finite time).
 _RUNAWAY_V = 1e3
@@ -102,8 +102,8 @@ def normal_form_threshold(rtol: float = 1e-13) -> float:
     return 0.5 * (lo + hi)
 
 
-def omega_low_estimate(model: DrumModel | None = None) -> float:
-    """``omega_low`` to leading order in ``rho``: ``Omega* (rho alpha)^{3/2} sqrt(a) / b``.
+def omega_creep_estimate(model: DrumModel | None = None) -> float:
+    """``omega_creep`` to leading order in ``rho``: ``Omega* (rho alpha)^{3/2} sqrt(a) / b``.
 
     ``a = sqrt(1 + alpha^2)`` is ``d(sin theta - alpha cos theta)/d theta`` at ``theta_m`` and
     ``b = alpha alpha1 - beta = beta (c - 1)`` the ``v^2`` weakening at onset (both laws), positive
@@ -117,11 +117,11 @@ def omega_low_estimate(model: DrumModel | None = None) -> float:
     Returns
     -------
     float
-        The estimate of ``omega_low``.
+        The estimate of ``omega_creep``.
 
     Examples
     --------
-    >>> f"{omega_low_estimate():.4e}"
+    >>> f"{omega_creep_estimate():.4e}"
     '5.5288e-06'
     """
     m = check_model(model)
@@ -131,8 +131,8 @@ def omega_low_estimate(model: DrumModel | None = None) -> float:
 
 
 @dataclass(frozen=True)
-class LowDriveEnd:
-    """Bracket of ``omega_low``, the smallest constant drive at which the slip from stick avalanches.
+class CreepBracket:
+    """Bracket of ``omega_creep``, the smallest constant drive at which the slip from stick avalanches.
 
     Parameters
     ----------
@@ -140,14 +140,14 @@ class LowDriveEnd:
         The noise-free slip from ``(0, theta_m)`` is a micro-slip at ``lo`` (the pile creeps) and
         an avalanche at ``hi``.
     estimate : float
-        :func:`omega_low_estimate`, the normal form's leading order.
+        :func:`omega_creep_estimate`, the normal form's leading order.
     n_runs : int
         Runs of the kernel.
 
     Examples
     --------
-    >>> e = omega_low(DrumModel(), rel_tol=1e-3)
-    >>> e.lo < e.omega_low < e.hi, abs(e.omega_low / e.estimate - 1) < 0.01
+    >>> e = omega_creep(DrumModel(), rel_tol=1e-3)
+    >>> e.lo < e.omega_creep < e.hi, abs(e.omega_creep / e.estimate - 1) < 0.01
     (True, True)
     """
 
@@ -157,13 +157,13 @@ class LowDriveEnd:
     n_runs: int
 
     @property
-    def omega_low(self) -> float:
+    def omega_creep(self) -> float:
         """Midpoint of the bracket.
 
         Examples
         --------
-        >>> e = LowDriveEnd(1.0, 3.0, 2.1, 5)
-        >>> e.omega_low
+        >>> e = CreepBracket(1.0, 3.0, 2.1, 5)
+        >>> e.omega_creep
         2.0
         """
         return 0.5 * (self.lo + self.hi)
@@ -183,16 +183,16 @@ def _avalanches(model: DrumModel, omega: float, rtol: float) -> bool:
     return run.n_avalanches > 0 or run.regime == "continuous"
 
 
-def omega_low(
+def omega_creep(
     model: DrumModel | None = None,
     *,
     rel_tol: float = 1e-6,
     rtol: float = 1e-10,
     bracket: tuple[float, float] | None = None,
-) -> LowDriveEnd:
-    """Bisect ``omega_low`` on the model's deterministic kernel (``method="dopri5"``).
+) -> CreepBracket:
+    """Bisect ``omega_creep`` on the model's deterministic kernel (``method="dopri5"``).
 
-    Below ``omega_low`` a constant drive gives no avalanche at all: every slip is a micro-slip
+    Below ``omega_creep`` a constant drive gives no avalanche at all: every slip is a micro-slip
     (peak below ``microslip_threshold``), and the pile creeps. Noise changes this (it kicks the
     slip over the threshold: ``docs/theory/creep.md``).
 
@@ -205,11 +205,11 @@ def omega_low(
     rtol : float
         The kernel's relative tolerance (``atol = rtol / 100``).
     bracket : (float, float), optional
-        Start ``(lo, hi)``; default ``(0.5, 2) x`` :func:`omega_low_estimate`.
+        Start ``(lo, hi)``; default ``(0.5, 2) x`` :func:`omega_creep_estimate`.
 
     Returns
     -------
-    LowDriveEnd
+    CreepBracket
         The bracket and the estimate.
 
     Raises
@@ -219,14 +219,14 @@ def omega_low(
 
     Examples
     --------
-    >>> e = omega_low(rel_tol=1e-3)
-    >>> f"{e.omega_low:.3e}"
+    >>> e = omega_creep(rel_tol=1e-3)
+    >>> f"{e.omega_creep:.3e}"
     '5.540e-06'
     """
     m = check_model(model)
     rel_tol = check_finite("rel_tol", rel_tol, positive=True)
     rtol = check_finite("rtol", rtol, positive=True)
-    est = omega_low_estimate(m)
+    est = omega_creep_estimate(m)
     if bracket is None:
         lo, hi = 0.5 * est, 2.0 * est
     else:
@@ -250,4 +250,4 @@ def omega_low(
             hi = mid
         else:
             lo = mid
-    return LowDriveEnd(lo=lo, hi=hi, estimate=est, n_runs=n)
+    return CreepBracket(lo=lo, hi=hi, estimate=est, n_runs=n)

@@ -27,13 +27,14 @@ GLOSSARY = {
     "A, B, C, D": "the stop, the onset, the velocity peak and the fold crossing of an avalanche",
     "τ_A, τ_B, τ_C, τ_D": "durations of loading (A→B), rise (B→C), slow decrease (C→D) and final decrease (D→A)",
     "θ_A": "angle at which an avalanche stops",
+    "ω_low, ω_high": "the ends of the up-down ramp (ω_low → ω_high → ω_low)",
     "ω_+": "ω at B of the first avalanche that does not stop on the way up a ramp",
     "ω_−": "ω at the first stop on the way down",
     "ω_+^f, ω_−^f": "the noise-robust transitions from the time stuck: ω_low + ∫ s/g |dω| over each branch "
     "(s = 1 while stuck, g the stuck fraction of the noise-free cycle)",
     "start offset": "time spent at ω_low before the ramp starts, spread over one avalanche period",
     "ω_c": "end of the intermittent regime: largest fixed ω at which an avalanche from stick at θ_m stops (D0 = 0)",
-    "ω_low": "slow-drive end of the intermittent regime: smallest fixed ω at which the slip from stick at θ_m "
+    "ω_creep": "slow-drive end of the intermittent regime: smallest fixed ω at which the slip from stick at θ_m "
     "grows into an avalanche (D0 = 0); below it every slip is a micro-slip",
     "ω_H": "Hopf point: where the steady continuous flow changes stability",
     "ω_e": "the end ω fitted by the near-end power law",
@@ -312,14 +313,14 @@ def make_report(r: dict, sources: dict | None = None) -> str:
         f"`ramp` and `slowdown`; bistable with the stable branch on [ω_H, ω_c], width "
         f"{t(('steady', 'coexistence_width'), '.3g')} |"
     )
-    if sl.get("omega_low") is not None:
-        t = _Row(r, "slow-drive end of the intermittent regime ω_low", sources)
-        unc = ("slowdown", "omega_low_uncertainty")
+    if sl.get("omega_creep") is not None:
+        t = _Row(r, "slow-drive end of the intermittent regime ω_creep", sources)
+        unc = ("slowdown", "omega_creep_uncertainty")
         lines.append(
-            f"| slow-drive end of the intermittent regime ω_low | — (intermittent for ω ≪ ρ v_r tan θ_r) | "
-            f"{t(('slowdown', 'omega_low'), unc=unc)} ± {t(unc, '.1g')} | below it the noise-free pile never avalanches: "
+            f"| slow-drive end of the intermittent regime ω_creep | — (intermittent for ω ≪ ρ v_r tan θ_r) | "
+            f"{t(('slowdown', 'omega_creep'), unc=unc)} ± {t(unc, '.1g')} | below it the noise-free pile never avalanches: "
             f"every slip from θ_m is a micro-slip and it creeps; the normal form at onset gives "
-            f"{t(('slowdown', 'omega_low_estimate'), '.5e')} (leading order in ρ, `docs/theory/creep.md`) |"
+            f"{t(('slowdown', 'omega_creep_estimate'), '.5e')} (leading order in ρ, `docs/theory/creep.md`) |"
         )
     t = _Row(r, "paper's bound ρ v_r tan θ_r", sources)
     lines.append(

@@ -152,7 +152,7 @@ def reproduce(
 
     matplotlib.use("Agg", force=False)
 
-    from ..analysis.creep import omega_low
+    from ..analysis.creep import omega_creep
     from ..analysis.hysteresis import analyse_hysteresis
     from ..analysis.slowdown import analyse_slowdown
     from ..analysis.statistics import analyse_statistics
@@ -219,11 +219,11 @@ def reproduce(
         t = st.start(names[2])
         slow = analyse_slowdown(model, quick=quick)
         results["slowdown"] = _drop(slow.to_dict(), _SLOWDOWN_ALIASES)
-        low = omega_low(model)  # the other end of the intermittent regime (beyond the paper)
+        low = omega_creep(model)  # the other end of the intermittent regime (beyond the paper)
         results["slowdown"].update(
-            omega_low=low.omega_low,
-            omega_low_uncertainty=0.5 * (low.hi - low.lo),
-            omega_low_estimate=low.estimate,
+            omega_creep=low.omega_creep,
+            omega_creep_uncertainty=0.5 * (low.hi - low.lo),
+            omega_creep_estimate=low.estimate,
         )
         results["timings_s"][names[2]] = st.done(names[2], t)
         checkpoint()
