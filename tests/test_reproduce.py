@@ -105,7 +105,15 @@ def test_unwritable_out(capsys, tmp_path):
         ),
         (
             ["slowdown", "--quick"],
-            {"omega_c", "p_paper_omega_plus", "p_fitted", "omega_plus_fitted", "log_coefficient", "best_law"},
+            {
+                "omega_c",
+                "omega_creep",
+                "p_paper_omega_plus",
+                "p_fitted",
+                "omega_plus_fitted",
+                "log_coefficient",
+                "best_law",
+            },
         ),
         (["ramp", "--offsets", "1"], {"omega_plus", "omega_minus", "rate", "noise"}),
         (["stats", "--quick"], {"omega", "noise", "n_avalanches", "tau_A", "tau_B", "tau_C", "tau_D", "tail"}),
@@ -119,6 +127,7 @@ def test_analysis_json_keys(capsys, args, keys):
     assert keys <= set(d)
     if args[0] == "slowdown":
         assert d["best_law"] in {"power_law_paper", "power_law_fitted", "logarithmic"}
+        assert 0 < d["omega_creep"] < d["omega_c"]
     if args[0] == "stats":
         assert {"mean", "std", "median", "p99"} <= set(d["tau_C"])
         assert {"alpha", "xmin", "R_lognormal", "p_lognormal", "R_exponential", "p_exponential"} <= set(d["tail"])

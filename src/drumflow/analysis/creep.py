@@ -168,6 +168,25 @@ class CreepBracket:
         """
         return 0.5 * (self.lo + self.hi)
 
+    def to_dict(self) -> dict[str, float]:
+        """``omega_creep``, its uncertainty (half the bracket) and the estimate, as ``results.json`` keeps them.
+
+        Returns
+        -------
+        dict
+            ``omega_creep``, ``omega_creep_uncertainty``, ``omega_creep_estimate``.
+
+        Examples
+        --------
+        >>> CreepBracket(1.0, 3.0, 2.1, 5).to_dict()
+        {'omega_creep': 2.0, 'omega_creep_uncertainty': 1.0, 'omega_creep_estimate': 2.1}
+        """
+        return {
+            "omega_creep": self.omega_creep,
+            "omega_creep_uncertainty": 0.5 * (self.hi - self.lo),
+            "omega_creep_estimate": self.estimate,
+        }
+
 
 def _avalanches(model: DrumModel, omega: float, rtol: float) -> bool:
     """Whether the noise-free slip from ``(v, theta) = (0, theta_m)`` at ``omega`` is an avalanche.

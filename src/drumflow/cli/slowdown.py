@@ -27,8 +27,9 @@ from ._common import (
 def slowdown(alpha, alpha1, beta, rho, law, quick, rtol, figure, as_json):
     """Critical slowing down (Fig. 4(a)): tau_D as omega approaches the exact end omega_c of the
     intermittent regime (D0 = 0), with the paper's power law, a fitted power law and a logarithmic law
-    compared by AIC.
+    compared by AIC; and the regime's other end omega_creep, below which no avalanche starts.
     """
+    from ..analysis.creep import omega_creep
     from ..analysis.slowdown import analyse_slowdown
 
     model = make_model(alpha, alpha1, beta, rho, law)
@@ -39,7 +40,7 @@ def slowdown(alpha, alpha1, beta, rho, law, quick, rtol, figure, as_json):
         from ..plotting.slowdown import plot_slowdown
 
         save_figure(plot_slowdown(res), figure)
-    d = res.to_dict()
+    d = {**res.to_dict(), **omega_creep(model).to_dict()}
     if as_json:
         emit_json(d)
         return
@@ -47,6 +48,10 @@ def slowdown(alpha, alpha1, beta, rho, law, quick, rtol, figure, as_json):
 
     names = d["fit_names"]
     click.echo(f"omega_c = {format_pm(d['omega_c'], d['omega_c_uncertainty'])}")
+    click.echo(
+        f"omega_creep = {format_pm(d['omega_creep'], d['omega_creep_uncertainty'])}  (the slow-drive end: below it "
+        f"the noise-free pile creeps in micro-slips; onset normal form {d['omega_creep_estimate']:.5e})"
+    )
     click.echo(
         f"paper's law, omega_+ = {num(paper.OMEGA_PLUS)}:  p = {d['p_paper_omega_plus']:.4f} "
         f"+- {d['p_paper_omega_plus_stderr']:.2g} (paper: {num(paper.P)})"

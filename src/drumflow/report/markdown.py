@@ -10,7 +10,7 @@ import math
 from typing import Any
 
 from .. import paper as _paper
-from .numbers import format_pm, format_value
+from .numbers import format_pm, format_uncertainty, format_value
 
 __all__ = ["make_report", "derived_numbers", "table_sources", "GLOSSARY"]
 
@@ -76,6 +76,8 @@ class _Row:
         v = _get(self.r, path)
         if unc is not None:
             text = format_value(v * scale, _get(self.r, unc) * scale)
+        elif spec == "u":  # an uncertainty, as format_pm prints it
+            text = format_uncertainty(v)
         elif spec == "w":
             text = _w(v)
         elif spec == "e":
@@ -307,7 +309,7 @@ def make_report(r: dict, sources: dict | None = None) -> str:
     unc = ("slowdown", "omega_c_uncertainty")
     lines.append(
         f"| end of the intermittent regime ω_c | — | {t(('slowdown', 'omega_c'), unc=unc)} ± "
-        f"{t(unc, '.1g')} | largest fixed ω at which an avalanche from stick at θ_m stops; ± is the change "
+        f"{t(unc, 'u')} | largest fixed ω at which an avalanche from stick at θ_m stops; ± is the change "
         f"between solver tolerances {t(('slowdown', 'omega_c_rtol'), 'e')} and {t(('slowdown', 'omega_c_fine_rtol'), 'e')} "
         f"(bisection bracket {t(('slowdown', 'omega_c_rel_width'), '.1g')} relative); the same value in `drumflow steady`, "
         f"`ramp` and `slowdown`; bistable with the stable branch on [ω_H, ω_c], width "
@@ -318,7 +320,7 @@ def make_report(r: dict, sources: dict | None = None) -> str:
         unc = ("slowdown", "omega_creep_uncertainty")
         lines.append(
             f"| slow-drive end of the intermittent regime ω_creep | — (intermittent for ω ≪ ρ v_r tan θ_r) | "
-            f"{t(('slowdown', 'omega_creep'), unc=unc)} ± {t(unc, '.1g')} | below it the noise-free pile never avalanches: "
+            f"{t(('slowdown', 'omega_creep'), unc=unc)} ± {t(unc, 'u')} | below it the noise-free pile never avalanches: "
             f"every slip from θ_m is a micro-slip and it creeps; the normal form at onset gives "
             f"{t(('slowdown', 'omega_creep_estimate'), '.5e')} (leading order in ρ, `docs/theory/creep.md`) |"
         )

@@ -219,12 +219,7 @@ def reproduce(
         t = st.start(names[2])
         slow = analyse_slowdown(model, quick=quick)
         results["slowdown"] = _drop(slow.to_dict(), _SLOWDOWN_ALIASES)
-        low = omega_creep(model)  # the other end of the intermittent regime (beyond the paper)
-        results["slowdown"].update(
-            omega_creep=low.omega_creep,
-            omega_creep_uncertainty=0.5 * (low.hi - low.lo),
-            omega_creep_estimate=low.estimate,
-        )
+        results["slowdown"].update(omega_creep(model).to_dict())  # the other end of the intermittent regime
         results["timings_s"][names[2]] = st.done(names[2], t)
         checkpoint()
 
