@@ -7,7 +7,14 @@ import numpy as np
 from ..model import ParameterError
 from ._figure import new_figure
 
-__all__ = ["kymograph", "profiles", "size_distributions", "plot_spatial_sweep", "omega_c_vs_cells"]
+__all__ = [
+    "kymograph",
+    "profiles",
+    "size_distributions",
+    "plot_spatial_sweep",
+    "omega_c_vs_cells",
+    "rest_fraction_vs_omega",
+]
 
 
 def kymograph(ds, *, fig=None, t_range=None, title: str | None = None):
@@ -374,4 +381,98 @@ def omega_c_vs_cells(table, *, fig=None, omega_c_0d: float | None = None):
     ax.set_title(r"end of the intermittent regime against N ($D_0 = 0$)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, loc="lower right")
+    return fig
+
+
+def rest_fraction_vs_omega(scans, *, ramps=None, fig=None, omega_c_0d: float | None = None, merge: int = 4):
+    """Time at rest of the whole surface and rate of full stops against ``omega``, one line per scan.
+
+    ``scans`` maps a label (``"N = 8"``) to a :class:`drumflow.spatial.transition.RestOmegaC` table
+    (columns ``omega``, ``rest_mean``, ``rest_min``, ``rest_max``, ``stop_rate``). Drives with no stop in
+    the window are drawn as open markers on the bottom axis. ``ramps`` maps a label to a
+    :class:`drumflow.spatial.transition.RampRest` table (``omega``, ``leg``, ``rest_fraction``): a third
+    panel with the up and down legs, ``merge`` consecutive windows of a leg averaged into one point.
+
+    Parameters
+    ----------
+    scans : dict of str to pandas.DataFrame
+        Per-drive tables.
+    ramps : dict of str to pandas.DataFrame, optional
+        Windows along up-down ramps.
+    fig : matplotlib.figure.Figure, optional
+        Figure to draw on (cleared first); a new one if omitted.
+    omega_c_0d : float, optional
+        The mean-field ``omega_c``, drawn as a vertical line.
+    merge : int
+        Ramp windows averaged into one point (``>= 1``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels (three with ``ramps``).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"omega": [1e-3, 2e-3], "rest_mean": [0.1, 0.0], "rest_min": [0.1, 0.0],
+    ...                   "rest_max": [0.1, 0.0], "stop_rate": [1e-3, 0.0]})
+    >>> fig = rest_fraction_vs_omega({"N = 8": t})
+    >>> len(fig.axes)
+    2
+    >>> plt.close(fig)
+    """
+    k = 3 if ramps else 2
+    fig = new_figure(fig, (4.6 * k, 4.2))
+    axes = fig.subplots(1, k)
+    floors = {}
+    for ax, col, name in (
+        (axes[0], "rest_mean", "fraction of time at rest"),
+        (axes[1], "stop_rate", "full stops per unit time"),
+    ):
+        pos = np.concatenate([np.asarray(t[col], float) for t in scans.values()])
+        pos = pos[pos > 0]
+        floor = 0.3 * pos.min() if pos.size else 1e-6
+        floors[col] = floor
+        for i, (lab, t) in enumerate(scans.items()):
+            w = np.asarray(t["omega"], float)
+            y = np.asarray(t[col], float)
+            ok = y > 0
+            # lines break at the drives without a stop
+            ax.plot(w, np.where(ok, y, np.nan), "o-", color=f"C{i}", ms=4, label=lab)
+            if col == "rest_mean":
+                lo, hi = np.asarray(t["rest_min"], float), np.asarray(t["rest_max"], float)
+                ax.vlines(w[ok], np.maximum(lo[ok], floor), hi[ok], color=f"C{i}", lw=1.2)
+            ax.plot(w[~ok], np.full((~ok).sum(), floor * 1.35**i), "o", mfc="none", color=f"C{i}", ms=5)
+        ax.set_yscale("log")
+        ax.set_ylim(0.6 * floor, None)
+        ax.axhline(floor, color="0.8", lw=0.6)
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
+        ax.set_xlabel(r"$\omega$")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3, which="both")
+        if omega_c_0d is not None:
+            ax.axvline(omega_c_0d, color="0.6", ls=":", lw=0.8, label=r"$\omega_c^{0D}$")
+    axes[0].set_title("whole surface at rest (open: none in the window)", fontsize=9)
+    axes[1].set_title("rate of full stops", fontsize=9)
+    axes[0].legend(fontsize=7, loc="upper right")
+    if ramps:
+        ax = axes[2]
+        for i, (lab, t) in enumerate(ramps.items()):
+            for leg, ls, mk in (("up", "-", "^"), ("down", "--", "v")):
+                s = t[t["leg"] == leg]
+                k = max(1, int(merge))
+                m = len(s) // k * k
+                w = np.asarray(s["omega"], float)[:m].reshape(-1, k).mean(axis=1)
+                y = np.asarray(s["rest_fraction"], float)[:m].reshape(-1, k).mean(axis=1)
+                ax.plot(w, np.maximum(y, 1e-6), ls, marker=mk, ms=2.5, lw=0.8, color=f"C{i}", label=f"{lab}, {leg}")
+        ax.set_yscale("log")
+        ax.set_ylim(5e-7, None)
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
+        ax.set_xlabel(r"$\omega$")
+        ax.set_ylabel("fraction at rest in the window (floor 1e-6)")
+        ax.set_title("along slow up-down ramps", fontsize=9)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7, loc="lower left")
+    fig.suptitle(r"end of intermittency: time at rest after a transient ($D_0 = 0$, drum layer)", fontsize=10)
     return fig

@@ -8,6 +8,10 @@
     Size distributions at several ``N`` (noisy), with the power law fitted above ``x_min``.
 ``omega_c.png``
     ``omega_c`` against ``N`` (runs that stop 5 and 50 times) and the up-down ramp's ``omega_+-``.
+``rest_fraction.png``
+    The whole surface's time at rest and rate of full stops against ``omega`` after a transient
+    (``N = 8, 16, 32``, :func:`drumflow.spatial.transition.rest_omega_c`), and along slow up-down
+    ramps (``N = 8, 16``, :func:`drumflow.spatial.transition.rest_fraction_along_ramp`).
 ``results.json``
     The numbers: the tail analysis (:func:`drumflow.spatial.sizes.size_tail`), ``omega_c`` and
     the ramps (:mod:`drumflow.spatial.transition`), the profiles' angles.
@@ -27,12 +31,63 @@ from .model import SpatialModel
 from .simulate import simulate_spatial
 from .sizes import size_tail
 from .steady import steady_profile
-from .transition import spatial_omega_c, spatial_ramp
+from .transition import rest_fraction_along_ramp, rest_omega_c, spatial_omega_c, spatial_ramp
 
-__all__ = ["make_figures", "OMEGA_C_0D"]
+__all__ = ["make_figures", "rest_scans", "OMEGA_C_0D", "REST_SCANS", "REST_RAMPS"]
 
 #: ``drumflow.analysis.slowdown.omega_c()`` at the paper's parameters.
 OMEGA_C_0D = 4.7412266e-4
+
+
+#: The time-at-rest scans of ``docs/spatial.md``: ``N -> (drives, starts)``, window ``[5e4, 1.5e5]``.
+REST_SCANS = {
+    8: ((8e-4, 1e-3, 1.2e-3, 1.3e-3, 1.4e-3, 1.5e-3, 1.6e-3, 1.7e-3, 1.8e-3, 2e-3), 3),
+    16: (
+        (4e-4, 5e-4, 6e-4, 7e-4, 8e-4, 9e-4, 1e-3, 1.1e-3, 1.2e-3, 1.3e-3, 1.4e-3, 1.5e-3, 1.6e-3, 1.7e-3, 1.8e-3),
+        2,
+    ),
+    32: ((3e-4, 4e-4, 5e-4, 6e-4, 7e-4, 8e-4, 9e-4, 1e-3, 1.2e-3, 1.4e-3, 1.6e-3, 1.8e-3), 1),
+}
+#: The slow up-down ramps: ``N -> (rate, omega_low, omega_high, offset, window)``.
+REST_RAMPS = {8: (2.5e-10, 1.3e-3, 1.8e-3, 5e4, 5e4), 16: (4e-10, 1.2e-3, 2.0e-3, 5e4, 5e4)}
+
+
+def rest_scans(cells=(8, 16, 32), ramps=(8, 16), log: Callable[[str], None] | None = None) -> tuple[dict, dict]:
+    """The scans and ramps of :data:`REST_SCANS` and :data:`REST_RAMPS`: ``({N: RestOmegaC}, {N: RampRest})``."""
+    say = log or (lambda s: None)
+    t0 = time.perf_counter()
+    scans, rps = {}, {}
+    for n in cells:
+        ws, k = REST_SCANS[n]
+        scans[n] = rest_omega_c(SpatialModel(cells=n), ws, t_transient=5e4, t_window=1e5, starts=k)
+        say(f"rest N = {n}: stops up to {scans[n].lo:.4g} ({time.perf_counter() - t0:.0f} s)")
+    for n in ramps:
+        rate, lo, hi, off, win = REST_RAMPS[n]
+        rps[n] = rest_fraction_along_ramp(SpatialModel(cells=n), rate, lo, hi, window=win, offset=off)
+        say(f"ramp N = {n}: last stop up {rps[n].omega_plus:.5g}, first down {rps[n].omega_minus:.5g}")
+    return scans, rps
+
+
+def rest_figure(scans: dict, ramps: dict):
+    """``rest_fraction.png`` from the output of :func:`rest_scans`."""
+    from ..plotting.spatial import rest_fraction_vs_omega
+
+    return rest_fraction_vs_omega(
+        {f"N = {n}": r.table for n, r in scans.items()},
+        ramps={f"N = {n}": r.table for n, r in ramps.items()},
+        omega_c_0d=OMEGA_C_0D,
+    )
+
+
+def _rest_numbers(scans: dict, ramps: dict) -> dict:
+    out = {}
+    for n, r in scans.items():
+        out[f"N={n}"] = {"lo": r.lo, "hi": r.hi, "lo_all": r.lo_all, "monotone": r.monotone,
+                         "table": r.table.to_dict(orient="list")}  # fmt: skip
+    for n, r in ramps.items():
+        out[f"ramp N={n}"] = {"rate": r.rate, "omega_plus": r.omega_plus, "omega_minus": r.omega_minus,
+                              "dplus": r.dplus, "dminus": r.dminus, "width": r.width}  # fmt: skip
+    return out
 
 
 def _save(fig, path: Path, written: list) -> None:
@@ -148,6 +203,11 @@ def make_figures(
         out / "omega_c.png",
         written,
     )
+
+    # ---------------------------------------------------------------- time at rest against omega
+    scans, rps = rest_scans(cells=(8,) if quick else (8, 16, 32), ramps=() if quick else (8, 16), log=say)
+    res["rest"] = _rest_numbers(scans, rps)
+    _save(rest_figure(scans, rps), out / "rest_fraction.png", written)
     res["figures"] = written
     res["wall_s"] = time.perf_counter() - t0
     (out / "results.json").write_text(json.dumps(to_jsonable(res), indent=1, allow_nan=False))
