@@ -456,3 +456,31 @@ def test_a_run_cut_by_its_time_limit_says_so(capsys):
     assert n < 3 and f"with {n} of the 3" in lines[0]
     code, out, err = run_cli(capsys, "simulate", "--omega", "3e-4", "-n", "2")
     assert code == 0 and err == ""
+
+
+def test_the_console_entry_exits_at_once_with_everything_written(tmp_path):
+    """``_entry`` skips the interpreter's teardown: the exit code, the output and the files must all be there."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "t.csv"
+    ok = subprocess.run(
+        [sys.executable, "-m", "drumflow", "simulate", "--omega", "3e-4", "-n", "2", "--out", str(out)],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert ok.returncode == 0 and ok.stdout.rstrip().endswith(f"wrote {out}.meta.json"), ok.stdout
+    assert len(out.read_text().splitlines()) == 3 and (tmp_path / "t.csv.meta.json").exists()
+    bad = subprocess.run(
+        [sys.executable, "-m", "drumflow", "simulate", "--omega", "-1", "-n", "2"], capture_output=True, text=True
+    )
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and bad.stdout == ""
+    # exit handlers still run (they are called before the process leaves)
+    code = (
+        "import atexit, sys\n"
+        "from drumflow import cli\n"
+        "atexit.register(lambda: print('handler ran'))\n"
+        "sys.argv = ['drumflow', 'constants']\n"
+        "cli._entry()\n"
+    )
+    ran = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert ran.returncode == 0 and ran.stdout.rstrip().endswith("handler ran") and "theta_m" in ran.stdout
