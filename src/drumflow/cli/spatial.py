@@ -41,10 +41,29 @@ def spatial() -> None:
     show_default=True,
     help="Flowing-layer thickness law.",
 )
-@click.option("--dt", type=float, default=None, help=f"Step of the noisy solver [default: {D.DEFAULT_DT:g}].")
 @click.option(
-    "--rtol", type=float, default=None, help=f"Tolerance of the noise-free solver [default: {D.DEFAULT_RTOL:g}]."
+    "--method",
+    type=click.Choice(["heun", "adaptive"]),
+    default=None,
+    help="Noisy solver: heun (fixed --dt) or adaptive (error-controlled steps, at most --dt). [default: heun]",
 )
+@click.option(
+    "--dt",
+    type=float,
+    default=None,
+    help=f"Step of the noisy solver (adaptive: the longest step) [default: {D.DEFAULT_DT:g}; adaptive 2].",
+)
+@click.option(
+    "--rtol",
+    type=float,
+    default=None,
+    help=f"Tolerance of the noise-free solver [default: {D.DEFAULT_RTOL:g}] or of the adaptive one [default: 1e-4].",
+)
+@click.option("--atol", type=float, default=None, help="Absolute tolerance of the adaptive solver [default: 1e-5].")
+@click.option(
+    "--chains", type=int, default=1, show_default=True, help="Independent noisy trajectories sharing the avalanches."
+)
+@click.option("--threads", type=int, default=None, help="Threads for the chains [default: all numba may use].")
 @click.option("--theta0", type=float, default=None, help="Initial angle of every interface [default: theta_r].")
 @click.option("--out", "-o", type=click.Path(dir_okay=False), default=None, help="Avalanche table (.csv/.parquet).")
 @click.option("--profiles-out", type=click.Path(dir_okay=False), default=None, help="Profiles h(x,t), v(x,t) (.nc).")
@@ -52,8 +71,8 @@ def spatial() -> None:
 @click.option("--figure", type=click.Path(dir_okay=False), default=None, help="Kymograph of v(x, t) (.png/.pdf/.svg).")
 @json_option
 def simulate_spatial_cmd(
-    alpha, alpha1, beta, rho, law, cells, omega, noise, avalanches, t_end, seed, kappa, layer, dt, rtol, theta0,
-    out, profiles_out, sample_every, figure, as_json,
+    alpha, alpha1, beta, rho, law, cells, omega, noise, avalanches, t_end, seed, kappa, layer, method, dt, rtol,
+    atol, chains, threads, theta0, out, profiles_out, sample_every, figure, as_json,
 ):  # fmt: skip
     """Simulate N columns and print the avalanche table's summary.
 
@@ -61,6 +80,7 @@ def simulate_spatial_cmd(
     Examples:
       drumflow spatial simulate --cells 2 --omega 3e-4 -n 5
       drumflow spatial simulate --cells 32 --omega 3e-4 --noise 1e-8 -n 200 --seed 1 --out table.parquet
+      drumflow spatial simulate --cells 64 --omega 3e-4 --noise 1e-8 -n 200 --chains 40 --threads 2
       drumflow spatial simulate --cells 32 --omega 3e-4 --noise 1e-8 --t-end 2e4 --sample-every 10 \\
           --profiles-out profiles.nc --figure kymo.png
     """
@@ -78,10 +98,10 @@ def simulate_spatial_cmd(
     from ..spatial import SpatialModel, simulate_spatial
 
     sp = SpatialModel(cells=cells, kappa=kappa, model=make_model(alpha, alpha1, beta, rho, law), layer=layer)
-    extra = {k: v for k, v in {"dt": dt, "rtol": rtol}.items() if v is not None}
+    extra = {k: v for k, v in {"dt": dt, "rtol": rtol, "atol": atol, "method": method}.items() if v is not None}
     run = simulate_spatial(
         sp, omega=omega, noise=noise, avalanches=avalanches, t_end=t_end, seed=seed, theta0=theta0,
-        sample_every=sample_every, **extra,
+        sample_every=sample_every, chains=chains, threads=threads, **extra,
     )  # fmt: skip
     meta = {**run.metadata, "seed_int": seed if noise > 0 else None}
     written = []

@@ -13,6 +13,10 @@ is in flux form, so ``sum_i h_i`` is conserved by the schemes to round-off.
   roots on the dense output.
 * :func:`run_sde`: independent noise on every interface angle, stochastic Heun at a fixed
   step (Stratonovich, as the 0-D kernel), events by linear interpolation inside the step.
+* :func:`run_sde_adaptive`: the same step with its length chosen by an error estimate
+  (Heun against Euler) and bounded by the local stability limit; a rejected step's
+  Brownian increment is kept and split by Brownian bridges (a Brownian tree), so every
+  step samples one Brownian path.
 
 The local drift and friction are :func:`drumflow._equations.accel`; the drive is
 :func:`drumflow._kernels.omega_at`. ``docs/spatial.md`` states the model.
@@ -28,16 +32,21 @@ import numpy as np
 from .. import _dopri as DP
 from .._equations import accel
 from .._kernels import illinois_done, illinois_point, illinois_update, next_break, omega_at
+from ..friction import Params
 
 # ---------------------------------------------------------------- run record (float vector R)
 (R_INAV, R_T_B, R_J_B, R_TH_B, R_OM_B, R_T_C, R_T_D, R_T_AL, R_PH, R_JB_DONE, R_V_PEAK, R_M_B,
- R_T_LASTA, R_N_MICRO, R_N_AV, R_N_ROWS, R_N_MOV, R_T, R_H, R_NEXT_SAMPLE, R_N_SAMP, R_N_STEPS) = range(22)  # fmt: skip
-NREC = 22
+ R_T_LASTA, R_N_MICRO, R_N_AV, R_N_ROWS, R_N_MOV, R_T, R_H, R_NEXT_SAMPLE, R_N_SAMP, R_N_STEPS, R_TOP,
+ R_N_REJ, R_N_CAPPED) = range(25)  # fmt: skip
+NREC = 25
 
 # ---------------------------------------------------------------- controls (float vector Cc)
 (C_RTOL, C_ATOL, C_HMAX, C_TSTOP, C_MAXSLIP, C_THR, C_FLOOR, C_SAMPLE, C_NTARGET, C_DT, C_D0, C_TPAUSE,
- C_L, C_LAM, C_KAPPA, C_LTOT) = range(16)  # fmt: skip
-NCTRL = 16
+ C_L, C_LAM, C_KAPPA, C_LTOT, C_HMIN, C_JV, C_VSCALE, C_HPEAK) = range(20)  # fmt: skip
+NCTRL = 20
+#: Depth of the adaptive kernel's stack of future Brownian increments (a rejected step's
+#: increment is kept and split by Brownian bridges; each rejection at least halves the step).
+BRIDGE_DEPTH = 64
 
 ROW_COLUMNS = (
     "t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B",
@@ -57,9 +66,32 @@ _SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = DP.SAFETY, DP.MIN_FACTOR, DP.MAX_
 _jit = nb.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 
 
+# ---------------------------------------------------------------- quenched disorder of the static threshold
+# ``dis`` (``m x 4``: alpha_j, theta_m_j, sin(theta_m_j), k_j per interface) or an empty array
+# for a uniform surface, which then runs the very operations of the model's own ``p``.
+@_jit
+def iface_params(p, dis, j):
+    """The friction parameters of interface ``j``: ``p`` with ``alpha_j = tan(theta_m_j)`` under disorder."""
+    if dis.shape[0] == 0:
+        return p
+    return Params(dis[j, 0], p.alpha1, p.beta, p.rho, dis[j, 1], dis[j, 3], p.law)
+
+
+@_jit
+def iface_sm(sm, dis, j):
+    """``sin(theta_m)`` of interface ``j``."""
+    return sm if dis.shape[0] == 0 else dis[j, 2]
+
+
+@_jit
+def iface_k(k, dis, j):
+    """The fold constant ``k_j`` (``v_r^2 = k_j cos theta``) of interface ``j``."""
+    return k if dis.shape[0] == 0 else dis[j, 3]
+
+
 # ---------------------------------------------------------------- the equations
 @_jit
-def drift(y, n, slip, w, p, ell, lam, kappa, out, s, c, X):
+def drift(y, n, slip, w, p, ell, lam, kappa, dis, out, s, c, X):
     """Drift of ``y`` into ``out``; ``s, c`` receive the interfaces' sine and cosine, ``X`` the columns' abscissae.
 
     ``dh_i/dt = q_{i-1} - q_i - omega (X_i - mean X)`` with ``q_j = lam v_j s_j`` and
@@ -95,7 +127,7 @@ def drift(y, n, slip, w, p, ell, lam, kappa, out, s, c, X):
     for j in range(m):
         if slip[j]:
             vj = y[n + j]
-            a = accel(vj, s[j], c[j], p)
+            a = accel(vj, s[j], c[j], iface_params(p, dis, j))
             if kappa != 0.0:
                 if j > 0 and slip[j - 1]:
                     a += kappa * (y[n + j - 1] - vj)
@@ -271,7 +303,7 @@ def event_root(kind, j, Q, y0, hh, a, b, ga, gb, n, ell, sm, k):
 
 # ---------------------------------------------------------------- deterministic kernel
 @_jit
-def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples):
+def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis):
     """Integrate the noise-free spatial model from ``(y, slip, R)`` until a limit is met; returns a ``STATUS_*``."""
     n = y.size // 2
     m = n - 1
@@ -305,19 +337,19 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples):
     h = R[R_H]
     status = -1
     w = omega_at(t, pt, pw)
-    drift(y, n, slip, w, p, ell, lam, kappa, f0, s, c, X)
+    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
     s0[:] = s
     while True:
         # an interface above theta_m at rest slides now (an initial state above theta_m)
         changed = False
         for j in range(m):
-            if not slip[j] and s0[j] > sm:
+            if not slip[j] and s0[j] > iface_sm(sm, dis, j):
                 slip[j] = 1
                 ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), omega_at(t, pt, pw), y[nv - 1])
                 changed = True
         if changed:
             h = min(h, 1.0)
-            drift(y, n, slip, omega_at(t, pt, pw), p, ell, lam, kappa, f0, s, c, X)
+            drift(y, n, slip, omega_at(t, pt, pw), p, ell, lam, kappa, dis, f0, s, c, X)
         status = limits(R, Cc, t, rows, cap, sampling)
         if status >= 0:
             break
@@ -337,13 +369,13 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples):
                 for q in range(st):
                     acc += hh * _A[st, q] * K[q, i]
                 ys[i] = acc
-            bad |= drift(ys, n, slip, omega_at(t + _C[st] * hh, pt, pw), p, ell, lam, kappa, K[st], s, c, X)
+            bad |= drift(ys, n, slip, omega_at(t + _C[st] * hh, pt, pw), p, ell, lam, kappa, dis, K[st], s, c, X)
         for i in range(nv):
             acc = y[i]
             for q in range(6):
                 acc += hh * _B[q] * K[q, i]
             y1[i] = acc
-        bad |= drift(y1, n, slip, omega_at(t + hh, pt, pw), p, ell, lam, kappa, K[6], s, c, X)
+        bad |= drift(y1, n, slip, omega_at(t + hh, pt, pw), p, ell, lam, kappa, dis, K[6], s, c, X)
         if bad:
             if hh <= 1e-10:
                 status = STATUS_VERTICAL
@@ -383,14 +415,15 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples):
         jev = -1
         kind = -1
         for j in range(m):
+            smj = iface_sm(sm, dis, j)
             if not slip[j]:
-                if s[j] > sm:
-                    g0 = sm - s0[j]
-                    r = event_root(1, j, Q, y, hh, 0.0, 1.0, g0, sm - s[j], n, ell, sm, kf) if g0 > 0.0 else 0.0
+                if s[j] > smj:
+                    g0 = smj - s0[j]
+                    r = event_root(1, j, Q, y, hh, 0.0, 1.0, g0, smj - s[j], n, ell, smj, kf) if g0 > 0.0 else 0.0
                     if r < tau:
                         tau, jev, kind = r, j, 1
             elif y1[n + j] < 0.0 and y[n + j] > 0.0:
-                r = event_root(0, j, Q, y, hh, 0.0, 1.0, y[n + j], y1[n + j], n, ell, sm, kf)
+                r = event_root(0, j, Q, y, hh, 0.0, 1.0, y[n + j], y1[n + j], n, ell, smj, kf)
                 if r < tau:
                     tau, jev, kind = r, j, 0
         if tau < 1.0:
@@ -416,10 +449,11 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples):
             if j != jev or kind != 0:
                 R[R_V_PEAK] = max(R[R_V_PEAK], yn[n + j])
             if j == jb and R[R_JB_DONE] == 0.0 and R[R_PH] == PH_CD:
-                g0 = event_value(3, j, Q, y, hh, tc, n, ell, sm, kf)
-                g1 = event_value(3, j, Q, y, hh, tau, n, ell, sm, kf)
+                kj = iface_k(kf, dis, j)
+                g0 = event_value(3, j, Q, y, hh, tc, n, ell, sm, kj)
+                g1 = event_value(3, j, Q, y, hh, tau, n, ell, sm, kj)
                 if g0 > 0.0 and g1 <= 0.0:
-                    rd = event_root(3, j, Q, y, hh, tc, tau, g0, g1, n, ell, sm, kf)
+                    rd = event_root(3, j, Q, y, hh, tc, tau, g0, g1, n, ell, sm, kj)
                     R[R_T_D] = t + rd * hh
                     R[R_PH] = PH_DA
         t1 = t + tau * hh
@@ -447,7 +481,7 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples):
             if slip[j] and y[n + j] < 0.0 and not (j == jev and kind == 0):
                 y[n + j] = 0.0
                 changed = True
-                if (y[j] - y[j + 1]) / ell <= sm:
+                if (y[j] - y[j + 1]) / ell <= iface_sm(sm, dis, j):
                     slip[j] = 0
                     ep_stop(R, ever, j, t, thc, y[nv - 1], rows, thr, floor)
         if kind == 1:
@@ -459,7 +493,7 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples):
             slip[jev] = 0
             ep_stop(R, ever, jev, t, thc, y[nv - 1], rows, thr, floor)
         if changed or kind >= 0:
-            drift(y, n, slip, w1, p, ell, lam, kappa, f0, s, c, X)
+            drift(y, n, slip, w1, p, ell, lam, kappa, dis, f0, s, c, X)
         else:
             for i in range(nv):
                 f0[i] = K[6, i]
@@ -472,7 +506,106 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples):
 
 # ---------------------------------------------------------------- stochastic kernel
 @_jit
-def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng):
+def sde_events(
+    p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, ell, sm, thr, floor, ltot,
+    const, w_c, ev_tau, ev_j, ev_kind, dis,
+):  # fmt: skip
+    """The events of one noisy step from ``(t, y)`` to ``(t + hh, y1)``, on the straight line between its ends.
+
+    Onsets (``sin theta_j`` passes ``sin theta_m`` while stuck) and stops (``v_j`` passes 0) are
+    the roots of the linear interpolant; the peak C and the fold D of the onset interface
+    likewise; the profile samples inside the step are interpolated. The events are then
+    processed in time order: a stop sets ``y1``'s ``v_j = 0`` and the interface sticks. Shared
+    by the fixed-step and the adaptive kernels, so that both keep one bookkeeping.
+    """
+    m = n - 1
+    nv = 2 * n
+    t1 = t + hh
+    # --- events on the straight line between the step's ends
+    ne = 0
+    jb = int(R[R_J_B])
+    for j in range(m):
+        s1 = (y1[j] - y1[j + 1]) / ell
+        if not slip[j]:
+            smj = iface_sm(sm, dis, j)
+            if s1 > smj:
+                r = (smj - sa[j]) / (s1 - sa[j]) if sa[j] < smj else 0.0
+                ev_tau[ne] = r
+                ev_j[ne] = j
+                ev_kind[ne] = 1
+                ne += 1
+            continue
+        v0 = y[n + j]
+        v1 = y1[n + j]
+        send = 1.0
+        stop = v1 < 0.0
+        if stop:
+            send = v0 / (v0 - v1) if v0 > 0.0 else 0.0
+            ev_tau[ne] = send
+            ev_j[ne] = j
+            ev_kind[ne] = 0
+            ne += 1
+        if j == jb and R[R_INAV] != 0.0 and R[R_JB_DONE] == 0.0:
+            ve = v0 + send * (v1 - v0)
+            se = sa[j] + send * (s1 - sa[j])
+            ce = math.sqrt(max(1.0 - se * se, 0.0))
+            fv = f0[n + j]
+            sc0 = 0.0
+            pj = iface_params(p, dis, j)
+            if R[R_PH] == PH_BC and fv > 0.0:
+                ge = accel(ve, se, ce, pj)
+                if ge <= 0.0:
+                    r = fv / (fv - ge)
+                    ep_peak(R, j, t + r * send * hh, v0 + r * (ve - v0), thr)
+                    if R[R_PH] == PH_CD:
+                        sc0 = r * send
+            if R[R_PH] == PH_CD:
+                sx = sa[j] + sc0 * (s1 - sa[j])
+                ga = v0 + sc0 * (v1 - v0) - math.sqrt(pj.k * math.sqrt(max(1.0 - sx * sx, 0.0)))
+                gb = ve - math.sqrt(pj.k * ce)
+                if ga > 0.0 and gb <= 0.0:
+                    R[R_T_D] = t + (sc0 + (send - sc0) * ga / (ga - gb)) * hh
+                    R[R_PH] = PH_DA
+        if not stop:
+            R[R_V_PEAK] = max(R[R_V_PEAK], v1)
+    if sampling:
+        while R[R_NEXT_SAMPLE] <= t1 and R[R_N_SAMP] < cap:
+            ts = R[R_NEXT_SAMPLE]
+            r = (ts - t) / hh
+            row = int(R[R_N_SAMP])
+            samples[row, 0] = ts
+            samples[row, 1] = w_c if const else omega_at(ts, pt, pw)
+            for i in range(n):
+                samples[row, 2 + i] = y[i] + r * (y1[i] - y[i])
+            for j in range(m):
+                samples[row, 2 + n + j] = max(y[n + j] + r * (y1[n + j] - y[n + j]), 0.0) if slip[j] else 0.0
+            R[R_N_SAMP] = row + 1
+            R[R_NEXT_SAMPLE] = ts + every
+    # --- process the events in time order (insertion sort: a few per step)
+    for a in range(1, ne):
+        ta, ja, ka = ev_tau[a], ev_j[a], ev_kind[a]
+        b = a - 1
+        while b >= 0 and ev_tau[b] > ta:
+            ev_tau[b + 1], ev_j[b + 1], ev_kind[b + 1] = ev_tau[b], ev_j[b], ev_kind[b]
+            b -= 1
+        ev_tau[b + 1], ev_j[b + 1], ev_kind[b + 1] = ta, ja, ka
+    for e in range(ne):
+        r = ev_tau[e]
+        j = ev_j[e]
+        te = t + r * hh
+        thc = chord_angle(y[0] + r * (y1[0] - y[0]), y[m] + r * (y1[m] - y[m]), ltot)
+        me = y[nv - 1] + r * (y1[nv - 1] - y[nv - 1])
+        if ev_kind[e] == 1:
+            slip[j] = 1
+            ep_onset(R, ever, j, te, thc, w_c if const else omega_at(te, pt, pw), me)
+        else:
+            y1[n + j] = 0.0
+            slip[j] = 0
+            ep_stop(R, ever, j, te, thc, me, rows, thr, floor)
+
+
+@_jit
+def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
     """Stochastic Heun at fixed step ``dt`` with independent noise ``sqrt(D0 dt) xi_j`` on every interface angle.
 
     .. math::
@@ -521,12 +654,12 @@ def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng):
     n_steps = 0
     status = -1
     w = w_c if const else omega_at(t, pt, pw)
-    drift(y, n, slip, w, p, ell, lam, kappa, f0, s, c, X)
+    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
     for j in range(m):
-        if not slip[j] and s[j] > sm:
+        if not slip[j] and s[j] > iface_sm(sm, dis, j):
             slip[j] = 1
             ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), w, y[nv - 1])
-    drift(y, n, slip, w, p, ell, lam, kappa, f0, s, c, X)
+    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
     while True:
         status = limits(R, Cc, t, rows, cap, sampling)
         if status >= 0:
@@ -544,99 +677,215 @@ def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng):
             yp[i] = y[i] + f0[i] * hh
         for i in range(n):
             yp[i] += g0[i]
-        bad = drift(yp, n, slip, w1, p, ell, lam, kappa, f1, s, c, X)
+        bad = drift(yp, n, slip, w1, p, ell, lam, kappa, dis, f1, s, c, X)
         noise_increment(n, ell, c, dw, g1, U)
         for i in range(nv):
             y1[i] = y[i] + 0.5 * (f0[i] + f1[i]) * hh
         for i in range(n):
             y1[i] += 0.5 * (g0[i] + g1[i])
-        # --- events on the straight line between the step's ends
-        ne = 0
-        jb = int(R[R_J_B])
-        for j in range(m):
-            s1 = (y1[j] - y1[j + 1]) / ell
-            if not slip[j]:
-                if s1 > sm:
-                    r = (sm - sa[j]) / (s1 - sa[j]) if sa[j] < sm else 0.0
-                    ev_tau[ne] = r
-                    ev_j[ne] = j
-                    ev_kind[ne] = 1
-                    ne += 1
-                continue
-            v0 = y[n + j]
-            v1 = y1[n + j]
-            send = 1.0
-            stop = v1 < 0.0
-            if stop:
-                send = v0 / (v0 - v1) if v0 > 0.0 else 0.0
-                ev_tau[ne] = send
-                ev_j[ne] = j
-                ev_kind[ne] = 0
-                ne += 1
-            if j == jb and R[R_INAV] != 0.0 and R[R_JB_DONE] == 0.0:
-                ve = v0 + send * (v1 - v0)
-                se = sa[j] + send * (s1 - sa[j])
-                ce = math.sqrt(max(1.0 - se * se, 0.0))
-                fv = f0[n + j]
-                sc0 = 0.0
-                if R[R_PH] == PH_BC and fv > 0.0:
-                    ge = accel(ve, se, ce, p)
-                    if ge <= 0.0:
-                        r = fv / (fv - ge)
-                        ep_peak(R, j, t + r * send * hh, v0 + r * (ve - v0), thr)
-                        if R[R_PH] == PH_CD:
-                            sc0 = r * send
-                if R[R_PH] == PH_CD:
-                    sx = sa[j] + sc0 * (s1 - sa[j])
-                    ga = v0 + sc0 * (v1 - v0) - math.sqrt(p.k * math.sqrt(max(1.0 - sx * sx, 0.0)))
-                    gb = ve - math.sqrt(p.k * ce)
-                    if ga > 0.0 and gb <= 0.0:
-                        R[R_T_D] = t + (sc0 + (send - sc0) * ga / (ga - gb)) * hh
-                        R[R_PH] = PH_DA
-            if not stop:
-                R[R_V_PEAK] = max(R[R_V_PEAK], v1)
-        if sampling:
-            while R[R_NEXT_SAMPLE] <= t1 and R[R_N_SAMP] < cap:
-                ts = R[R_NEXT_SAMPLE]
-                r = (ts - t) / hh
-                row = int(R[R_N_SAMP])
-                samples[row, 0] = ts
-                samples[row, 1] = w_c if const else omega_at(ts, pt, pw)
-                for i in range(n):
-                    samples[row, 2 + i] = y[i] + r * (y1[i] - y[i])
-                for j in range(m):
-                    samples[row, 2 + n + j] = max(y[n + j] + r * (y1[n + j] - y[n + j]), 0.0) if slip[j] else 0.0
-                R[R_N_SAMP] = row + 1
-                R[R_NEXT_SAMPLE] = ts + every
-        # --- process the events in time order (insertion sort: a few per step)
-        for a in range(1, ne):
-            ta, ja, ka = ev_tau[a], ev_j[a], ev_kind[a]
-            b = a - 1
-            while b >= 0 and ev_tau[b] > ta:
-                ev_tau[b + 1], ev_j[b + 1], ev_kind[b + 1] = ev_tau[b], ev_j[b], ev_kind[b]
-                b -= 1
-            ev_tau[b + 1], ev_j[b + 1], ev_kind[b + 1] = ta, ja, ka
-        for e in range(ne):
-            r = ev_tau[e]
-            j = ev_j[e]
-            te = t + r * hh
-            thc = chord_angle(y[0] + r * (y1[0] - y[0]), y[m] + r * (y1[m] - y[m]), ltot)
-            me = y[nv - 1] + r * (y1[nv - 1] - y[nv - 1])
-            if ev_kind[e] == 1:
-                slip[j] = 1
-                ep_onset(R, ever, j, te, thc, w_c if const else omega_at(te, pt, pw), me)
-            else:
-                y1[n + j] = 0.0
-                slip[j] = 0
-                ep_stop(R, ever, j, te, thc, me, rows, thr, floor)
+        sde_events(
+            p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, ell, sm, thr,
+            floor, ltot, const, w_c, ev_tau, ev_j, ev_kind, dis,
+        )  # fmt: skip
         for i in range(nv):
             y[i] = y1[i]
         t = t1
         w = w1
-        bad |= drift(y, n, slip, w, p, ell, lam, kappa, f0, s, c, X)
+        bad |= drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
         if bad:
             status = STATUS_VERTICAL
             break
     R[R_T] = t
+    R[R_N_STEPS] += n_steps
+    return status
+
+
+@_jit
+def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack, dis):
+    """Stochastic Heun with adaptive steps on one Brownian path (``method="adaptive"``).
+
+    The step is that of :func:`run_sde`. Its length ``h`` is controlled by the local error
+    of the drift, the difference between the Heun and the Euler step,
+
+    .. math::
+
+        e = \\tfrac12 h \\,[f(\\tilde y) - f(y_n)], \\qquad
+        \\mathrm{err} = \\max_j \\max\\left(\\frac{|e_{v_j}|}{a + r |v_j|},
+        \\frac{|e_{\\theta_j}|}{a + r |\\sin\\theta_j|}\\right),
+
+    (``e_theta`` from the heights' errors, ``a, r`` = ``atol, rtol``; ``theta_j`` is scaled by
+    its sine, which saves an arcsine per interface and step), accepted when ``err <= 1``;
+    the next step is ``h min(2, max(0.2, 0.9 err^{-1/2}))``. A step never exceeds
+    ``1.8 / (J + 4 kappa + 4 gamma max_j v_j)``, 0.9 of the explicit stability limit at the
+    current state (``J = C_JV``, the bound of ``|d f_v / d v|`` over all states;
+    :func:`drumflow.spatial.simulate.heun_step_limit` takes the worst case over all states),
+    nor ``C_HMAX``, and never falls below ``C_HMIN``. While an interface slides slowly, the step is at most ``(v_j / v_s)^{2/3}``
+    (``v_s = C_VSCALE``, :data:`drumflow.spatial.simulate.ADAPTIVE_ETA`): its growth from rest
+    integrates the angle's noise, which the error estimate of the drift does not see (the
+    onset rule of the 0-D fast path, ``docs/theory/fast-path.md``). From the onset to the peak C of
+    the onset interface the step is at most ``C_HPEAK``: C is located on the straight line between
+    step ends, so ``tau_B`` is only as fine as the step. The noise of a rejected step is not
+    redrawn: its increment ``Delta W`` over ``H`` is pushed on a stack, and a shorter step ``h`` takes
+    ``Delta W' ~ N(Delta W h / H, D0 h (H - h) / H)`` from it, leaving ``Delta W - Delta W'``
+    for the rest of the interval (Brownian bridge), so that rejection does not bias the
+    noise (Gaines & Lyons, SIAM J. Appl. Math. 57, 1455 (1997)). The stack (``stack[k, :m]``
+    the increments, ``stack[k, m]`` the length of interval ``k``; ``R[R_TOP]`` entries) lives
+    in the caller, so a run cut into several calls samples the same path.
+    """
+    n = y.size // 2
+    m = n - 1
+    nv = y.size
+    d0 = Cc[C_D0]
+    rtol = Cc[C_RTOL]
+    atol = Cc[C_ATOL]
+    hmax = Cc[C_HMAX]
+    hmin = Cc[C_HMIN]
+    tstop = Cc[C_TSTOP]
+    thr = Cc[C_THR]
+    floor = Cc[C_FLOOR]
+    every = Cc[C_SAMPLE]
+    ell = Cc[C_L]
+    lam = Cc[C_LAM]
+    kappa = Cc[C_KAPPA]
+    ltot = Cc[C_LTOT]
+    gamma = lam / ell
+    jv = Cc[C_JV]
+    inv_vs = 1.0 / Cc[C_VSCALE] if Cc[C_VSCALE] > 0.0 else 0.0
+    hpeak = Cc[C_HPEAK] if Cc[C_HPEAK] > 0.0 else math.inf
+    sampling = every > 0.0
+    cap = samples.shape[0] if sampling else 0
+    sm = math.sin(p.theta_m)
+    const = pt.size == 1
+    w_c = pw[0]
+    f0 = np.empty(nv)
+    f1 = np.empty(nv)
+    yp = np.empty(nv)
+    y1 = np.empty(nv)
+    g0 = np.empty(n)
+    g1 = np.empty(n)
+    dw = np.empty(m)
+    s = np.empty(m)
+    c = np.empty(m)
+    sa = np.empty(m)
+    ca = np.empty(m)
+    X = np.empty(n)
+    U = np.empty(n)
+    ev_tau = np.empty(2 * m)
+    ev_j = np.empty(2 * m, dtype=np.int64)
+    ev_kind = np.empty(2 * m, dtype=np.int64)
+    depth = stack.shape[0]
+    top = int(R[R_TOP])
+    n_rej = 0
+    n_capped = 0
+    t = R[R_T]
+    h = R[R_H]
+    n_steps = 0
+    status = -1
+    w = w_c if const else omega_at(t, pt, pw)
+    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+    for j in range(m):
+        if not slip[j] and s[j] > iface_sm(sm, dis, j):
+            slip[j] = 1
+            ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), w, y[nv - 1])
+    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+    while True:
+        status = limits(R, Cc, t, rows, cap, sampling)
+        if status >= 0:
+            break
+        # the explicit stability limit at the current state: the friction's rate (its bound over
+        # all states, C_JV), the lateral viscosity, and the angles' diffusion at the fastest v
+        vmax = 0.0
+        vmin = math.inf
+        for j in range(m):
+            sa[j] = s[j]
+            ca[j] = c[j]
+            if slip[j]:
+                vmax = max(vmax, y[n + j])
+                vmin = min(vmin, y[n + j])
+        hcap = 1.8 / (jv + 4.0 * kappa + 4.0 * gamma * vmax)
+        # the onset rule of the 0-D fast path: while v_j is small its growth integrates the
+        # angle's noise, so the noise inside a step, k1 sqrt(D0) h^(3/2), stays below v_j
+        if inv_vs > 0.0 and vmin < math.inf:
+            hcap = min(hcap, max(vmin * inv_vs, 0.0) ** (2.0 / 3.0))
+        # from the onset to the peak C of the onset interface: C is located on the straight line
+        # between step ends, so its time (tau_B) is only as fine as the step
+        if R[R_INAV] != 0.0 and R[R_JB_DONE] == 0.0 and R[R_PH] == PH_BC:
+            hcap = min(hcap, hpeak)
+        if hcap < min(h, hmax):
+            n_capped += 1
+        hh = min(h, hmax, hcap)
+        hh = max(hh, hmin)
+        hh = min(hh, tstop - t)
+        # --- the Brownian increments of [t, t + hh]: from the stack of a rejected step, or fresh
+        if top > 0:
+            hp = stack[top - 1, m]
+            if hh >= hp * (1.0 - 1e-12):
+                hh = hp
+                for j in range(m):
+                    dw[j] = stack[top - 1, j]
+                top -= 1
+            else:
+                fr = hh / hp
+                sd = math.sqrt(d0 * hh * (1.0 - fr))
+                for j in range(m):
+                    dw[j] = fr * stack[top - 1, j] + sd * rng.standard_normal()
+                    stack[top - 1, j] -= dw[j]
+                stack[top - 1, m] = hp - hh
+        else:
+            sq = math.sqrt(d0 * hh)
+            for j in range(m):
+                dw[j] = sq * rng.standard_normal()
+        t1 = t + hh
+        w1 = w_c if const else omega_at(t1, pt, pw)
+        noise_increment(n, ell, c, dw, g0, U)
+        for i in range(nv):
+            yp[i] = y[i] + f0[i] * hh
+        for i in range(n):
+            yp[i] += g0[i]
+        bad = drift(yp, n, slip, w1, p, ell, lam, kappa, dis, f1, s, c, X)
+        # --- local error of the drift: Heun minus Euler
+        err = 0.0
+        for j in range(m):
+            if slip[j]:
+                ev = 0.5 * hh * (f1[n + j] - f0[n + j])
+                err = max(err, abs(ev) / (atol + rtol * abs(y[n + j])))
+            eth = 0.5 * hh * ((f1[j] - f0[j]) - (f1[j + 1] - f0[j + 1])) / (ell * ca[j])
+            # (the scale of theta by its sine: no arcsine per interface and step)
+            err = max(err, abs(eth) / (atol + rtol * abs(sa[j])))
+        if (err > 1.0 or bad) and hh > hmin * (1.0 + 1e-12) and top < depth:
+            # rejected: keep its noise for the interval, retry shorter
+            for j in range(m):
+                stack[top, j] = dw[j]
+                s[j] = sa[j]
+                c[j] = ca[j]
+            stack[top, m] = hh
+            top += 1
+            n_rej += 1
+            h = max(hmin, hh * (0.25 if bad else max(0.2, 0.9 / math.sqrt(err))))
+            continue
+        n_steps += 1
+        noise_increment(n, ell, c, dw, g1, U)
+        for i in range(nv):
+            y1[i] = y[i] + 0.5 * (f0[i] + f1[i]) * hh
+        for i in range(n):
+            y1[i] += 0.5 * (g0[i] + g1[i])
+        sde_events(
+            p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, ell, sm, thr,
+            floor, ltot, const, w_c, ev_tau, ev_j, ev_kind, dis,
+        )  # fmt: skip
+        for i in range(nv):
+            y[i] = y1[i]
+        t = t1
+        w = w1
+        h = hh * (2.0 if err == 0.0 else min(2.0, max(0.2, 0.9 / math.sqrt(err))))
+        bad |= drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+        if bad:
+            status = STATUS_VERTICAL
+            break
+    R[R_T] = t
+    R[R_H] = h
+    R[R_TOP] = top
+    R[R_N_REJ] += n_rej
+    R[R_N_CAPPED] += n_capped
     R[R_N_STEPS] += n_steps
     return status

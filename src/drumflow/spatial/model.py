@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..model import DrumModel, ParameterError, check_finite
+from ..model import DrumModel, ParameterError, check_count, check_finite
 
 __all__ = ["SpatialModel", "LAYERS"]
 
@@ -44,18 +44,30 @@ class SpatialModel:
         model at ``N = 2``; ``"drum"`` (default) has a continuum limit, ``"cell"`` (the flux
         ``(v_j / l)(h_j - h_{j+1})``) carries ``N - 1`` times less mass at the same velocity
         and cannot carry the rotation's supply at large ``N`` (``docs/spatial.md``).
+    theta_m_spread : float
+        Quenched disorder of the static threshold (radians, ``>= 0``; default 0: a uniform
+        surface). Interface ``j`` has ``theta_m_j = theta_m + theta_m_spread (2 u_j - 1)``,
+        ``u_j`` uniform in ``[0, 1)``, and the friction law with ``alpha_j = tan(theta_m_j)``
+        (so ``F(theta_m_j, 0) = sin(theta_m_j)``: it starts sliding where its static
+        friction gives way, with its own ``theta_r`` and fold). Fixed for the run.
+    disorder_seed : int
+        Seed of the ``u_j`` (``numpy.random.default_rng``), so a model is one fixed surface.
 
     Raises
     ------
     ParameterError
         For ``cells`` not an integer in ``[2, 100000]``, ``kappa`` negative or not finite, a
-        model that is not a :class:`~drumflow.model.DrumModel`, or an unknown ``layer``.
+        model that is not a :class:`~drumflow.model.DrumModel`, an unknown ``layer``, or a
+        ``theta_m_spread`` for which some ``alpha_j`` is not a valid model (no stick-slip, or
+        ``theta_m_j`` not below vertical).
     """
 
     cells: int = 2
     kappa: float = 0.0
     model: DrumModel = DrumModel()
     layer: str = "drum"
+    theta_m_spread: float = 0.0
+    disorder_seed: int = 0
 
     def __post_init__(self) -> None:
         n = self.cells
@@ -70,6 +82,54 @@ class SpatialModel:
             raise ParameterError(f"model must be a DrumModel, not {type(self.model).__name__}")
         if self.layer not in LAYERS:
             raise ParameterError(f"layer = {self.layer!r} must be one of {', '.join(LAYERS)}")
+        object.__setattr__(self, "theta_m_spread", check_finite("theta_m_spread", self.theta_m_spread, nonneg=True))
+        object.__setattr__(self, "disorder_seed", check_count("disorder_seed", self.disorder_seed, 0))
+        lo, hi = self.model.theta_m - self.theta_m_spread, self.model.theta_m + self.theta_m_spread
+        if self.theta_m_spread > 0 and not (0.0 < lo and hi < math.pi / 2):
+            raise ParameterError(
+                f"theta_m_spread = {self.theta_m_spread:g} puts theta_m_j outside (0, pi/2) (theta_m = {self.model.theta_m:.6g})"
+            )
+        if self.theta_m_spread > 0:
+            for th in (lo, hi):  # the model's own check (c = alpha alpha1 / beta > 1) at both ends
+                try:
+                    self._interface_model(math.tan(th))
+                except ParameterError as exc:
+                    raise ParameterError(
+                        f"theta_m_spread = {self.theta_m_spread:g}: at theta_m_j = {th:.4g}, {exc}"
+                    ) from None
+
+    def _interface_model(self, alpha: float) -> DrumModel:
+        m = self.model
+        return DrumModel(alpha=alpha, alpha1=m.alpha1, beta=m.beta, rho=m.rho, law=m.law)
+
+    # ------------------------------------------------------------------ disorder
+    @property
+    def disordered(self) -> bool:
+        """Whether ``theta_m`` varies from interface to interface."""
+        return self.theta_m_spread > 0
+
+    def theta_m_values(self):
+        """``theta_m_j`` of the ``N - 1`` interfaces (all ``theta_m`` without disorder)."""
+        import numpy as np
+
+        base = np.full(self.interfaces, self.model.theta_m)
+        if not self.disordered:
+            return base
+        u = np.random.default_rng(self.disorder_seed).random(self.interfaces)
+        return base + self.theta_m_spread * (2.0 * u - 1.0)
+
+    def disorder_table(self):
+        """The kernels' per-interface table: rows ``(alpha_j, theta_m_j, sin theta_m_j, k_j)``; empty (``0 x 4``) without disorder."""
+        import numpy as np
+
+        if not self.disordered:
+            return np.zeros((0, 4))
+        th = self.theta_m_values()
+        out = np.empty((self.interfaces, 4))
+        for j, t in enumerate(th):
+            p = self._interface_model(math.tan(t)).kernel_params()
+            out[j] = (p.alpha, p.theta_m, math.sin(p.theta_m), p.k)
+        return out
 
     # ------------------------------------------------------------------ geometry
     @property
@@ -125,4 +185,7 @@ class SpatialModel:
 
     def params(self) -> dict:
         """A JSON-friendly description."""
-        return {"cells": self.cells, "kappa": self.kappa, "layer": self.layer, "model": self.model.params()}
+        out = {"cells": self.cells, "kappa": self.kappa, "layer": self.layer, "model": self.model.params()}
+        if self.disordered:  # a uniform surface keeps the description of before
+            out.update(theta_m_spread=self.theta_m_spread, disorder_seed=self.disorder_seed)
+        return out

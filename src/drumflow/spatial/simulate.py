@@ -17,19 +17,30 @@ from .._version import __version__
 from ..defaults import DEFAULT_ATOL, DEFAULT_DT, DEFAULT_MAX_SLIP, DEFAULT_RTOL, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
 from ..model import ParameterError, check_count, check_finite
 from ..protocol import Protocol, constant
-from ..run import seed_repr, seed_sequence
+from ..run import chain_seed, seed_repr, seed_sequence
 from .model import SpatialModel
 
-__all__ = ["SpatialRun", "simulate_spatial", "heun_step_limit", "COLUMNS"]
+__all__ = ["SpatialRun", "simulate_spatial", "heun_step_limit", "COLUMNS", "METHODS"]
 
 #: Columns of the spatial avalanche table (``docs/spatial.md``).
 COLUMNS = (
     "t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B",
-    "duration", "j_B", "j_first", "j_last", "n_slipped", "size",
+    "duration", "j_B", "j_first", "j_last", "n_slipped", "size", "chain",
 )  # fmt: skip
 _INT_COLUMNS = ("j_B", "j_first", "j_last", "n_slipped")
 
 Regime = Literal["intermittent", "continuous", "vertical"]
+Method = Literal["heun", "adaptive", "dopri5"]
+METHODS = ("heun", "adaptive", "dopri5")
+
+#: Defaults of ``method="adaptive"``: tolerances of the error estimate, longest step, shortest step,
+#: the onset rule's ``eta`` (``h <= (eta v / (k_1 sqrt(D0)))^(2/3)``) and the longest step from onset to C.
+ADAPTIVE_RTOL = 1e-4
+ADAPTIVE_ATOL = 1e-5
+ADAPTIVE_DT_MAX = 2.0
+ADAPTIVE_HMIN = 1e-4
+ADAPTIVE_ETA = 1.0
+ADAPTIVE_HPEAK = 0.05
 
 
 @dataclass
@@ -57,8 +68,10 @@ class SpatialRun:
     n_steps: int
     metadata: dict = field(default_factory=dict)
     profiles: Any = None
-    #: Onset time of the episode still running at the end (NaN if the surface ended at rest).
+    #: Onset time of the episode still running at the end (NaN if the surface ended at rest; chain 0's).
     episode_start: float = math.nan
+    #: How long the episodes still running at the end had lasted, all chains together (None: from ``episode_start``).
+    open_episode_time: float | None = None
 
     @property
     def n_avalanches(self) -> int:
@@ -66,8 +79,10 @@ class SpatialRun:
 
     @property
     def sliding_time(self) -> float:
-        """Time during which some interface slid in an avalanche: the durations, plus the episode running at the end."""
+        """Time during which some interface slid in an avalanche: the durations, plus the episodes running at the end (all chains)."""
         d = float(np.sum(self.avalanches["duration"].to_numpy(dtype=float)))
+        if self.open_episode_time is not None:
+            return d + self.open_episode_time
         return d + (self.t_final - self.episode_start if math.isfinite(self.episode_start) else 0.0)
 
     @property
@@ -120,6 +135,10 @@ def simulate_spatial(
     max_slip: float | None = None,
     stop_on_continuous: bool | None = None,
     max_samples: int = 2_000_000,
+    method: Method | None = None,
+    chains: int = 1,
+    threads: int | None = None,
+    burn_in: int = 1,
 ) -> SpatialRun:
     """Simulate the spatial stick-slip drum from rest.
 
@@ -131,7 +150,7 @@ def simulate_spatial(
         Constant drive ``omega > 0`` or a :class:`~drumflow.protocol.Protocol` (exactly one).
     noise : float
         ``D0 >= 0``: ``<eta_j(t) eta_k(t')> = D0 delta_jk delta(t - t')`` on every interface angle.
-        ``0``: adaptive Dormand-Prince (``rtol``, ``atol``); ``> 0``: stochastic Heun at ``dt``.
+        ``0``: adaptive Dormand-Prince (``rtol``, ``atol``); ``> 0``: stochastic Heun (``method``).
     avalanches, t_end
         Stop after this many avalanches, or at this time (a protocol alone runs to its end).
     seed
@@ -147,6 +166,29 @@ def simulate_spatial(
         ``max(2e4, 20 / rho)``) is continuous flow and ends a constant-drive run.
     max_samples : int
         Refuse a run that would keep more profile samples than this.
+    method : {"heun", "adaptive", "dopri5"}, optional
+        Default: ``"dopri5"`` without noise, ``"heun"`` with. ``"heun"``: stochastic Heun at the
+        fixed step ``dt``. ``"adaptive"``: the same step, its length set by an error estimate
+        (``rtol``, ``atol``; defaults :data:`ADAPTIVE_RTOL`, :data:`ADAPTIVE_ATOL`), at most ``dt``
+        (default :data:`ADAPTIVE_DT_MAX`) and at most the stability limit at the current state,
+        on one Brownian path (:func:`drumflow.spatial._kernel.run_sde_adaptive`).
+    chains : int
+        Independent trajectories from rest (noisy runs), ``avalanches`` shared among them
+        (the first chains take the remainder); ``t_end`` applies to each. Chain 0 draws from
+        ``seed`` itself, so ``chains = 1`` is the single trajectory; chain ``i > 0`` from the
+        ``i``-th child of ``SeedSequence(seed)``. The table's ``chain`` column says which.
+    threads : int, optional
+        Threads that run the chains (default: all numba may use); the result does not depend on it.
+    burn_in : int
+        Avalanches discarded at the start of every chain but the first (the relaxation from the
+        flat initial surface).
+
+    Returns
+    -------
+    SpatialRun
+        With several chains: ``t_final``, ``n_steps`` and ``n_microslips`` add up over the
+        chains, the final state and ``episode_start`` are chain 0's, and ``regime`` is
+        ``"continuous"`` (``"vertical"``) if any chain ended so.
     """
     from . import _kernel as K
 
@@ -166,10 +208,28 @@ def simulate_spatial(
     else:
         proto = protocol
     noise = check_finite("noise", noise, nonneg=True)
+    if method is None:
+        method = "heun" if noise > 0 else "dopri5"
+    if method not in METHODS:
+        raise ParameterError(f"method = {method!r} must be one of {', '.join(METHODS)}")
+    if (method == "dopri5") != (noise == 0):
+        raise ParameterError(
+            f"method = {method!r} needs noise {'= 0' if method == 'dopri5' else '> 0'} "
+            "(dopri5 is the noise-free solver; heun and adaptive are the noisy ones)"
+        )
+    chains = check_count("chains", chains)
+    if chains > 1 and noise == 0:
+        raise ParameterError("chains > 1 are independent noisy trajectories: a noise-free run has one")
+    from ..fast import check_threads
+
+    threads = check_threads(threads)
+    burn_in = check_count("burn_in", burn_in, 0)
     if avalanches is not None and t_end is not None:
         raise ParameterError("give only one of avalanches and t_end")
     if avalanches is not None:
         avalanches = check_count("avalanches", avalanches)
+    if avalanches is not None and chains > avalanches:
+        raise ParameterError(f"chains = {chains} must be <= avalanches = {avalanches} (each chain makes at least one)")
     if avalanches is None and t_end is None:
         if proto.is_constant:
             raise ParameterError("give avalanches (a count) or t_end (a time)")
@@ -177,9 +237,15 @@ def simulate_spatial(
     if t_end is not None:
         t_end = check_finite("t_end", t_end, positive=True)
     use_sde = noise > 0
-    if use_sde:
+    if method == "adaptive":
+        dt = check_finite("dt", ADAPTIVE_DT_MAX if dt is None else dt, positive=True)
+        rtol = check_finite("rtol", ADAPTIVE_RTOL if rtol is None else rtol, nonneg=True)
+        atol = check_finite("atol", ADAPTIVE_ATOL if atol is None else atol, positive=True)
+    elif use_sde:
         if rtol is not None or atol is not None:
-            raise ParameterError("rtol/atol are the tolerances of the noise-free solver; a noisy run uses dt")
+            raise ParameterError(
+                "rtol/atol are the tolerances of the noise-free and the adaptive solvers; a heun run uses dt"
+            )
         dt = check_finite("dt", DEFAULT_DT if dt is None else dt, positive=True)
         limit = heun_step_limit(spatial)
         if dt > limit:
@@ -231,23 +297,22 @@ def simulate_spatial(
             f"max_samples = {max_samples}: sample less often or run shorter"
         )
     ss = seed_sequence(seed) if use_sde else None
+    if chains > 1 and sample_every is not None:
+        raise ParameterError("sample_every keeps the profiles of one trajectory: give chains = 1")
 
     n = spatial.cells
-    y = np.zeros(2 * n)
-    y[:n] = spatial.heights(th0)
-    mass0 = float(np.sum(y[:n]))
-    slip = np.zeros(n - 1, dtype=np.uint8)
-    ever = np.zeros(n - 1, dtype=np.uint8)
-    R = np.zeros(K.NREC)
-    R[K.R_T_LASTA] = np.nan
-    R[K.R_T_B] = np.nan
-    R[K.R_J_B] = -1
-    R[K.R_H] = 1e-3
-    R[K.R_NEXT_SAMPLE] = 0.0 if sample_every is not None else np.inf
+    h0 = spatial.heights(th0)
+    mass0 = float(np.sum(h0))
     Cc = np.zeros(K.NCTRL)
     Cc[K.C_RTOL] = rtol or 0.0
     Cc[K.C_ATOL] = atol or 0.0
-    Cc[K.C_HMAX] = 1e3
+    Cc[K.C_HMAX] = 1e3 if method != "adaptive" else dt
+    Cc[K.C_HMIN] = ADAPTIVE_HMIN
+    Cc[K.C_JV] = model.fast_jacobian_bound()
+    if method == "adaptive":
+        # v_s = k1 sqrt(D0) / eta, k1 = d(dv/dt)/dtheta at rest at theta_m (the onset rule)
+        Cc[K.C_VSCALE] = _onset_rate(model) * math.sqrt(noise) / ADAPTIVE_ETA
+        Cc[K.C_HPEAK] = ADAPTIVE_HPEAK
     Cc[K.C_TSTOP] = tstop
     Cc[K.C_MAXSLIP] = max_slip if stop_on_continuous else math.inf
     Cc[K.C_THR] = thr
@@ -264,44 +329,56 @@ def simulate_spatial(
     p = model.kernel_params()
     pt = np.ascontiguousarray(proto.times, dtype=np.float64)
     pw = np.ascontiguousarray(proto.omegas, dtype=np.float64)
-    rows = np.empty((avalanches if avalanches is not None else 4096, K.NROW))
     width = 2 + n + (n - 1)
-    cap = 1 if sample_every is None else int(min(max(16, tstop / sample_every + 2), 1 << 16))
-    samples = np.empty((cap, width))
-    row_chunks, samp_chunks = [], []
-    rng = np.random.Generator(np.random.PCG64(ss)) if use_sde else None
-    while True:
-        if use_sde:
-            status = K.run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng)
-        else:
-            status = K.run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples)
-        if R[K.R_N_ROWS] > 0:
-            row_chunks.append(rows[: int(R[K.R_N_ROWS])].copy())
-            R[K.R_N_ROWS] = 0
-        if R[K.R_N_SAMP] > 0:
-            samp_chunks.append(samples[: int(R[K.R_N_SAMP])].copy())
-            R[K.R_N_SAMP] = 0
-        if status in (K.STATUS_ROWS_FULL, K.STATUS_SAMPLES_FULL, K.STATUS_PAUSE):
-            continue
-        break
-    regime: Regime = "intermittent"
-    if status == K.STATUS_CONTINUOUS:
-        regime = "continuous"
-    elif status == K.STATUS_VERTICAL:
-        regime = "vertical"
-    elif R[K.R_INAV] != 0.0 and not stop_on_continuous and R[K.R_T] - R[K.R_T_B] > max_slip:
-        regime = "continuous"
+    # avalanches per chain (the first chains take the remainder), and the burn-in of each
+    per = [avalanches // chains + (i < avalanches % chains) for i in range(chains)] if avalanches is not None else None
+    burn = [0] + [burn_in] * (chains - 1)
+    # chain 0 draws from the run's own SeedSequence (so chains = 1 is the single trajectory of
+    # before), chain i > 0 from its i-th spawned child
+    seeds = [ss] + [chain_seed(ss, i) for i in range(1, chains)] if use_sde else [None]
+    jobs = [
+        _Chain(
+            n=n, h0=h0, sample_every=sample_every, tstop=tstop, avalanches=None if per is None else per[i] + burn[i],
+            burn=burn[i], seed=seeds[i], Cc=Cc.copy(), width=width,
+        )
+        for i in range(chains)
+    ]  # fmt: skip
+    dis = spatial.disorder_table()
+    if spatial.disordered:
+        # the stability bound of the friction over all interfaces' laws
+        Cc[K.C_JV] = max(spatial._interface_model(a).fast_jacobian_bound() for a in (dis[:, 0].min(), dis[:, 0].max()))
+        for job in jobs:
+            job.Cc[K.C_JV] = Cc[K.C_JV]
+    kernel = {"dopri5": K.run_det, "heun": K.run_sde, "adaptive": K.run_sde_adaptive}[method]
+    if chains == 1 or threads == 1:
+        for job in jobs:
+            job.run(K, kernel, p, pt, pw, dis)
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        # the kernels release the GIL (nogil): each chain runs whole on one Python thread
+        with ThreadPoolExecutor(max_workers=min(threads, chains)) as pool:
+            list(pool.map(lambda job: job.run(K, kernel, p, pt, pw, dis), jobs))
+    first = jobs[0]
+    y, slip, R = first.y, first.slip, first.R
+    regimes = [_regime(K, job.status, job.R, stop_on_continuous, max_slip) for job in jobs]
+    regime: Regime = (
+        "vertical" if "vertical" in regimes else "continuous" if "continuous" in regimes else "intermittent"
+    )
     import pandas as pd
 
-    table = pd.DataFrame(np.concatenate(row_chunks) if row_chunks else np.empty((0, K.NROW)), columns=list(COLUMNS))
+    blocks = [job.table_rows() for job in jobs]
+    allrows = np.concatenate(blocks) if blocks else np.empty((0, K.NROW))
+    table = pd.DataFrame(allrows, columns=list(COLUMNS[:-1]))
     for name in _INT_COLUMNS:
         table[name] = table[name].astype(np.int64)
+    table["chain"] = np.repeat(np.arange(chains, dtype=np.int64), [len(b) for b in blocks])
     meta = {
         "drumflow_version": __version__,
         "spatial": spatial.params(),
         "protocol": proto.describe(),
         "noise": noise,
-        "method": "heun" if use_sde else "dopri5",
+        "method": method,
         "seed": seed_repr(ss),
         "theta0": th0.tolist() if np.ptp(th0) > 0 else float(th0[0]),
         "microslip_threshold": thr,
@@ -310,29 +387,118 @@ def simulate_spatial(
         "avalanches_requested": avalanches,
         "t_end": t_end,
     }
-    if use_sde:
+    if method == "heun":
         meta["dt"] = dt
+    elif method == "adaptive":
+        meta["dt_max"], meta["rtol"], meta["atol"] = dt, rtol, atol
+        meta["steps_rejected"] = int(sum(job.R[K.R_N_REJ] for job in jobs))
+        meta["steps_at_stability_limit"] = int(sum(job.R[K.R_N_CAPPED] for job in jobs))
     else:
         meta["rtol"], meta["atol"] = rtol, atol
+    if chains > 1:
+        meta.update(chains=chains, burn_in=burn_in, chain_rows=[len(b) for b in blocks], chain_regimes=regimes)
     profiles = None
     if sample_every is not None:
-        profiles = _profiles(spatial, np.concatenate(samp_chunks) if samp_chunks else np.empty((0, width)), meta)
+        samp = first.samp_chunks
+        profiles = _profiles(spatial, np.concatenate(samp) if samp else np.empty((0, width)), meta)
     return SpatialRun(
         model=spatial,
         avalanches=table,
         regime=regime,
-        n_microslips=int(R[K.R_N_MICRO]),
-        t_final=float(R[K.R_T]),
+        n_microslips=int(sum(job.R[K.R_N_MICRO] for job in jobs)),
+        t_final=float(sum(job.R[K.R_T] for job in jobs)),
         h_final=y[:n].copy(),
         v_final=y[n : 2 * n - 1].copy(),
         sliding_final=slip.astype(bool),
         mass_initial=mass0,
         mass_final=float(np.sum(y[:n])),
-        n_steps=int(R[K.R_N_STEPS]),
+        n_steps=int(sum(job.R[K.R_N_STEPS] for job in jobs)),
         metadata=meta,
         profiles=profiles,
         episode_start=float(R[K.R_T_B]) if R[K.R_INAV] != 0.0 else math.nan,
+        open_episode_time=float(sum(job.R[K.R_T] - job.R[K.R_T_B] for job in jobs if job.R[K.R_INAV] != 0.0)),
     )
+
+
+def _onset_rate(model) -> float:
+    """``k1 = d(dv/dt)/d theta`` at ``v = 0``, ``theta = theta_m``: how fast a just-started interface accelerates per radian."""
+    from .._equations import jacobian
+
+    p = model.kernel_params()
+    return float(jacobian(0.0, math.sin(p.theta_m), math.cos(p.theta_m), p)[1])
+
+
+def _regime(K, status: int, R: np.ndarray, stop_on_continuous: bool, max_slip: float) -> Regime:
+    """The regime of one chain from its kernel's last status."""
+    if status == K.STATUS_CONTINUOUS:
+        return "continuous"
+    if status == K.STATUS_VERTICAL:
+        return "vertical"
+    if R[K.R_INAV] != 0.0 and not stop_on_continuous and R[K.R_T] - R[K.R_T_B] > max_slip:
+        return "continuous"
+    return "intermittent"
+
+
+class _Chain:
+    """One trajectory from rest: its state, its random stream, and the rows and samples it made.
+
+    :meth:`run` calls the compiled kernel in chunks (the row and sample buffers are emptied
+    when they fill) until a limit is met; the kernels hold no Python object but the
+    ``Generator``, so several chains run on several threads at once.
+    """
+
+    def __init__(self, *, n, h0, sample_every, tstop, avalanches, burn, seed, Cc, width) -> None:
+        from . import _kernel as K
+
+        self.y = np.zeros(2 * n)
+        self.y[:n] = h0
+        self.slip = np.zeros(n - 1, dtype=np.uint8)
+        self.ever = np.zeros(n - 1, dtype=np.uint8)
+        R = np.zeros(K.NREC)
+        R[K.R_T_LASTA] = np.nan
+        R[K.R_T_B] = np.nan
+        R[K.R_J_B] = -1
+        R[K.R_H] = 1e-3 if seed is None else min(Cc[K.C_DT], 0.05)
+        R[K.R_NEXT_SAMPLE] = 0.0 if sample_every is not None else np.inf
+        self.R = R
+        self.Cc = Cc
+        Cc[K.C_NTARGET] = avalanches if avalanches is not None else np.inf
+        self.burn = burn
+        self.rows = np.empty((avalanches if avalanches is not None else 4096, K.NROW))
+        cap = 1 if sample_every is None else int(min(max(16, tstop / sample_every + 2), 1 << 16))
+        self.samples = np.empty((cap, width))
+        self.stack = np.empty((K.BRIDGE_DEPTH, n))
+        self.rng = None if seed is None else np.random.Generator(np.random.PCG64(seed))
+        self.row_chunks: list[np.ndarray] = []
+        self.samp_chunks: list[np.ndarray] = []
+        self.status = -1
+
+    def run(self, K, kernel, p, pt, pw, dis) -> None:
+        y, slip, ever, R, Cc, rows, samples = self.y, self.slip, self.ever, self.R, self.Cc, self.rows, self.samples
+        while True:
+            if kernel is K.run_det:
+                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis)
+            elif kernel is K.run_sde:
+                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, dis)
+            else:
+                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, self.stack, dis)
+            if R[K.R_N_ROWS] > 0:
+                self.row_chunks.append(rows[: int(R[K.R_N_ROWS])].copy())
+                R[K.R_N_ROWS] = 0
+            if R[K.R_N_SAMP] > 0:
+                self.samp_chunks.append(samples[: int(R[K.R_N_SAMP])].copy())
+                R[K.R_N_SAMP] = 0
+            if status in (K.STATUS_ROWS_FULL, K.STATUS_SAMPLES_FULL, K.STATUS_PAUSE):
+                continue
+            break
+        self.status = status
+
+    def table_rows(self) -> np.ndarray:
+        """The rows after the burn-in (the burnt-in avalanches are the relaxation from the initial flat surface)."""
+        from . import _kernel as K
+
+        rows = np.concatenate(self.row_chunks) if self.row_chunks else np.empty((0, K.NROW))
+        return rows[self.burn :]
 
 
 def _profiles(spatial: SpatialModel, S: np.ndarray, meta: dict):

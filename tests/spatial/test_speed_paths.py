@@ -1,0 +1,210 @@
+"""The spatial drum's speed paths (parallel chains, the adaptive noisy solver) and its quenched disorder.
+
+The chains are checked against the single-trajectory kernel called directly (bit for bit)
+and against themselves on another number of threads; the adaptive solver against the
+fixed-step Heun scheme and, at ``N = 2``, against the 0-D model's Heun kernel (statistics,
+with bounds of a few standard errors that a biased scheme fails: without its onset-to-C
+step limit the ``N = 2`` test fails on ``tau_B``); the disorder against the closed-form
+first onset of a surface loaded from rest.
+"""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+import drumflow as df
+from drumflow.model import ParameterError
+from drumflow.spatial import COLUMNS, SpatialModel, simulate_spatial
+
+W, D0 = 3e-4, 1e-8
+
+
+def _direct_sde(sp: SpatialModel, avalanches: int, seed: int) -> np.ndarray:
+    """The rows of one trajectory from rest at theta_r, straight from the compiled fixed-step kernel."""
+    from drumflow.spatial import _kernel as K
+
+    n = sp.cells
+    y = np.zeros(2 * n)
+    y[:n] = sp.heights(sp.model.theta_r)
+    slip = np.zeros(n - 1, dtype=np.uint8)
+    ever = np.zeros(n - 1, dtype=np.uint8)
+    R = np.zeros(K.NREC)
+    R[[K.R_T_LASTA, K.R_T_B]] = np.nan
+    R[K.R_J_B] = -1
+    R[K.R_NEXT_SAMPLE] = np.inf
+    Cc = np.zeros(K.NCTRL)
+    Cc[[K.C_TSTOP, K.C_TPAUSE]] = np.inf
+    Cc[K.C_MAXSLIP] = max(2e4, 20.0 / sp.model.rho)
+    Cc[K.C_THR], Cc[K.C_FLOOR], Cc[K.C_NTARGET], Cc[K.C_DT], Cc[K.C_D0] = 0.1, 1e-3, avalanches, 0.05, D0
+    Cc[K.C_L], Cc[K.C_LAM], Cc[K.C_KAPPA], Cc[K.C_LTOT] = sp.spacing, sp.flux_factor, sp.kappa, sp.length
+    rows = np.empty((avalanches, K.NROW))
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
+    pt, pw = np.zeros(1), np.full(1, W)
+    args = (sp.model.kernel_params(), pt, pw, y, slip, ever, R, Cc, rows, np.empty((1, 3 * n)), rng, np.zeros((0, 4)))
+    status = K.run_sde(*args)
+    assert status == K.STATUS_TARGET
+    return rows[: int(R[K.R_N_ROWS])]
+
+
+# ------------------------------------------------------------------ chains
+def test_one_chain_is_the_single_trajectory_bit_for_bit():
+    sp = SpatialModel(cells=8, kappa=0.2)
+    run = simulate_spatial(sp, omega=W, noise=D0, avalanches=25, seed=11)
+    ref = _direct_sde(sp, 25, 11)
+    assert list(run.avalanches.columns) == list(COLUMNS)
+    assert np.array_equal(run.avalanches[list(COLUMNS[:-1])].to_numpy(), ref, equal_nan=True)
+    assert (run.avalanches["chain"] == 0).all()
+
+
+def test_chains_do_not_depend_on_the_threads_and_chain_0_is_the_single_run():
+    sp = SpatialModel(cells=12)
+    a = simulate_spatial(sp, omega=W, noise=D0, avalanches=30, seed=4, chains=5, threads=1)
+    b = simulate_spatial(sp, omega=W, noise=D0, avalanches=30, seed=4, chains=5, threads=2)
+    pd.testing.assert_frame_equal(a.avalanches, b.avalanches)
+    assert a.n_steps == b.n_steps and a.t_final == b.t_final and a.n_microslips == b.n_microslips
+    assert a.metadata["chain_regimes"] == ["intermittent"] * 5 and 0 < a.sliding_time < a.t_final
+    tab = a.avalanches
+    assert tab["chain"].tolist() == sorted(tab["chain"].tolist()) and a.metadata["chain_rows"] == [6] * 5
+    # chain 0 continues the run's own stream: its rows are the first rows of the single trajectory
+    single = simulate_spatial(sp, omega=W, noise=D0, avalanches=6, seed=4).avalanches
+    pd.testing.assert_frame_equal(tab[tab["chain"] == 0].reset_index(drop=True), single)
+    # the other chains are other trajectories, burnt in: no first row with an undefined tau_A
+    firsts = tab.groupby("chain")["t_B"].first().to_numpy()
+    assert len(set(firsts)) == 5
+    assert tab[tab["chain"] > 0]["tau_A"].notna().all()
+
+
+def test_chains_seed_from_the_spawned_children():
+    sp = SpatialModel(cells=6)
+    ss = np.random.SeedSequence(9)
+    a = simulate_spatial(sp, omega=W, noise=D0, avalanches=6, seed=ss, chains=3, burn_in=0).avalanches
+    child = ss.spawn(3)[2]
+    c = simulate_spatial(sp, omega=W, noise=D0, avalanches=2, seed=child).avalanches
+    pd.testing.assert_frame_equal(
+        a[a["chain"] == 2].drop(columns="chain").reset_index(drop=True), c.drop(columns="chain")
+    )
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"chains": 0}, "chains"),
+        ({"chains": 2.0}, "chains"),
+        ({"chains": 9}, "chains = 9 must be <= avalanches"),
+        ({"threads": 0}, "threads"),
+        ({"burn_in": -1}, "burn_in"),
+        ({"method": "euler"}, "method"),
+        ({"method": "dopri5"}, "needs noise = 0"),
+        ({"chains": 2, "sample_every": 5.0}, "sample_every"),
+        ({"method": "adaptive", "atol": 0.0}, "atol"),
+        ({"method": "heun", "rtol": 1e-3}, "rtol/atol"),
+    ],
+)
+def test_bad_speed_arguments(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        simulate_spatial(SpatialModel(cells=4), omega=W, noise=D0, avalanches=8, seed=1, **kwargs)
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "drumflow", *args], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize(
+    ("extra", "word"),
+    [(["--chains", "0"], "--chains"), (["--threads", "0"], "--threads"), (["--chains", "9"], "--chains")],
+)
+def test_cli_bad_chains_are_one_line_and_exit_2(extra, word):
+    r = _cli("spatial", "simulate", "--cells", "4", "--omega", "3e-4", "--noise", "1e-8", "-n", "4", *extra)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and word in r.stderr
+
+
+def test_cli_chains_write_the_chain_column(tmp_path):
+    out = tmp_path / "t.csv"
+    args = ["spatial", "simulate", "--cells", "6", "--omega", "3e-4", "--noise", "1e-8", "-n", "4", "--seed", "2"]
+    r = _cli(*args, "--chains", "2", "--threads", "1", "--method", "adaptive", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    from drumflow.io import read_table
+
+    tab, meta = read_table(out)
+    assert sorted(tab["chain"].tolist()) == [0, 0, 1, 1] and meta["method"] == "adaptive" and meta["chains"] == 2
+
+
+def test_noise_free_runs_have_one_chain():
+    with pytest.raises(ParameterError, match="noise-free"):
+        simulate_spatial(SpatialModel(cells=4), omega=W, avalanches=8, chains=2)
+    with pytest.raises(ParameterError, match="needs noise > 0"):
+        simulate_spatial(SpatialModel(cells=4), omega=W, avalanches=8, method="adaptive")
+
+
+# ------------------------------------------------------------------ the adaptive solver
+def _z(x: np.ndarray, y: np.ndarray) -> float:
+    return (x.mean() - y.mean()) / math.sqrt(x.var(ddof=1) / x.size + y.var(ddof=1) / y.size)
+
+
+def test_adaptive_at_two_cells_has_the_0d_statistics():
+    # N = 2 is the paper's model: the 0-D Heun kernel is an independent reference
+    # 8000 avalanches: the 0.18 % excess of tau_B without the onset-to-C step limit is then
+    # about 4.6 standard errors (measured 7.2 at 2e4), so this bound fails that scheme
+    a = simulate_spatial(SpatialModel(cells=2), omega=W, noise=D0, avalanches=8000, seed=21, method="adaptive")
+    ref = df.simulate(df.DrumModel(), omega=W, noise=D0, avalanches=8000, seed=22, method="heun")
+    b = ref.avalanches
+    assert a.n_steps < 0.5 * ref.n_steps
+    for name in ("tau_A", "tau_B", "tau_C", "tau_D", "theta_A"):
+        x, y = a.avalanches[name].dropna().to_numpy(), b[name].dropna().to_numpy()
+        assert abs(_z(x, y)) < 3.5, name
+        assert 0.95 < x.std() / y.std() < 1.05, name
+
+
+def test_adaptive_matches_the_fixed_step_scheme_at_eight_cells():
+    sp = SpatialModel(cells=8)
+    a = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=31, method="adaptive", chains=4)
+    b = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=32, chains=4)
+    assert a.n_steps < 0.75 * b.n_steps  # the point of the adaptive steps (0.56 measured)
+    for name in ("duration", "size", "v_peak", "tau_A", "n_slipped"):
+        x, y = a.avalanches[name].dropna().to_numpy(), b.avalanches[name].dropna().to_numpy()
+        assert abs(_z(x, y)) < 4, name
+        assert 0.9 < x.std() / y.std() < 1.1, name
+        if name != "n_slipped":  # a discrete column: KS is not for ties
+            assert stats.ks_2samp(x, y).pvalue > 1e-4, name
+
+
+def test_adaptive_conserves_the_mass():
+    sp = SpatialModel(cells=16)
+    run = simulate_spatial(sp, omega=W, noise=D0, t_end=1.5e4, seed=2, method="adaptive", sample_every=50.0)
+    assert run.n_avalanches >= 3
+    hmax = np.abs(run.profiles["h"]).max().item()
+    bound = 10 * np.finfo(float).eps * hmax * math.sqrt(sp.cells * run.n_steps)
+    assert abs(run.mass_final - run.mass_initial) < bound
+    assert run.avalanches["size"].sum() > 1e6 * bound
+
+
+# ------------------------------------------------------------------ quenched disorder of theta_m
+def test_no_disorder_is_the_uniform_surface():
+    sp = SpatialModel(cells=6)
+    assert not sp.disordered and sp.disorder_table().shape == (0, 4)
+    assert np.all(sp.theta_m_values() == sp.model.theta_m)
+    assert "theta_m_spread" not in sp.params()
+
+
+def test_disordered_onset_is_the_weakest_interface_at_the_loading_time():
+    # from rest at theta_r the rotation turns every interface at exactly omega, so the first
+    # onset is the interface of the lowest threshold, at (min theta_m_j - theta_r) / omega
+    sp = SpatialModel(cells=10, theta_m_spread=0.05, disorder_seed=4)
+    th = sp.theta_m_values()
+    assert np.ptp(th) > 0.05 and np.all(np.abs(th - sp.model.theta_m) <= 0.05)
+    t_on = (th.min() - sp.model.theta_r) / W
+    before = simulate_spatial(sp, omega=W, t_end=t_on * (1 - 1e-6))
+    after = simulate_spatial(sp, omega=W, t_end=t_on * (1 + 1e-5))
+    assert not before.sliding_final.any()
+    assert np.flatnonzero(after.sliding_final).tolist() == [int(np.argmin(th))]
+
+
+@pytest.mark.parametrize(("spread", "match"), [(-0.1, "theta_m_spread"), (0.8, "outside"), (0.6, "c = ")])
+def test_bad_disorder(spread, match):
+    with pytest.raises(ParameterError, match=match):
+        SpatialModel(cells=4, theta_m_spread=spread)
