@@ -605,6 +605,24 @@ def sde_events(
 
 
 @_jit
+def _heun_workspace(n):
+    """Work arrays of the noisy kernels for ``n`` columns (``m = n - 1`` interfaces, ``2 n`` state entries).
+
+    Returns ``f0, f1, yp, y1`` (drifts, predictor and corrector states), ``g0, g1`` (noise
+    increments of the heights), ``dw, s, c, sa`` (per interface: Brownian increments, sine,
+    cosine, sine at the step's start), ``X, U`` (per column: abscissae, noise potentials) and
+    the event lists ``ev_tau, ev_j, ev_kind`` (at most two events per interface and step).
+    """
+    m = n - 1
+    nv = 2 * n
+    return (
+        np.empty(nv), np.empty(nv), np.empty(nv), np.empty(nv), np.empty(n), np.empty(n),
+        np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(n), np.empty(n),
+        np.empty(2 * m), np.empty(2 * m, dtype=np.int64), np.empty(2 * m, dtype=np.int64),
+    )  # fmt: skip
+
+
+@_jit
 def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
     """Stochastic Heun at fixed step ``dt`` with independent noise ``sqrt(D0 dt) xi_j`` on every interface angle.
 
@@ -635,21 +653,7 @@ def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
     sm = math.sin(p.theta_m)
     const = pt.size == 1
     w_c = pw[0]
-    f0 = np.empty(nv)
-    f1 = np.empty(nv)
-    yp = np.empty(nv)
-    y1 = np.empty(nv)
-    g0 = np.empty(n)
-    g1 = np.empty(n)
-    dw = np.empty(m)
-    s = np.empty(m)
-    c = np.empty(m)
-    sa = np.empty(m)
-    X = np.empty(n)
-    U = np.empty(n)
-    ev_tau = np.empty(2 * m)
-    ev_j = np.empty(2 * m, dtype=np.int64)
-    ev_kind = np.empty(2 * m, dtype=np.int64)
+    f0, f1, yp, y1, g0, g1, dw, s, c, sa, X, U, ev_tau, ev_j, ev_kind = _heun_workspace(n)
     t = R[R_T]
     n_steps = 0
     status = -1
@@ -757,22 +761,8 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
     sm = math.sin(p.theta_m)
     const = pt.size == 1
     w_c = pw[0]
-    f0 = np.empty(nv)
-    f1 = np.empty(nv)
-    yp = np.empty(nv)
-    y1 = np.empty(nv)
-    g0 = np.empty(n)
-    g1 = np.empty(n)
-    dw = np.empty(m)
-    s = np.empty(m)
-    c = np.empty(m)
-    sa = np.empty(m)
+    f0, f1, yp, y1, g0, g1, dw, s, c, sa, X, U, ev_tau, ev_j, ev_kind = _heun_workspace(n)
     ca = np.empty(m)
-    X = np.empty(n)
-    U = np.empty(n)
-    ev_tau = np.empty(2 * m)
-    ev_j = np.empty(2 * m, dtype=np.int64)
-    ev_kind = np.empty(2 * m, dtype=np.int64)
     depth = stack.shape[0]
     top = int(R[R_TOP])
     n_rej = 0
