@@ -236,7 +236,11 @@ def test_one_omega_c_everywhere(quick_run):
     assert sum(r["hysteresis"]["omega_c"]) / 2 == pytest.approx(wc, abs=u)
     from drumflow.report.numbers import format_value
 
-    assert format_value(wc, u) in (quick_run.out_dir / "report.md").read_text()
+    text = (quick_run.out_dir / "report.md").read_text()
+    assert format_value(wc, u) in text
+    # every "ω_c = <number>" of the report prints that one value with those digits
+    printed = re.findall(r"ω_c = ([0-9.]+e[-+]?[0-9]+)", text)
+    assert printed and set(printed) == {format_value(wc, u)}, printed
 
 
 def test_noise_conclusion_follows_the_widths(quick_run):

@@ -317,10 +317,10 @@ def make_report(r: dict, sources: dict | None = None) -> str:
     )
     if sl.get("omega_creep") is not None:
         t = _Row(r, "slow-drive end of the intermittent regime ω_creep", sources)
-        unc = ("slowdown", "omega_creep_uncertainty")
+        unc_creep = ("slowdown", "omega_creep_uncertainty")
         lines.append(
             f"| slow-drive end of the intermittent regime ω_creep | — (intermittent for ω ≪ ρ v_r tan θ_r) | "
-            f"{t(('slowdown', 'omega_creep'), unc=unc)} ± {t(unc, 'u')} | below it the noise-free pile never avalanches: "
+            f"{t(('slowdown', 'omega_creep'), unc=unc_creep)} ± {t(unc_creep, 'u')} | below it the noise-free pile never avalanches: "
             f"every slip from θ_m is a micro-slip and it creeps; the normal form at onset gives "
             f"{t(('slowdown', 'omega_creep_estimate'), '.5e')} (leading order in ρ, `docs/theory/creep.md`) |"
         )
