@@ -210,3 +210,24 @@ def test_cli_runs_and_writes(tmp_path):
 
     tab, meta = read_table(out)
     assert len(tab) == 3 and meta["spatial"]["cells"] == 6
+
+
+def test_cli_disorder_options_are_the_models(tmp_path):
+    """--theta-m-spread/--disorder-seed give the API's table; bad values are one line naming the option."""
+    out = tmp_path / "d.csv"
+    r = _cli(
+        "spatial", "simulate", "--cells", "6", "--omega", "3e-4", "--noise", "1e-8", "-n", "4", "--seed", "2",
+        "--theta-m-spread", "0.05", "--disorder-seed", "3", "--out", str(out),
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    from drumflow.io import read_table
+
+    tab, meta = read_table(out)
+    assert meta["spatial"]["theta_m_spread"] == 0.05 and meta["spatial"]["disorder_seed"] == 3
+    ref = simulate_spatial(
+        SpatialModel(cells=6, theta_m_spread=0.05, disorder_seed=3), omega=3e-4, noise=1e-8, avalanches=4, seed=2
+    )
+    np.testing.assert_array_equal(tab[list(ref.avalanches.columns)].to_numpy(), ref.avalanches.to_numpy())
+    for opt, val in (("--theta-m-spread", "1.0"), ("--theta-m-spread", "-0.1"), ("--disorder-seed", "-1")):
+        bad = _cli("spatial", "simulate", "--cells", "6", "--omega", "3e-4", "-n", "2", opt, val)
+        assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and opt in bad.stderr, bad.stderr

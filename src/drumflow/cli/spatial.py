@@ -35,6 +35,14 @@ def spatial() -> None:
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
 @click.option("--kappa", type=float, default=0.0, show_default=True, help="Momentum coupling of sliding neighbours.")
 @click.option(
+    "--theta-m-spread",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="Quenched disorder: interface j has theta_m + s (2 u_j - 1), u_j uniform (radians).",
+)
+@click.option("--disorder-seed", type=int, default=0, show_default=True, help="Seed of the quenched thresholds u_j.")
+@click.option(
     "--layer",
     type=click.Choice(["drum", "cell"]),
     default="drum",
@@ -71,8 +79,9 @@ def spatial() -> None:
 @click.option("--figure", type=click.Path(dir_okay=False), default=None, help="Kymograph of v(x, t) (.png/.pdf/.svg).")
 @json_option
 def simulate_spatial_cmd(
-    alpha, alpha1, beta, rho, law, cells, omega, noise, avalanches, t_end, seed, kappa, layer, method, dt, rtol,
-    atol, chains, threads, theta0, out, profiles_out, sample_every, figure, as_json,
+    alpha, alpha1, beta, rho, law, cells, omega, noise, avalanches, t_end, seed, kappa, theta_m_spread,
+    disorder_seed, layer, method, dt, rtol, atol, chains, threads, theta0, out, profiles_out, sample_every, figure,
+    as_json,
 ):  # fmt: skip
     """Simulate N columns and print the avalanche table's summary.
 
@@ -97,7 +106,14 @@ def simulate_spatial_cmd(
         check_output_path(figure, table=False)
     from ..spatial import SpatialModel, simulate_spatial
 
-    sp = SpatialModel(cells=cells, kappa=kappa, model=make_model(alpha, alpha1, beta, rho, law), layer=layer)
+    sp = SpatialModel(
+        cells=cells,
+        kappa=kappa,
+        model=make_model(alpha, alpha1, beta, rho, law),
+        layer=layer,
+        theta_m_spread=theta_m_spread,
+        disorder_seed=disorder_seed,
+    )
     extra = {k: v for k, v in {"dt": dt, "rtol": rtol, "atol": atol, "method": method}.items() if v is not None}
     run = simulate_spatial(
         sp, omega=omega, noise=noise, avalanches=avalanches, t_end=t_end, seed=seed, theta0=theta0,
