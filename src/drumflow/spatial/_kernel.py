@@ -605,6 +605,24 @@ def sde_events(
 
 
 @_jit
+def heun_predictor(y, f0, g0, hh, n, yp):
+    """Heun's predictor ``yp = y + f(y) h + G(y) dW``: the noise ``g0`` moves the ``n`` heights only."""
+    for i in range(y.size):
+        yp[i] = y[i] + f0[i] * hh
+    for i in range(n):
+        yp[i] += g0[i]
+
+
+@_jit
+def heun_corrector(y, f0, f1, g0, g1, hh, n, y1):
+    """Heun's corrector ``y1 = y + (f(y) + f(yp)) h / 2 + (G(y) + G(yp)) dW / 2`` (Stratonovich)."""
+    for i in range(y.size):
+        y1[i] = y[i] + 0.5 * (f0[i] + f1[i]) * hh
+    for i in range(n):
+        y1[i] += 0.5 * (g0[i] + g1[i])
+
+
+@_jit
 def _heun_workspace(n):
     """Work arrays of the noisy kernels for ``n`` columns (``m = n - 1`` interfaces, ``2 n`` state entries).
 
@@ -677,16 +695,10 @@ def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
         n_steps += 1
         w1 = w_c if const else omega_at(t1, pt, pw)
         noise_increment(n, ell, c, dw, g0, U)
-        for i in range(nv):
-            yp[i] = y[i] + f0[i] * hh
-        for i in range(n):
-            yp[i] += g0[i]
+        heun_predictor(y, f0, g0, hh, n, yp)
         bad = drift(yp, n, slip, w1, p, ell, lam, kappa, dis, f1, s, c, X)
         noise_increment(n, ell, c, dw, g1, U)
-        for i in range(nv):
-            y1[i] = y[i] + 0.5 * (f0[i] + f1[i]) * hh
-        for i in range(n):
-            y1[i] += 0.5 * (g0[i] + g1[i])
+        heun_corrector(y, f0, f1, g0, g1, hh, n, y1)
         sde_events(
             p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, ell, sm, thr,
             floor, ltot, const, w_c, ev_tau, ev_j, ev_kind, dis,
@@ -828,10 +840,7 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
         t1 = t + hh
         w1 = w_c if const else omega_at(t1, pt, pw)
         noise_increment(n, ell, c, dw, g0, U)
-        for i in range(nv):
-            yp[i] = y[i] + f0[i] * hh
-        for i in range(n):
-            yp[i] += g0[i]
+        heun_predictor(y, f0, g0, hh, n, yp)
         bad = drift(yp, n, slip, w1, p, ell, lam, kappa, dis, f1, s, c, X)
         # --- local error of the drift: Heun minus Euler
         err = 0.0
@@ -855,10 +864,7 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
             continue
         n_steps += 1
         noise_increment(n, ell, c, dw, g1, U)
-        for i in range(nv):
-            y1[i] = y[i] + 0.5 * (f0[i] + f1[i]) * hh
-        for i in range(n):
-            y1[i] += 0.5 * (g0[i] + g1[i])
+        heun_corrector(y, f0, f1, g0, g1, hh, n, y1)
         sde_events(
             p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, ell, sm, thr,
             floor, ltot, const, w_c, ev_tau, ev_j, ev_kind, dis,
