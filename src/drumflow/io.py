@@ -401,10 +401,9 @@ def _arrow_column(pa, values):
     if a.dtype.kind == "f":
         a = a.astype(np.float64, copy=False)
         missing = np.isnan(a)
-        if missing.any():
-            valid = pa.py_buffer(np.packbits(~missing, bitorder="little"))
-            return pa.Array.from_buffers(pa.float64(), len(a), [valid, pa.py_buffer(a)], null_count=int(missing.sum()))
-        return pa.Array.from_buffers(pa.float64(), len(a), [None, pa.py_buffer(a)])
+        n_missing = int(missing.sum())
+        valid = pa.py_buffer(np.packbits(~missing, bitorder="little")) if n_missing else None
+        return pa.Array.from_buffers(pa.float64(), len(a), [valid, pa.py_buffer(a)], null_count=n_missing)
     if a.dtype.kind not in "iu":
         raise TypeError(f"a table column of dtype {a.dtype} (float64 and int64 columns only)")
     a = a.astype(np.int64, copy=False)

@@ -102,6 +102,11 @@ def normal_form_threshold(rtol: float = 1e-13) -> float:
     return 0.5 * (lo + hi)
 
 
+def _onset_coefficients(m: DrumModel) -> tuple[float, float]:
+    """``(a, b)`` of the onset normal form: ``a = sqrt(1 + alpha^2)``, ``b = alpha alpha1 - beta``."""
+    return math.sqrt(1.0 + m.alpha**2), m.alpha * m.alpha1 - m.beta
+
+
 def omega_creep_estimate(model: DrumModel | None = None) -> float:
     """``omega_creep`` to leading order in ``rho``: ``Omega* (rho alpha)^{3/2} sqrt(a) / b``.
 
@@ -125,8 +130,7 @@ def omega_creep_estimate(model: DrumModel | None = None) -> float:
     '5.5288e-06'
     """
     m = check_model(model)
-    a = math.sqrt(1.0 + m.alpha**2)
-    b = m.alpha * m.alpha1 - m.beta
+    a, b = _onset_coefficients(m)
     return normal_form_threshold() * (m.rho * m.alpha) ** 1.5 * math.sqrt(a) / b
 
 
@@ -197,7 +201,9 @@ def _avalanches(model: DrumModel, omega: float, rtol: float) -> bool:
     """
     from ..simulate import simulate
 
-    t_max = 10.0 / model.rho + 100.0 / math.sqrt(math.sqrt(1.0 + model.alpha**2) * model.rho * model.alpha)
+    a, _ = _onset_coefficients(model)
+    # 1/sqrt(a rho alpha) = 1/(b v0) is the normal form's time unit
+    t_max = 10.0 / model.rho + 100.0 / math.sqrt(a * model.rho * model.alpha)
     run = simulate(model, omega=omega, avalanches=1, theta0=model.theta_m, t_max=t_max, rtol=rtol, atol=rtol * 1e-2)
     return run.n_avalanches > 0 or run.regime == "continuous"
 
