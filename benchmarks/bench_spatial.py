@@ -5,17 +5,19 @@ the adaptive solver against the fixed step, the chains on several threads, and N
 
 * 0-D reference: ``drumflow.simulate(..., method="heun")`` at ``omega = 3e-4, D0 = 1e-8``:
   wall time / ``n_steps``.
-* spatial: ``simulate_spatial`` at the same drive and noise over a fixed time span for each
-  ``N``: wall time / (``n_steps`` x ``(N - 1)`` interfaces), the cost of one interface for one step.
-  ``dt = 0.05`` where stable, else 0.9 of :func:`drumflow.spatial.simulate.heun_step_limit`.
+* spatial: ``simulate_spatial(method="heun")`` at the same drive and noise over a fixed time span for
+  each ``N``: wall time / (``n_steps`` x ``(N - 1)`` interfaces), the cost of one interface for one step,
+  at :func:`drumflow.spatial.simulate.default_step` (``dt = 0.05`` where stable, else 0.9 of the limit).
   A least-squares line ``ns/step = a + b (N - 1)`` over ``N >= 4`` gives the cost per interface ``b``.
+  The default scheme, ``method="rk4"`` at its default step, over the same span: its ns per step and
+  its speed-up (Heun's wall time over its own).
 * ``method="adaptive"`` (default tolerances) over the same span: its wall time and steps as a
   ratio of the fixed step's, ``N = 2 .. 64``.
 * chains: the same run (``N = 32``, 8 chains) on 1 thread and on all threads; the tables are
   checked equal, the ratio of the wall times is the parallel speed-up, and CPU time / wall time
   the cores the run actually got (on a shared machine, less than the threads).
-* ``N = 64``: avalanches per second with the chains on all threads, at ``dt = 0.05`` and ``0.125``,
-  ``stop_on_continuous=False``
+* ``N = 64``: avalanches per second with the chains on all threads, with the default scheme (rk4,
+  ``dt = 0.19``) and with Heun at ``dt = 0.05``, ``stop_on_continuous=False``
   (an episode that comes to rest is an avalanche however long it lasted), and the time this
   gives for 10^4 avalanches; also how many avalanches a chain makes before its first episode
   longer than ``max_slip`` with the default ``stop_on_continuous``. The CPU time over the
@@ -36,7 +38,7 @@ import numpy as np
 
 import drumflow as df
 from drumflow.spatial import SpatialModel, simulate_spatial
-from drumflow.spatial.simulate import heun_step_limit
+from drumflow.spatial.simulate import default_step
 
 OMEGA, D0 = 3e-4, 1e-8
 
@@ -72,10 +74,17 @@ def main() -> None:
     span = 4e3 if a.quick else 2e4
     for n in (2, 4, 8, 16, 32, 64, 128, 256):
         sp = SpatialModel(cells=n)
-        dt = min(0.05, 0.9 * heun_step_limit(sp))
-        simulate_spatial(sp, omega=omega, noise=d0, t_end=10 * dt, seed=1, dt=dt)  # compile
+        dt = default_step(sp, "heun")
+        drk = default_step(sp, "rk4")
+        for method, step in (("heun", dt), ("rk4", drk)):
+            simulate_spatial(sp, omega=omega, noise=d0, t_end=10 * step, seed=1, dt=step, method=method)  # compile
         tn = span * (0.05 / dt) ** -1 if n <= 64 else span / 4
-        t, r = _best(lambda sp=sp, dt=dt, tn=tn: simulate_spatial(sp, omega=omega, noise=d0, t_end=tn, seed=1, dt=dt))
+        t, r = _best(
+            lambda sp=sp, dt=dt, tn=tn: simulate_spatial(
+                sp, omega=omega, noise=d0, t_end=tn, seed=1, dt=dt, method="heun"
+            )
+        )
+        t4, r4 = _best(lambda sp=sp, tn=tn: simulate_spatial(sp, omega=omega, noise=d0, t_end=tn, seed=1, method="rk4"))
         per = t / (r.n_steps * (n - 1))
         res["spatial"].append(
             {
@@ -84,12 +93,16 @@ def main() -> None:
                 "ns_per_step": t / r.n_steps * 1e9,
                 "ns_per_cell_step": per * 1e9,
                 "ratio_to_0d": per / ref,
+                "rk4_dt": drk,
+                "rk4_ns_per_step": t4 / r4.n_steps * 1e9,
+                # the same simulated span: how much faster the default scheme covers it
+                "rk4_speedup": t / t4,
             }
         )
         if n <= 64:
             kw = {"omega": omega, "noise": d0, "t_end": tn, "seed": 1, "stop_on_continuous": False}
             simulate_spatial(sp, method="adaptive", **{**kw, "t_end": 1.0})  # compile
-            th, rh = _best(lambda sp=sp, kw=kw, dt=dt: simulate_spatial(sp, dt=dt, **kw), repeat=2)
+            th, rh = _best(lambda sp=sp, kw=kw, dt=dt: simulate_spatial(sp, dt=dt, method="heun", **kw), repeat=2)
             ta, ra = _best(lambda sp=sp, kw=kw: simulate_spatial(sp, method="adaptive", **kw), repeat=2)
             res["adaptive"].append(
                 {
@@ -120,16 +133,17 @@ def main() -> None:
     sp = SpatialModel(cells=64)
     k = 2 * threads * (2 if a.quick else 10)
     chains = 2 * threads
-    for key, dt in (("n64", 0.05), ("n64_dt0125", 0.125)):
+    for key, method in (("n64", "rk4"), ("n64_heun", "heun")):
         t, cpu, r = _timed(
-            lambda dt=dt: simulate_spatial(
-                sp, omega=omega, noise=d0, avalanches=k, seed=1, chains=chains, stop_on_continuous=False, dt=dt
+            lambda method=method: simulate_spatial(
+                sp, omega=omega, noise=d0, avalanches=k, seed=1, chains=chains, stop_on_continuous=False, method=method
             )
         )
+        dt = r.metadata["dt"]
         rate = r.n_avalanches / t
         # the same work on `threads` cores of its own: the CPU time per avalanche over the threads
         rate_free = r.n_avalanches / (cpu / threads)
-        res[key] = {"dt": dt, "avalanches": r.n_avalanches, "chains": chains, "threads": threads,
+        res[key] = {"method": method, "dt": dt, "avalanches": r.n_avalanches, "chains": chains, "threads": threads,
                     "regime": r.regime, "seconds": t, "cpu_seconds": cpu, "cores_used": cpu / t,
                     "avalanches_per_s": rate, "seconds_for_1e4": 1e4 / rate, "avalanches_per_s_free_cores": rate_free,
                     "seconds_for_1e4_free_cores": 1e4 / rate_free, "ns_per_step_cpu": cpu / r.n_steps * 1e9,
@@ -147,14 +161,18 @@ def main() -> None:
         print(json.dumps(res, indent=2))
         return
     print(f"0-D heun: {res['zero_d']['ns_per_step']:.1f} ns/step ({r0.n_steps} steps)")
-    print(f"{'N':>5} {'dt':>8} {'ns/step':>10} {'ns/cell-step':>13} {'/ 0-D step':>11}")
+    print(
+        f"{'N':>5} {'heun dt':>8} {'ns/step':>10} {'ns/cell-step':>13} {'/ 0-D step':>11} | {'rk4 dt':>7} "
+        f"{'ns/step':>9} {'rk4 speed-up':>13}"
+    )
     for row in res["spatial"]:
         print(
             f"{row['cells']:5d} {row['dt']:8.4f} {row['ns_per_step']:10.1f} {row['ns_per_cell_step']:13.1f} "
-            f"{row['ratio_to_0d']:11.2f}"
+            f"{row['ratio_to_0d']:11.2f} | {row['rk4_dt']:7.4f} {row['rk4_ns_per_step']:9.1f} {row['rk4_speedup']:13.2f}"
         )
     lf = res["linear_fit"]
-    print(f"ns/step = {lf['ns_fixed']:.0f} + {lf['ns_per_interface']:.1f} (N - 1)   (least squares, N >= 4)")
+    print(f"heun: ns/step = {lf['ns_fixed']:.0f} + {lf['ns_per_interface']:.1f} (N - 1)   (least squares, N >= 4)")
+    print("rk4 speed-up: heun's wall time over rk4's (the default scheme, at its default step) for the same span")
     print(
         f"adaptive against heun dt = 0.05, same span:\n{'N':>5} {'mean step':>10} {'steps':>8} {'time':>8} {'rejected':>9}"
     )
@@ -169,10 +187,11 @@ def main() -> None:
         f"speed-up {c['speedup']:.2f}, cores used {c['cores_used_1']:.2f} and {c['cores_used_all']:.2f} "
         f"(tables equal: {c['tables_equal']})"
     )
-    for key in ("n64", "n64_dt0125"):
+    for key in ("n64", "n64_heun"):
         x = res[key]
         print(
-            f"N = 64, omega = 3e-4, D0 = 1e-8, dt = {x['dt']:g}, {x['chains']} chains on {x['threads']} threads, "
+            f"N = 64, omega = 3e-4, D0 = 1e-8, {x['method']} dt = {x['dt']:.3g}, {x['chains']} chains on "
+            f"{x['threads']} threads, "
             f"stop_on_continuous=False: {x['avalanches']} avalanches in {x['seconds']:.2f} s = "
             f"{x['avalanches_per_s']:.2f} avalanches/s (mean duration {x['mean_duration']:.4g}, cores used "
             f"{x['cores_used']:.2f}); 10^4 avalanches: {x['seconds_for_1e4'] / 60:.1f} min; on {x['threads']} cores "

@@ -6,6 +6,7 @@ kernels (``drumflow --help`` must not import numba).
 
 __all__ = [
     "DEFAULT_DT",
+    "SPATIAL_RK4_DT",
     "DEFAULT_RTOL",
     "DEFAULT_ATOL",
     "DEFAULT_MAX_SLIP",
@@ -17,6 +18,9 @@ __all__ = [
 #: Default stochastic step. ``tests/test_stochastic.py::test_default_dt_converged``
 #: shows the phase statistics at this step agree with ``dt/4`` within their error bars.
 DEFAULT_DT = 0.05
+#: Default step of the spatial drum's RK4 scheme (``drumflow.spatial``, ``method="rk4"``), capped by
+#: its stability limit at large N; ``docs/spatial.md`` (Numerics) checks it against Heun at ``DEFAULT_DT``.
+SPATIAL_RK4_DT = 0.2
 #: Default tolerances of the adaptive deterministic solver.
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-12

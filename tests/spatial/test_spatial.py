@@ -10,7 +10,7 @@ import pytest
 import drumflow as df
 from drumflow.model import ParameterError
 from drumflow.spatial import COLUMNS, SpatialModel, simulate_spatial, steady_profile
-from drumflow.spatial.simulate import heun_step_limit
+from drumflow.spatial.simulate import default_step, heun_step_limit, step_limit
 
 PHASE_COLUMNS = ["t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B"]
 EPS = np.finfo(float).eps
@@ -171,11 +171,20 @@ def test_bad_run_arguments(kwargs, match):
         simulate_spatial(SpatialModel(cells=4), **kwargs)
 
 
-def test_too_large_a_step_for_many_cells_is_refused():
+def test_too_large_a_step_for_many_cells_is_refused_and_the_default_fits():
     sp = SpatialModel(cells=300)
     assert heun_step_limit(sp) < 0.05
     with pytest.raises(ParameterError, match="dt = 0.05 is too large for 300 cells"):
-        simulate_spatial(sp, omega=3e-4, noise=1e-8, avalanches=1)
+        simulate_spatial(sp, omega=3e-4, noise=1e-8, avalanches=1, dt=0.05, method="heun")
+    with pytest.raises(ParameterError, match="RK4 is stable only for"):
+        simulate_spatial(sp, omega=3e-4, noise=1e-8, avalanches=1, dt=0.05, method="rk4")
+    # RK4's real-axis bound over Heun's: the root of |1 + z + z^2/2 + z^3/6 + z^4/24| = 1 over 2
+    assert step_limit(sp, "rk4") / heun_step_limit(sp) == pytest.approx(2.785293563405282 / 2.0)
+    for method in ("heun", "rk4"):
+        # the default step is a fraction of the bound where the bound is below the usual step
+        assert default_step(sp, method) == pytest.approx(0.9 * step_limit(sp, method))
+        run = simulate_spatial(sp, omega=3e-4, noise=1e-8, t_end=1.0, seed=1, method=method)
+        assert run.metadata["dt"] == default_step(sp, method)
 
 
 # ------------------------------------------------------------------ command line

@@ -24,8 +24,8 @@ from drumflow.spatial import COLUMNS, SpatialModel, simulate_spatial
 W, D0 = 3e-4, 1e-8
 
 
-def _direct_sde(sp: SpatialModel, avalanches: int, seed: int) -> np.ndarray:
-    """The rows of one trajectory from rest at theta_r, straight from the compiled fixed-step kernel."""
+def _direct_sde(sp: SpatialModel, avalanches: int, seed: int, method: str = "rk4") -> np.ndarray:
+    """The rows of one trajectory from rest at theta_r, straight from a compiled fixed-step kernel."""
     from drumflow.spatial import _kernel as K
 
     n = sp.cells
@@ -40,22 +40,25 @@ def _direct_sde(sp: SpatialModel, avalanches: int, seed: int) -> np.ndarray:
     Cc = np.zeros(K.NCTRL)
     Cc[[K.C_TSTOP, K.C_TPAUSE]] = np.inf
     Cc[K.C_MAXSLIP] = max(2e4, 20.0 / sp.model.rho)
-    Cc[K.C_THR], Cc[K.C_FLOOR], Cc[K.C_NTARGET], Cc[K.C_DT], Cc[K.C_D0] = 0.1, 1e-3, avalanches, 0.05, D0
+    dt = {"heun": 0.05, "rk4": 0.2}[method]
+    Cc[K.C_THR], Cc[K.C_FLOOR], Cc[K.C_NTARGET], Cc[K.C_DT], Cc[K.C_D0] = 0.1, 1e-3, avalanches, dt, D0
     Cc[K.C_L], Cc[K.C_LAM], Cc[K.C_KAPPA], Cc[K.C_LTOT] = sp.spacing, sp.flux_factor, sp.kappa, sp.length
     rows = np.empty((avalanches, K.NROW))
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
     pt, pw = np.zeros(1), np.full(1, W)
     args = (sp.model.kernel_params(), pt, pw, y, slip, ever, R, Cc, rows, np.empty((1, 3 * n)), rng, np.zeros((0, 4)))
-    status = K.run_sde(*args)
+    status = {"heun": K.run_sde, "rk4": K.run_sde_rk4}[method](*args)
     assert status == K.STATUS_TARGET
     return rows[: int(R[K.R_N_ROWS])]
 
 
 # ------------------------------------------------------------------ chains
-def test_one_chain_is_the_single_trajectory_bit_for_bit():
+@pytest.mark.parametrize("method", [None, "heun", "rk4"])
+def test_one_chain_is_the_single_trajectory_bit_for_bit(method):
+    # None: the default noisy method is rk4 at dt = 0.2
     sp = SpatialModel(cells=8, kappa=0.2)
-    run = simulate_spatial(sp, omega=W, noise=D0, avalanches=25, seed=11)
-    ref = _direct_sde(sp, 25, 11)
+    run = simulate_spatial(sp, omega=W, noise=D0, avalanches=25, seed=11, **({"method": method} if method else {}))
+    ref = _direct_sde(sp, 25, 11, method or "rk4")
     assert list(run.avalanches.columns) == list(COLUMNS)
     assert np.array_equal(run.avalanches[list(COLUMNS[:-1])].to_numpy(), ref, equal_nan=True)
     assert (run.avalanches["chain"] == 0).all()
@@ -77,6 +80,53 @@ def test_chains_do_not_depend_on_the_threads_and_chain_0_is_the_single_run():
     firsts = tab.groupby("chain")["t_B"].first().to_numpy()
     assert len(set(firsts)) == 5
     assert tab[tab["chain"] > 0]["tau_A"].notna().all()
+
+
+class _Bar:
+    """A stand-in for the terminal's progress bar: records what it was told."""
+
+    def __init__(self):
+        self.seen, self.closed = [], False
+
+    def update_to(self, x):
+        self.seen.append(x)
+
+    def close(self):
+        self.closed = True
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"noise": D0, "avalanches": 12, "seed": 4, "chains": 3, "threads": 2},
+        {"noise": D0, "avalanches": 6, "seed": 4, "method": "adaptive"},
+        {"noise": D0, "avalanches": 6, "seed": 4, "method": "rk4", "chains": 2},
+        {"noise": D0, "t_end": 3e3, "seed": 4, "sample_every": 7.0, "method": "rk4"},
+        {"noise": D0, "t_end": 3e3, "seed": 4, "sample_every": 7.0},
+        {"avalanches": 6},
+        {"t_end": 3e3, "sample_every": 7.0},
+    ],
+)
+def test_progress_pauses_leave_the_run_unchanged(monkeypatch, kwargs):
+    import importlib
+
+    S = importlib.import_module("drumflow.simulate")  # the module (the package exports the function)
+    SS = importlib.import_module("drumflow.spatial.simulate")
+
+    sp = SpatialModel(cells=6)
+    plain = simulate_spatial(sp, omega=W, **kwargs)
+    bars = []
+    monkeypatch.setattr(S, "_progress", lambda *a: bars.append(_Bar()) or bars[-1])
+    monkeypatch.setattr(SS, "PROGRESS_EVERY", 37.0)  # many pauses, some inside avalanches
+    shown = simulate_spatial(sp, omega=W, progress=True, **kwargs)
+    pd.testing.assert_frame_equal(plain.avalanches, shown.avalanches)
+    assert plain.t_final == shown.t_final and plain.n_steps == shown.n_steps
+    if "sample_every" in kwargs:
+        assert plain.profiles.equals(shown.profiles)
+    (bar,) = bars
+    assert bar.closed and len(bar.seen) > 20 and bar.seen == sorted(bar.seen)
+    # the bar ends at the table's size, or at the time reached
+    assert bar.seen[-1] == pytest.approx(len(shown.avalanches) if "avalanches" in kwargs else shown.t_final)
 
 
 def test_chains_seed_from_the_spawned_children():
@@ -163,7 +213,7 @@ def test_adaptive_at_two_cells_has_the_0d_statistics():
 def test_adaptive_matches_the_fixed_step_scheme_at_eight_cells():
     sp = SpatialModel(cells=8)
     a = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=31, method="adaptive", chains=4)
-    b = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=32, chains=4)
+    b = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=32, chains=4, method="heun")
     assert a.n_steps < 0.75 * b.n_steps  # the point of the adaptive steps (0.56 measured)
     for name in ("duration", "size", "v_peak", "tau_A", "n_slipped"):
         x, y = a.avalanches[name].dropna().to_numpy(), b.avalanches[name].dropna().to_numpy()
@@ -181,6 +231,94 @@ def test_adaptive_conserves_the_mass():
     bound = 10 * np.finfo(float).eps * hmax * math.sqrt(sp.cells * run.n_steps)
     assert abs(run.mass_final - run.mass_initial) < bound
     assert run.avalanches["size"].sum() > 1e6 * bound
+
+
+# ------------------------------------------------------------------ RK4 on the noise's linear path
+def test_rk4_at_two_cells_has_the_0d_statistics():
+    # the 0-D Heun kernel at dt = 0.05 as the reference, rk4 at its default 0.2 (4x the step: the
+    # noise path is linear inside it, so the onset's noise-driven start, tau_B, is what could move)
+    a = simulate_spatial(SpatialModel(cells=2), omega=W, noise=D0, avalanches=8000, seed=23, method="rk4")
+    ref = df.simulate(df.DrumModel(), omega=W, noise=D0, avalanches=8000, seed=24, method="heun")
+    b = ref.avalanches
+    assert a.metadata["dt"] == 0.2 and a.n_steps < 0.3 * ref.n_steps
+    for name in ("tau_A", "tau_B", "tau_C", "tau_D", "theta_A", "v_peak"):
+        x, y = a.avalanches[name].dropna().to_numpy(), b[name].dropna().to_numpy()
+        assert abs(_z(x, y)) < 3.5, name
+        assert 0.96 < x.std() / y.std() < 1.04, name
+
+
+def test_rk4_matches_the_heun_scheme_at_eight_cells():
+    sp = SpatialModel(cells=8)
+    a = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=33, method="rk4", chains=4)
+    b = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=34, method="heun", chains=4)
+    assert a.n_steps < 0.3 * b.n_steps
+    for name in ("duration", "size", "v_peak", "tau_A", "n_slipped"):
+        x, y = a.avalanches[name].dropna().to_numpy(), b.avalanches[name].dropna().to_numpy()
+        assert abs(_z(x, y)) < 4, name
+        assert 0.9 < x.std() / y.std() < 1.1, name
+        if name != "n_slipped":
+            assert stats.ks_2samp(x, y).pvalue > 1e-4, name
+
+
+def test_rk4_conserves_the_mass():
+    sp = SpatialModel(cells=16)
+    run = simulate_spatial(sp, omega=W, noise=D0, t_end=1.5e4, seed=2, method="rk4", sample_every=50.0)
+    assert run.n_avalanches >= 3
+    hmax = np.abs(run.profiles["h"]).max().item()
+    bound = 10 * np.finfo(float).eps * hmax * math.sqrt(sp.cells * run.n_steps)
+    assert abs(run.mass_final - run.mass_initial) < bound
+    assert np.abs(run.profiles["h"].sum("x") - run.mass_initial).max().item() < bound  # the interpolated samples too
+    assert run.avalanches["size"].sum() > 1e6 * bound
+
+
+def _advance(sp, y, slip, R, kernel, dt, t_span, d0=1e-40):
+    """Run ``kernel`` from the kernel state ``y, slip, R`` (in place) for ``t_span``; the angles at the end."""
+    from drumflow.spatial import _kernel as K
+
+    n = sp.cells
+    R[K.R_N_ROWS] = 0
+    Cc = np.zeros(K.NCTRL)
+    Cc[K.C_TSTOP], Cc[K.C_TPAUSE], Cc[K.C_MAXSLIP], Cc[K.C_NTARGET] = R[K.R_T] + t_span, np.inf, np.inf, np.inf
+    Cc[K.C_THR], Cc[K.C_FLOOR], Cc[K.C_DT], Cc[K.C_D0] = 0.1, 1e-3, dt, d0
+    Cc[K.C_L], Cc[K.C_LAM], Cc[K.C_KAPPA], Cc[K.C_LTOT] = sp.spacing, sp.flux_factor, sp.kappa, sp.length
+    Cc[K.C_RTOL], Cc[K.C_ATOL], Cc[K.C_HMAX], Cc[K.C_HMIN] = 1e-12, 1e-14, 1e3, 1e-12
+    Cc[K.C_JV] = sp.model.fast_jacobian_bound()
+    args = [sp.model.kernel_params(), np.zeros(1), np.full(1, W), y, slip, np.zeros(n - 1, np.uint8), R, Cc]
+    args += [np.empty((10000, K.NROW)), np.empty((1, 3 * n))]
+    if kernel is K.run_det:
+        R[K.R_H] = 1e-3
+        kernel(*args, np.zeros((0, 4)))
+    else:
+        kernel(*args, np.random.default_rng(0), np.zeros((0, 4)))
+    return np.arcsin((y[: n - 1] - y[1:n]) / sp.spacing)
+
+
+def test_rk4_at_four_times_the_step_is_closer_to_the_exact_path_than_heun():
+    # pathwise, noise off, over 50 time units of a whole-surface slip of N = 32 (stops and onsets
+    # among the 31 interfaces): the exact path is the noise-free Dormand-Prince kernel at rtol 1e-12,
+    # which cuts its steps at every event. Measured: rk4 at 0.2 is 12x closer than heun at 0.05 here
+    # (2-3x at N = 64), and without rk_events' return of the backward flux after a stop it is farther
+    # than heun (8.8e-5 against 7.7e-5 here; 20x farther in a slip at N = 64): this test then fails
+    from drumflow.spatial import _kernel as K
+
+    sp = SpatialModel(cells=32)
+    y = np.zeros(2 * sp.cells)
+    y[: sp.cells] = sp.heights(sp.model.theta_r)
+    slip = np.zeros(sp.cells - 1, np.uint8)
+    R = np.zeros(K.NREC)
+    R[[K.R_T_LASTA, K.R_T_B]] = np.nan
+    R[K.R_J_B], R[K.R_NEXT_SAMPLE] = -1, np.inf
+    _advance(sp, y, slip, R, K.run_sde, 0.05, 3000.0, d0=D0)  # a noisy history up to t = 3000
+    assert slip.sum() > 10
+    err, ref = {}, None
+    for kernel, dt in ((K.run_det, 0.0), (K.run_sde, 0.05), (K.run_sde_rk4, 0.2), (K.run_sde_rk4, 0.1)):
+        th = _advance(sp, y.copy(), slip.copy(), R.copy(), kernel, dt, 50.0)
+        if ref is None:
+            ref = th
+        else:
+            err[(kernel.__name__, dt)] = np.abs(th - ref).max()
+    assert err[("run_sde_rk4", 0.2)] < err[("run_sde", 0.05)], err
+    assert err[("run_sde_rk4", 0.1)] < 0.25 * err[("run_sde_rk4", 0.2)], err
 
 
 # ------------------------------------------------------------------ quenched disorder of theta_m

@@ -85,7 +85,9 @@ def test_rest_fraction_positive_well_below_and_zero_well_above(cells):
     sp = SpatialModel(cells=cells)
     below = rest_fraction(sp, 3e-4, t_transient=5e3, t_window=2e4)
     above = rest_fraction(sp, 4e-3, t_transient=5e3, t_window=2e4)
-    assert below.rest_fraction > 0.1 and below.n_stops > 10
+    # the noise-free run is chaotic from N ~ 6: a round-off change of the scheme gives another
+    # sample of the same dynamics, and 2e4-windows of it spread over 0.09-0.2 at N = 16
+    assert below.rest_fraction > 0.05 and below.n_stops > 10
     assert above.rest_fraction == 0.0 and above.n_stops == 0 and above.sliding_at_end
 
 

@@ -14,6 +14,7 @@ from ._common import (
     json_option,
     make_model,
     model_options,
+    quiet_option,
     save_figure,
 )
 
@@ -51,15 +52,17 @@ def spatial() -> None:
 )
 @click.option(
     "--method",
-    type=click.Choice(["heun", "adaptive"]),
+    type=click.Choice(["rk4", "heun", "adaptive"]),
     default=None,
-    help="Noisy solver: heun (fixed --dt) or adaptive (error-controlled steps, at most --dt). [default: heun]",
+    help="Noisy solver: rk4 (fixed --dt, 4th order), heun (fixed --dt, 2nd order) or adaptive "
+    "(error-controlled Heun steps, at most --dt). [default: rk4]",
 )
 @click.option(
     "--dt",
     type=float,
     default=None,
-    help=f"Step of the noisy solver (adaptive: the longest step) [default: {D.DEFAULT_DT:g}; adaptive 2].",
+    help=f"Step of the noisy solver (adaptive: the longest step) [default: rk4 {D.SPATIAL_RK4_DT:g}, heun "
+    f"{D.DEFAULT_DT:g}, or 0.9 of the scheme's stability limit where that is smaller; adaptive 2].",
 )
 @click.option(
     "--rtol",
@@ -78,10 +81,11 @@ def spatial() -> None:
 @click.option("--sample-every", type=float, default=None, help="Keep profiles at this interval.")
 @click.option("--figure", type=click.Path(dir_okay=False), default=None, help="Kymograph of v(x, t) (.png/.pdf/.svg).")
 @json_option
+@quiet_option
 def simulate_spatial_cmd(
     alpha, alpha1, beta, rho, law, cells, omega, noise, avalanches, t_end, seed, kappa, theta_m_spread,
     disorder_seed, layer, method, dt, rtol, atol, chains, threads, theta0, out, profiles_out, sample_every, figure,
-    as_json,
+    as_json, quiet,
 ):  # fmt: skip
     """Simulate N columns and print the avalanche table's summary.
 
@@ -117,7 +121,7 @@ def simulate_spatial_cmd(
     extra = {k: v for k, v in {"dt": dt, "rtol": rtol, "atol": atol, "method": method}.items() if v is not None}
     run = simulate_spatial(
         sp, omega=omega, noise=noise, avalanches=avalanches, t_end=t_end, seed=seed, theta0=theta0,
-        sample_every=sample_every, chains=chains, threads=threads, **extra,
+        sample_every=sample_every, chains=chains, threads=threads, progress=not quiet, **extra,
     )  # fmt: skip
     meta = {**run.metadata, "seed_int": seed if noise > 0 else None}
     written = []

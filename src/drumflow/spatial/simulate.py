@@ -14,13 +14,21 @@ from typing import Any, Literal
 import numpy as np
 
 from .._version import __version__
-from ..defaults import DEFAULT_ATOL, DEFAULT_DT, DEFAULT_MAX_SLIP, DEFAULT_RTOL, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
+from ..defaults import (
+    DEFAULT_ATOL,
+    DEFAULT_DT,
+    DEFAULT_MAX_SLIP,
+    DEFAULT_RTOL,
+    MICROSLIP_FLOOR,
+    MICROSLIP_THRESHOLD,
+    SPATIAL_RK4_DT,
+)
 from ..model import ParameterError, check_count, check_finite
 from ..protocol import Protocol, constant
 from ..run import chain_seed, seed_repr, seed_sequence
 from .model import SpatialModel
 
-__all__ = ["SpatialRun", "simulate_spatial", "heun_step_limit", "COLUMNS", "METHODS"]
+__all__ = ["SpatialRun", "simulate_spatial", "step_limit", "heun_step_limit", "default_step", "COLUMNS", "METHODS"]
 
 #: Columns of the spatial avalanche table (``docs/spatial.md``).
 COLUMNS = (
@@ -30,8 +38,14 @@ COLUMNS = (
 _INT_COLUMNS = ("j_B", "j_first", "j_last", "n_slipped")
 
 Regime = Literal["intermittent", "continuous", "vertical"]
-Method = Literal["heun", "adaptive", "dopri5"]
-METHODS = ("heun", "adaptive", "dopri5")
+Method = Literal["heun", "rk4", "adaptive", "dopri5"]
+METHODS = ("heun", "rk4", "adaptive", "dopri5")
+
+#: Real-axis stability bounds ``h |lambda| <=`` of the fixed-step schemes: Heun (RK2) and the
+#: classical RK4 (the root of ``|1 + z + z^2/2 + z^3/6 + z^4/24| = 1`` on the negative axis).
+STABILITY_BOUND = {"heun": 2.0, "rk4": 2.785293563405282}
+#: Default fixed steps before the stability cap (:func:`default_step`).
+FIXED_STEP = {"heun": DEFAULT_DT, "rk4": SPATIAL_RK4_DT}
 
 #: Defaults of ``method="adaptive"``: tolerances of the error estimate, longest step, shortest step,
 #: the onset rule's ``eta`` (``h <= (eta v / (k_1 sqrt(D0)))^(2/3)``) and the longest step from onset to C.
@@ -104,16 +118,81 @@ class SpatialRun:
         return out
 
 
-def heun_step_limit(spatial: SpatialModel) -> float:
-    """Largest stable Heun step: ``2 / (max |d(dv/dt)/dv| + 4 kappa + 4 coupling v_max)``.
+def step_limit(spatial: SpatialModel, method: str = "heun") -> float:
+    """Largest stable fixed step: ``b / (max |d(dv/dt)/dv| + 4 kappa + 4 coupling v_max)``.
 
+    ``b`` is the scheme's real-axis bound (:data:`STABILITY_BOUND`: 2 for Heun, 2.785 for RK4).
     The last term is the angles' second difference ``coupling (Q_{j-1} - 2 Q_j + Q_{j+1})``
     linearised (``dQ/dtheta = v cos``, eigenvalues down to ``-4``), with ``v_max = 1 / sqrt(beta)``
-    (``beta v^2 <= sin theta <= 1`` on a flowing interface). It grows as ``(N - 1)^2`` for the
+    (``beta v^2 <= sin theta <= 1`` on a flowing interface). It falls as ``(N - 1)^{-2}`` for the
     ``"drum"`` layer.
+
+    Parameters
+    ----------
+    spatial : SpatialModel
+        The spatial model.
+    method : {"heun", "rk4"}
+        The fixed-step scheme.
+
+    Returns
+    -------
+    float
+        The step bound.
+
+    Examples
+    --------
+    >>> round(step_limit(SpatialModel(cells=64)), 4), round(step_limit(SpatialModel(cells=64), "rk4"), 4)
+    (0.1517, 0.2113)
     """
     m = spatial.model
-    return 2.0 / (m.fast_jacobian_bound() + 4.0 * spatial.kappa + 4.0 * spatial.coupling / math.sqrt(m.beta))
+    rate = m.fast_jacobian_bound() + 4.0 * spatial.kappa + 4.0 * spatial.coupling / math.sqrt(m.beta)
+    return STABILITY_BOUND[method] / rate
+
+
+def heun_step_limit(spatial: SpatialModel) -> float:
+    """:func:`step_limit` of the Heun scheme (``2 / (...)``).
+
+    Parameters
+    ----------
+    spatial : SpatialModel
+        The spatial model.
+
+    Returns
+    -------
+    float
+        The largest stable Heun step.
+    """
+    return step_limit(spatial, "heun")
+
+
+#: The largest fraction of :func:`step_limit` a default step takes. The bound assumes
+#: ``v_max = 1 / sqrt(beta)`` (1.41) on every interface; measured peaks stay below 1.03.
+STEP_FRACTION = 0.9
+
+
+def default_step(spatial: SpatialModel, method: str = "heun") -> float:
+    """The default fixed step of a noisy scheme: :data:`FIXED_STEP`, capped at ``0.9`` of :func:`step_limit`.
+
+    Parameters
+    ----------
+    spatial : SpatialModel
+        The spatial model.
+    method : {"heun", "rk4"}
+        The fixed-step scheme.
+
+    Returns
+    -------
+    float
+        ``min(FIXED_STEP[method], STEP_FRACTION * step_limit(spatial, method))``.
+
+    Examples
+    --------
+    >>> default_step(SpatialModel(cells=16)), round(default_step(SpatialModel(cells=128)), 4)
+    (0.05, 0.0378)
+    >>> default_step(SpatialModel(cells=16), "rk4"), round(default_step(SpatialModel(cells=64), "rk4"), 3)
+    (0.2, 0.19)
+    """
+    return min(FIXED_STEP[method], STEP_FRACTION * step_limit(spatial, method))
 
 
 def simulate_spatial(
@@ -139,6 +218,7 @@ def simulate_spatial(
     chains: int = 1,
     threads: int | None = None,
     burn_in: int = 1,
+    progress: bool = False,
 ) -> SpatialRun:
     """Simulate the spatial stick-slip drum from rest.
 
@@ -150,11 +230,15 @@ def simulate_spatial(
         Constant drive ``omega > 0`` or a :class:`~drumflow.protocol.Protocol` (exactly one).
     noise : float
         ``D0 >= 0``: ``<eta_j(t) eta_k(t')> = D0 delta_jk delta(t - t')`` on every interface angle.
-        ``0``: adaptive Dormand-Prince (``rtol``, ``atol``); ``> 0``: stochastic Heun (``method``).
+        ``0``: adaptive Dormand-Prince (``rtol``, ``atol``); ``> 0``: a noisy scheme (``method``).
     avalanches, t_end
         Stop after this many avalanches, or at this time (a protocol alone runs to its end).
     seed
         Seed of the noise.
+    dt, rtol, atol : float, optional
+        The noisy solvers' step (``heun``: fixed, default :func:`default_step`, refused above
+        :func:`heun_step_limit`; ``adaptive``: the longest, default :data:`ADAPTIVE_DT_MAX`) and the
+        tolerances of the noise-free and the adaptive solvers.
     theta0 : float or array, optional
         Initial interface angles (default ``theta_r`` everywhere), at rest.
     microslip_threshold : float
@@ -166,9 +250,12 @@ def simulate_spatial(
         ``max(2e4, 20 / rho)``) is continuous flow and ends a constant-drive run.
     max_samples : int
         Refuse a run that would keep more profile samples than this.
-    method : {"heun", "adaptive", "dopri5"}, optional
-        Default: ``"dopri5"`` without noise, ``"heun"`` with. ``"heun"``: stochastic Heun at the
-        fixed step ``dt``. ``"adaptive"``: the same step, its length set by an error estimate
+    method : {"rk4", "heun", "adaptive", "dopri5"}, optional
+        Default: ``"dopri5"`` without noise, ``"rk4"`` with. ``"rk4"``: the classical Runge-Kutta
+        method on the noise's piecewise-linear path at the fixed step ``dt``
+        (:func:`drumflow.spatial._kernel.run_sde_rk4`; fourth order in the drift, events on the
+        step's cubic interpolant). ``"heun"``: stochastic Heun at the fixed step ``dt``, the
+        reference of the checks. ``"adaptive"``: the Heun step, its length set by an error estimate
         (``rtol``, ``atol``; defaults :data:`ADAPTIVE_RTOL`, :data:`ADAPTIVE_ATOL`), at most ``dt``
         (default :data:`ADAPTIVE_DT_MAX`) and at most the stability limit at the current state,
         on one Brownian path (:func:`drumflow.spatial._kernel.run_sde_adaptive`).
@@ -182,6 +269,10 @@ def simulate_spatial(
     burn_in : int
         Avalanches discarded at the start of every chain but the first (the relaxation from the
         flat initial surface).
+    progress : bool
+        Show a progress bar on a terminal (avalanches of the table, or the chains' mean time). The
+        kernels then return every :data:`PROGRESS_EVERY` time units and resume where they were,
+        so the result is the same.
 
     Returns
     -------
@@ -209,13 +300,13 @@ def simulate_spatial(
         proto = protocol
     noise = check_finite("noise", noise, nonneg=True)
     if method is None:
-        method = "heun" if noise > 0 else "dopri5"
+        method = "rk4" if noise > 0 else "dopri5"
     if method not in METHODS:
         raise ParameterError(f"method = {method!r} must be one of {', '.join(METHODS)}")
     if (method == "dopri5") != (noise == 0):
         raise ParameterError(
             f"method = {method!r} needs noise {'= 0' if method == 'dopri5' else '> 0'} "
-            "(dopri5 is the noise-free solver; heun and adaptive are the noisy ones)"
+            "(dopri5 is the noise-free solver; heun, rk4 and adaptive are the noisy ones)"
         )
     chains = check_count("chains", chains)
     if chains > 1 and noise == 0:
@@ -244,14 +335,15 @@ def simulate_spatial(
     elif use_sde:
         if rtol is not None or atol is not None:
             raise ParameterError(
-                "rtol/atol are the tolerances of the noise-free and the adaptive solvers; a heun run uses dt"
+                f"rtol/atol are the tolerances of the noise-free and the adaptive solvers; a {method} run uses dt"
             )
-        dt = check_finite("dt", DEFAULT_DT if dt is None else dt, positive=True)
-        limit = heun_step_limit(spatial)
+        dt = check_finite("dt", default_step(spatial, method) if dt is None else dt, positive=True)
+        limit = step_limit(spatial, method)
         if dt > limit:
+            name = "stochastic Heun" if method == "heun" else "RK4"
             raise ParameterError(
-                f"dt = {dt:g} is too large for {spatial.cells} cells: stochastic Heun is stable only for "
-                f"dt <= {limit:.4g} (2 / (fastest friction rate + 4 kappa + 4 coupling v_max))"
+                f"dt = {dt:g} is too large for {spatial.cells} cells: {name} is stable only for "
+                f"dt <= {limit:.4g} ({STABILITY_BOUND[method]:.4g} / (fastest friction rate + 4 kappa + 4 coupling v_max))"
             )
     else:
         if dt is not None:
@@ -349,16 +441,24 @@ def simulate_spatial(
         Cc[K.C_JV] = max(spatial._interface_model(a).fast_jacobian_bound() for a in (dis[:, 0].min(), dis[:, 0].max()))
         for job in jobs:
             job.Cc[K.C_JV] = Cc[K.C_JV]
-    kernel = {"dopri5": K.run_det, "heun": K.run_sde, "adaptive": K.run_sde_adaptive}[method]
-    if chains == 1 or threads == 1:
-        for job in jobs:
-            job.run(K, kernel, p, pt, pw, dis)
-    else:
-        from concurrent.futures import ThreadPoolExecutor
+    kernel = {"dopri5": K.run_det, "heun": K.run_sde, "rk4": K.run_sde_rk4, "adaptive": K.run_sde_adaptive}[method]
+    from ..simulate import _progress
 
-        # the kernels release the GIL (nogil): each chain runs whole on one Python thread
-        with ThreadPoolExecutor(max_workers=min(threads, chains)) as pool:
-            list(pool.map(lambda job: job.run(K, kernel, p, pt, pw, dis), jobs))
+    bar = _progress(progress, avalanches, 0.0, tstop)
+    tracker = None if bar is None else _Progress(bar, jobs, by_time=avalanches is None)
+    try:
+        if chains == 1 or threads == 1:
+            for i, job in enumerate(jobs):
+                job.run(K, kernel, p, pt, pw, dis, tracker, i)
+        else:
+            from concurrent.futures import ThreadPoolExecutor
+
+            # the kernels release the GIL (nogil): each chain runs whole on one Python thread
+            with ThreadPoolExecutor(max_workers=min(threads, chains)) as pool:
+                list(pool.map(lambda ij: ij[1].run(K, kernel, p, pt, pw, dis, tracker, ij[0]), enumerate(jobs)))
+    finally:
+        if bar is not None:
+            bar.close()
     first = jobs[0]
     y, slip, R = first.y, first.slip, first.R
     regimes = [_regime(K, job.status, job.R, stop_on_continuous, max_slip) for job in jobs]
@@ -387,7 +487,7 @@ def simulate_spatial(
         "avalanches_requested": avalanches,
         "t_end": t_end,
     }
-    if method == "heun":
+    if method in ("heun", "rk4"):
         meta["dt"] = dt
     elif method == "adaptive":
         meta["dt_max"], meta["rtol"], meta["atol"] = dt, rtol, atol
@@ -439,6 +539,31 @@ def _regime(K, status: int, R: np.ndarray, stop_on_continuous: bool, max_slip: f
     return "intermittent"
 
 
+#: Simulated time between the kernels' returns to Python when a progress bar is shown.
+PROGRESS_EVERY = 1000.0
+
+
+class _Progress:
+    """One progress bar for all chains: the table's avalanches so far, or the chains' mean time.
+
+    Chains call :meth:`update` from their threads when their kernel pauses.
+    """
+
+    def __init__(self, bar, jobs: list, *, by_time: bool) -> None:
+        import threading
+
+        self.bar = bar
+        self.by_time = by_time
+        self.done = [0.0] * len(jobs)
+        self.lock = threading.Lock()
+
+    def update(self, index: int, t: float, n_kept: float) -> None:
+        with self.lock:
+            self.done[index] = t if self.by_time else max(0.0, n_kept)
+            total = sum(self.done)
+            self.bar.update_to(total / len(self.done) if self.by_time else total)
+
+
 class _Chain:
     """One trajectory from rest: its state, its random stream, and the rows and samples it made.
 
@@ -473,12 +598,15 @@ class _Chain:
         self.samp_chunks: list[np.ndarray] = []
         self.status = -1
 
-    def run(self, K, kernel, p, pt, pw, dis) -> None:
+    def run(self, K, kernel, p, pt, pw, dis, tracker: _Progress | None = None, index: int = 0) -> None:
         y, slip, ever, R, Cc, rows, samples = self.y, self.slip, self.ever, self.R, self.Cc, self.rows, self.samples
         while True:
+            if tracker is not None:
+                # return to Python now and then for the bar; the kernels resume exactly
+                Cc[K.C_TPAUSE] = R[K.R_T] + PROGRESS_EVERY
             if kernel is K.run_det:
                 status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis)
-            elif kernel is K.run_sde:
+            elif kernel is K.run_sde or kernel is K.run_sde_rk4:
                 status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, dis)
             else:
                 status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, self.stack, dis)
@@ -488,6 +616,8 @@ class _Chain:
             if R[K.R_N_SAMP] > 0:
                 self.samp_chunks.append(samples[: int(R[K.R_N_SAMP])].copy())
                 R[K.R_N_SAMP] = 0
+            if tracker is not None:
+                tracker.update(index, R[K.R_T], R[K.R_N_AV] - self.burn)
             if status in (K.STATUS_ROWS_FULL, K.STATUS_SAMPLES_FULL, K.STATUS_PAUSE):
                 continue
             break

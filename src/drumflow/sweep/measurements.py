@@ -561,7 +561,8 @@ def _check_spatial(opts: dict[str, Any]) -> dict[str, Any]:
     if opts["layer"] not in LAYERS:
         raise ParameterError(f"layer = {opts['layer']!r} must be one of {', '.join(LAYERS)}")
     opts["kappa"] = check_finite("kappa", opts["kappa"], nonneg=True)
-    opts["dt"] = check_finite("dt", opts["dt"], positive=True)
+    if opts["dt"] is not None:  # None: simulate_spatial's default step of its default scheme
+        opts["dt"] = check_finite("dt", opts["dt"], positive=True)
     opts["microslip_threshold"] = check_finite("microslip_threshold", opts["microslip_threshold"], positive=True)
     if opts["max_slip"] is not None:  # None: simulate_spatial's default, max(2e4, 20 / rho)
         opts["max_slip"] = check_finite("max_slip", opts["max_slip"], positive=True)
@@ -612,7 +613,7 @@ def _run_spatial(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence
         seed=seed,
         microslip_threshold=opts["microslip_threshold"],
         max_slip=opts["max_slip"],
-        **({"dt": opts["dt"]} if noise > 0 else {}),
+        **({"dt": opts["dt"]} if noise > 0 and opts["dt"] is not None else {}),
     )
     return spatial_chunk_values(run)
 
@@ -760,7 +761,7 @@ MEASUREMENTS: dict[str, Measurement] = {
         chunk_unit="avalanches",
         chunks=1,
         deterministic_one_chunk=True,
-        defaults={"layer": "drum", "kappa": 0.0, "dt": DEFAULT_DT, "microslip_threshold": 0.1, "max_slip": None},
+        defaults={"layer": "drum", "kappa": 0.0, "dt": None, "microslip_threshold": 0.1, "max_slip": None},
         run=_run_spatial,
         merge=_merge_spatial,
         variables=_vars_spatial,
