@@ -10,7 +10,7 @@ import pytest
 import drumflow as df
 from drumflow.model import ParameterError
 from drumflow.spatial import COLUMNS, SpatialModel, simulate_spatial, steady_profile
-from drumflow.spatial.simulate import default_step, heun_step_limit, step_limit
+from drumflow.spatial.simulate import default_method, default_step, heun_step_limit, step_limit
 
 PHASE_COLUMNS = ["t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B"]
 EPS = np.finfo(float).eps
@@ -180,6 +180,9 @@ def test_too_large_a_step_for_many_cells_is_refused_and_the_default_fits():
         simulate_spatial(sp, omega=3e-4, noise=1e-8, avalanches=1, dt=0.05, method="rk4")
     # RK4's real-axis bound over Heun's: the root of |1 + z + z^2/2 + z^3/6 + z^4/24| = 1 over 2
     assert step_limit(sp, "rk4") / heun_step_limit(sp) == pytest.approx(2.785293563405282 / 2.0)
+    # at many cells both steps are capped by stability, and Heun's cheaper step is the default
+    assert default_method(sp) == "heun" and default_method(SpatialModel(cells=64)) == "rk4"
+    assert simulate_spatial(sp, omega=3e-4, noise=1e-8, t_end=1.0, seed=1).metadata["method"] == "heun"
     for method in ("heun", "rk4"):
         # the default step is a fraction of the bound where the bound is below the usual step
         assert default_step(sp, method) == pytest.approx(0.9 * step_limit(sp, method))

@@ -55,7 +55,8 @@ def spatial() -> None:
     type=click.Choice(["rk4", "heun", "adaptive"]),
     default=None,
     help="Noisy solver: rk4 (fixed --dt, 4th order), heun (fixed --dt, 2nd order) or adaptive "
-    "(error-controlled Heun steps, at most --dt). [default: rk4]",
+    "(error-controlled Heun steps, at most --dt). [default: the faster at its default step, rk4; heun where "
+    "RK4's stability limit caps its step, at many cells]",
 )
 @click.option(
     "--dt",

@@ -28,7 +28,16 @@ from ..protocol import Protocol, constant
 from ..run import chain_seed, seed_repr, seed_sequence
 from .model import SpatialModel
 
-__all__ = ["SpatialRun", "simulate_spatial", "step_limit", "heun_step_limit", "default_step", "COLUMNS", "METHODS"]
+__all__ = [
+    "SpatialRun",
+    "simulate_spatial",
+    "step_limit",
+    "heun_step_limit",
+    "default_step",
+    "default_method",
+    "COLUMNS",
+    "METHODS",
+]
 
 #: Columns of the spatial avalanche table (``docs/spatial.md``).
 COLUMNS = (
@@ -195,6 +204,36 @@ def default_step(spatial: SpatialModel, method: str = "heun") -> float:
     return min(FIXED_STEP[method], STEP_FRACTION * step_limit(spatial, method))
 
 
+#: RK4's cost per step over Heun's (four drift evaluations and the interpolant against two; the event
+#: scan): 2.4 from N = 32, 1.7 at N = 2, measured by ``benchmarks/bench_spatial.py`` (2026-12-16).
+RK4_COST_RATIO = 2.4
+
+
+def default_method(spatial: SpatialModel) -> str:
+    """The faster fixed-step noisy scheme at its default step: ``"rk4"``, unless its stability limit caps its step.
+
+    RK4 is chosen while its default step is more than :data:`RK4_COST_RATIO` times Heun's, which is
+    up to ``N = 82`` for the paper's parameters and the drum layer. Beyond, both steps are capped by
+    stability and Heun's cheaper step covers a time span faster (0.59 of the time at ``N = 128``).
+
+    Parameters
+    ----------
+    spatial : SpatialModel
+        The spatial model.
+
+    Returns
+    -------
+    str
+        ``"rk4"`` or ``"heun"``.
+
+    Examples
+    --------
+    >>> default_method(SpatialModel(cells=64)), default_method(SpatialModel(cells=128))
+    ('rk4', 'heun')
+    """
+    return "rk4" if default_step(spatial, "rk4") > RK4_COST_RATIO * default_step(spatial, "heun") else "heun"
+
+
 def simulate_spatial(
     spatial: SpatialModel | None = None,
     omega: float | None = None,
@@ -251,7 +290,8 @@ def simulate_spatial(
     max_samples : int
         Refuse a run that would keep more profile samples than this.
     method : {"rk4", "heun", "adaptive", "dopri5"}, optional
-        Default: ``"dopri5"`` without noise, ``"rk4"`` with. ``"rk4"``: the classical Runge-Kutta
+        Default: ``"dopri5"`` without noise, :func:`default_method` with (``"rk4"`` up to ``N = 82``,
+        then ``"heun"``). ``"rk4"``: the classical Runge-Kutta
         method on the noise's piecewise-linear path at the fixed step ``dt``
         (:func:`drumflow.spatial._kernel.run_sde_rk4`; fourth order in the drift, events on the
         step's cubic interpolant). ``"heun"``: stochastic Heun at the fixed step ``dt``, the
@@ -300,7 +340,7 @@ def simulate_spatial(
         proto = protocol
     noise = check_finite("noise", noise, nonneg=True)
     if method is None:
-        method = "rk4" if noise > 0 else "dopri5"
+        method = default_method(spatial) if noise > 0 else "dopri5"
     if method not in METHODS:
         raise ParameterError(f"method = {method!r} must be one of {', '.join(METHODS)}")
     if (method == "dopri5") != (noise == 0):
