@@ -35,6 +35,9 @@ from .transition import rest_fraction_along_ramp, rest_omega_c, spatial_omega_c,
 
 __all__ = ["make_figures", "rest_scans", "OMEGA_C_0D", "REST_SCANS", "REST_RAMPS"]
 
+#: Independent chains of the size runs (their avalanches shared among them).
+SIZE_CHAINS = 20
+
 #: ``drumflow.analysis.slowdown.omega_c()`` at the paper's parameters.
 OMEGA_C_0D = 4.7412266e-4
 
@@ -120,7 +123,11 @@ def make_figures(
     # ---------------------------------------------------------------- kymograph
     run = simulate_spatial(SpatialModel(cells=16), omega=3e-4, noise=1e-8, t_end=2500.0, seed=seed, sample_every=1.0)
     _save(
-        kymograph(run.profiles, title=f"v(x, t): N = 16, omega = 3e-4, D0 = 1e-8 ({run.n_avalanches} avalanches)"),
+        kymograph(
+            run.profiles,
+            title=f"v(x, t): N = 16, omega = 3e-4, D0 = 1e-8; {run.n_avalanches} avalanches ended in view\n"
+            "(an avalanche ends when the whole surface is at rest: bursts joined by creep are one)",
+        ),
         out / "kymograph.png",
         written,
     )
@@ -152,11 +159,17 @@ def make_figures(
     # ---------------------------------------------------------------- sizes and their tail
     n_av = 300 if quick else avalanches
     cells = (4, 8) if quick else (4, 8, 16)
+    # independent chains: one trajectory stays for hundreds of avalanches in one mode of the sizes
+    # (N = 4, 1000 avalanches: median 271 with seed 1, 234 with seed 41, for either noisy scheme)
+    n_chains = min(SIZE_CHAINS, n_av)
     res["sizes"] = {}
+    res["size_chains"] = n_chains
     for w in (3e-4, 4.6e-4):
         tables, tails = {}, {}
         for n in cells:
-            r = simulate_spatial(SpatialModel(cells=n), omega=w, noise=1e-8, avalanches=n_av, seed=seed)
+            r = simulate_spatial(
+                SpatialModel(cells=n), omega=w, noise=1e-8, avalanches=n_av, seed=seed, chains=n_chains
+            )
             tab = r.avalanches
             tab.attrs["interfaces"] = n - 1
             label = f"N = {n}"
@@ -169,7 +182,9 @@ def make_figures(
             res["sizes"][f"N={n}, omega={w:g}"] = t
             say(f"sizes N = {n}, omega = {w:g}: {t['scan']['verdict'][:60]}... ({time.perf_counter() - t0:.0f} s)")
         fig = size_distributions(tables, tails=tails)
-        fig.suptitle(f"avalanche sizes, omega = {w:g}, D0 = 1e-8, {n_av} avalanches per N", fontsize=10)
+        fig.suptitle(
+            f"avalanche sizes, omega = {w:g}, D0 = 1e-8, {n_av} avalanches per N ({n_chains} chains)", fontsize=10
+        )
         _save(fig, out / f"sizes_omega_{w:g}.png", written)
 
     # ---------------------------------------------------------------- omega_c and the ramp against N
