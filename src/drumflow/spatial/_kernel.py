@@ -634,6 +634,36 @@ def sde_events(
 
 
 @_jit
+def sde_controls(Cc):
+    """The controls every noisy kernel reads: ``dt, d0, tstop, thr, floor, every, ell, lam, kappa, ltot``."""
+    return (
+        Cc[C_DT], Cc[C_D0], Cc[C_TSTOP], Cc[C_THR], Cc[C_FLOOR], Cc[C_SAMPLE], Cc[C_L], Cc[C_LAM], Cc[C_KAPPA],
+        Cc[C_LTOT],
+    )  # fmt: skip
+
+
+@_jit
+def sde_start(p, y, n, slip, ever, R, w, ell, lam, kappa, dis, f0, s, c, X, sm, ltot):
+    """The drift at a kernel's start, after the interfaces already above ``theta_m`` at rest started sliding."""
+    m = n - 1
+    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+    for j in range(m):
+        if not slip[j] and s[j] > iface_sm(sm, dis, j):
+            slip[j] = 1
+            ep_onset(R, ever, j, R[R_T], chord_angle(y[0], y[m], ltot), w, y[2 * n - 1])
+    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+
+
+@_jit
+def brownian_increments(rng, d0, hh, m, dw, s, sa):
+    """Independent increments ``sqrt(D0 h) xi_j`` of the interfaces' angles; ``sa`` keeps the step's start sines."""
+    sq = math.sqrt(d0 * hh)
+    for j in range(m):
+        dw[j] = sq * rng.standard_normal()
+        sa[j] = s[j]
+
+
+@_jit
 def heun_predictor(y, f0, g0, hh, n, yp):
     """Heun's predictor ``yp = y + f(y) h + G(y) dW``: the noise ``g0`` moves the ``n`` heights only."""
     for i in range(y.size):
@@ -685,16 +715,7 @@ def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
     n = y.size // 2
     m = n - 1
     nv = y.size
-    dt = Cc[C_DT]
-    d0 = Cc[C_D0]
-    tstop = Cc[C_TSTOP]
-    thr = Cc[C_THR]
-    floor = Cc[C_FLOOR]
-    every = Cc[C_SAMPLE]
-    ell = Cc[C_L]
-    lam = Cc[C_LAM]
-    kappa = Cc[C_KAPPA]
-    ltot = Cc[C_LTOT]
+    dt, d0, tstop, thr, floor, every, ell, lam, kappa, ltot = sde_controls(Cc)
     sampling = every > 0.0
     cap = samples.shape[0] if sampling else 0
     sm = math.sin(p.theta_m)
@@ -705,21 +726,13 @@ def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
     n_steps = 0
     status = -1
     w = w_c if const else omega_at(t, pt, pw)
-    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
-    for j in range(m):
-        if not slip[j] and s[j] > iface_sm(sm, dis, j):
-            slip[j] = 1
-            ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), w, y[nv - 1])
-    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+    sde_start(p, y, n, slip, ever, R, w, ell, lam, kappa, dis, f0, s, c, X, sm, ltot)
     while True:
         status = limits(R, Cc, t, rows, cap, sampling)
         if status >= 0:
             break
         hh = min(dt, tstop - t)
-        sq = math.sqrt(d0 * hh)
-        for j in range(m):
-            dw[j] = sq * rng.standard_normal()
-            sa[j] = s[j]
+        brownian_increments(rng, d0, hh, m, dw, s, sa)
         t1 = t + hh
         n_steps += 1
         w1 = w_c if const else omega_at(t1, pt, pw)
@@ -896,16 +909,7 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
     n = y.size // 2
     m = n - 1
     nv = y.size
-    dt = Cc[C_DT]
-    d0 = Cc[C_D0]
-    tstop = Cc[C_TSTOP]
-    thr = Cc[C_THR]
-    floor = Cc[C_FLOOR]
-    every = Cc[C_SAMPLE]
-    ell = Cc[C_L]
-    lam = Cc[C_LAM]
-    kappa = Cc[C_KAPPA]
-    ltot = Cc[C_LTOT]
+    dt, d0, tstop, thr, floor, every, ell, lam, kappa, ltot = sde_controls(Cc)
     sampling = every > 0.0
     cap = samples.shape[0] if sampling else 0
     sm = math.sin(p.theta_m)
@@ -920,21 +924,13 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
     n_steps = 0
     status = -1
     w = w_c if const else omega_at(t, pt, pw)
-    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
-    for j in range(m):
-        if not slip[j] and s[j] > iface_sm(sm, dis, j):
-            slip[j] = 1
-            ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), w, y[nv - 1])
-    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+    sde_start(p, y, n, slip, ever, R, w, ell, lam, kappa, dis, f0, s, c, X, sm, ltot)
     while True:
         status = limits(R, Cc, t, rows, cap, sampling)
         if status >= 0:
             break
         hh = min(dt, tstop - t)
-        sq = math.sqrt(d0 * hh)
-        for j in range(m):
-            dw[j] = sq * rng.standard_normal()
-            sa[j] = s[j]
+        brownian_increments(rng, d0, hh, m, dw, s, sa)
         t1 = t + hh
         n_steps += 1
         wm = w_c if const else omega_at(t + 0.5 * hh, pt, pw)
@@ -1069,12 +1065,7 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
     n_steps = 0
     status = -1
     w = w_c if const else omega_at(t, pt, pw)
-    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
-    for j in range(m):
-        if not slip[j] and s[j] > iface_sm(sm, dis, j):
-            slip[j] = 1
-            ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), w, y[nv - 1])
-    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+    sde_start(p, y, n, slip, ever, R, w, ell, lam, kappa, dis, f0, s, c, X, sm, ltot)
     while True:
         status = limits(R, Cc, t, rows, cap, sampling)
         if status >= 0:
