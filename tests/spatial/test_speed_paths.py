@@ -296,9 +296,9 @@ def _advance(sp, y, slip, R, kernel, dt, t_span, d0=1e-40):
 def test_rk4_at_four_times_the_step_is_closer_to_the_exact_path_than_heun():
     # pathwise, noise off, over 50 time units of a whole-surface slip of N = 32 (stops and onsets
     # among the 31 interfaces): the exact path is the noise-free Dormand-Prince kernel at rtol 1e-12,
-    # which cuts its steps at every event. Measured: rk4 at 0.2 is 12x closer than heun at 0.05 here
-    # (2-3x at N = 64), and without rk_events' return of the backward flux after a stop it is farther
-    # than heun (8.8e-5 against 7.7e-5 here; 20x farther in a slip at N = 64): this test then fails
+    # which cuts its steps at every event. Measured: rk4 at 0.2 is 12-18x closer than heun at 0.05 here
+    # (2.5x at N = 64 for a first version with linear events), and without rk_events' return of the
+    # backward flux after a stop it is farther than heun (8.8e-5 against 7.7e-5 here): this test then fails
     from drumflow.spatial import _kernel as K
 
     sp = SpatialModel(cells=32)
