@@ -62,10 +62,11 @@ def test_two_cells_noisy_has_the_paper_statistics():
 
 
 # ------------------------------------------------------------------ mass
-@pytest.mark.parametrize("noise", [0.0, 1e-8])
-def test_mass_is_conserved_to_round_off(noise):
+@pytest.mark.parametrize(("noise", "method"), [(0.0, None), (1e-8, "rk4"), (1e-8, "heun"), (1e-8, "adaptive")])
+def test_mass_is_conserved_to_round_off(noise, method):
+    # every kernel, and its profile samples (rk4's come from its interpolant, the others' from theirs)
     sp = SpatialModel(cells=16)
-    kw = {"seed": 2} if noise else {}
+    kw = {"seed": 2, "method": method} if noise else {}
     run = simulate_spatial(sp, omega=3e-4, noise=noise, t_end=1.5e4, sample_every=50.0, **kw)
     assert run.n_avalanches >= 3
     hmax = np.abs(run.profiles["h"]).max().item()

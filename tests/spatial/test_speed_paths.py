@@ -1,11 +1,13 @@
-"""The spatial drum's speed paths (parallel chains, the adaptive noisy solver) and its quenched disorder.
+"""The spatial drum's speed paths (parallel chains, the rk4 and adaptive noisy solvers, the progress
+pauses) and its quenched disorder.
 
 The chains are checked against the single-trajectory kernel called directly (bit for bit)
-and against themselves on another number of threads; the adaptive solver against the
+and against themselves on another number of threads; rk4 and adaptive against the
 fixed-step Heun scheme and, at ``N = 2``, against the 0-D model's Heun kernel (statistics,
 with bounds of a few standard errors that a biased scheme fails: without its onset-to-C
-step limit the ``N = 2`` test fails on ``tau_B``); the disorder against the closed-form
-first onset of a surface loaded from rest.
+step limit the ``N = 2`` test fails on ``tau_B``), and rk4 pathwise against the exact path;
+the disorder against the closed-form first onset of a surface loaded from rest. Every
+kernel's mass conservation is in ``test_spatial.py``.
 """
 
 import math
@@ -196,6 +198,17 @@ def _z(x: np.ndarray, y: np.ndarray) -> float:
     return (x.mean() - y.mean()) / math.sqrt(x.var(ddof=1) / x.size + y.var(ddof=1) / y.size)
 
 
+def _assert_same_statistics(a, b, names, *, z, spread, ks=False):
+    """Each column of tables ``a`` and ``b``: means within ``z`` standard errors, the ratio of the spreads in
+    ``spread``, and with ``ks`` a two-sample KS p above 1e-4 (not for the discrete ``n_slipped``: ties)."""
+    for name in names:
+        x, y = a[name].dropna().to_numpy(), b[name].dropna().to_numpy()
+        assert abs(_z(x, y)) < z, name
+        assert spread[0] < x.std() / y.std() < spread[1], name
+        if ks and name != "n_slipped":
+            assert stats.ks_2samp(x, y).pvalue > 1e-4, name
+
+
 def test_adaptive_at_two_cells_has_the_0d_statistics():
     # N = 2 is the paper's model: the 0-D Heun kernel is an independent reference
     # 8000 avalanches: the 0.18 % excess of tau_B without the onset-to-C step limit is then
@@ -204,10 +217,9 @@ def test_adaptive_at_two_cells_has_the_0d_statistics():
     ref = df.simulate(df.DrumModel(), omega=W, noise=D0, avalanches=8000, seed=22, method="heun")
     b = ref.avalanches
     assert a.n_steps < 0.5 * ref.n_steps
-    for name in ("tau_A", "tau_B", "tau_C", "tau_D", "theta_A"):
-        x, y = a.avalanches[name].dropna().to_numpy(), b[name].dropna().to_numpy()
-        assert abs(_z(x, y)) < 3.5, name
-        assert 0.95 < x.std() / y.std() < 1.05, name
+    _assert_same_statistics(
+        a.avalanches, b, ("tau_A", "tau_B", "tau_C", "tau_D", "theta_A"), z=3.5, spread=(0.95, 1.05)
+    )
 
 
 def test_adaptive_matches_the_fixed_step_scheme_at_eight_cells():
@@ -215,22 +227,14 @@ def test_adaptive_matches_the_fixed_step_scheme_at_eight_cells():
     a = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=31, method="adaptive", chains=4)
     b = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=32, chains=4, method="heun")
     assert a.n_steps < 0.75 * b.n_steps  # the point of the adaptive steps (0.56 measured)
-    for name in ("duration", "size", "v_peak", "tau_A", "n_slipped"):
-        x, y = a.avalanches[name].dropna().to_numpy(), b.avalanches[name].dropna().to_numpy()
-        assert abs(_z(x, y)) < 4, name
-        assert 0.9 < x.std() / y.std() < 1.1, name
-        if name != "n_slipped":  # a discrete column: KS is not for ties
-            assert stats.ks_2samp(x, y).pvalue > 1e-4, name
-
-
-def test_adaptive_conserves_the_mass():
-    sp = SpatialModel(cells=16)
-    run = simulate_spatial(sp, omega=W, noise=D0, t_end=1.5e4, seed=2, method="adaptive", sample_every=50.0)
-    assert run.n_avalanches >= 3
-    hmax = np.abs(run.profiles["h"]).max().item()
-    bound = 10 * np.finfo(float).eps * hmax * math.sqrt(sp.cells * run.n_steps)
-    assert abs(run.mass_final - run.mass_initial) < bound
-    assert run.avalanches["size"].sum() > 1e6 * bound
+    _assert_same_statistics(
+        a.avalanches,
+        b.avalanches,
+        ("duration", "size", "v_peak", "tau_A", "n_slipped"),
+        z=4,
+        spread=(0.9, 1.1),
+        ks=True,
+    )
 
 
 # ------------------------------------------------------------------ RK4 on the noise's linear path
@@ -241,10 +245,9 @@ def test_rk4_at_two_cells_has_the_0d_statistics():
     ref = df.simulate(df.DrumModel(), omega=W, noise=D0, avalanches=8000, seed=24, method="heun")
     b = ref.avalanches
     assert a.metadata["dt"] == 0.2 and a.n_steps < 0.3 * ref.n_steps
-    for name in ("tau_A", "tau_B", "tau_C", "tau_D", "theta_A", "v_peak"):
-        x, y = a.avalanches[name].dropna().to_numpy(), b[name].dropna().to_numpy()
-        assert abs(_z(x, y)) < 3.5, name
-        assert 0.96 < x.std() / y.std() < 1.04, name
+    _assert_same_statistics(
+        a.avalanches, b, ("tau_A", "tau_B", "tau_C", "tau_D", "theta_A", "v_peak"), z=3.5, spread=(0.96, 1.04)
+    )
 
 
 def test_rk4_matches_the_heun_scheme_at_eight_cells():
@@ -252,23 +255,14 @@ def test_rk4_matches_the_heun_scheme_at_eight_cells():
     a = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=33, method="rk4", chains=4)
     b = simulate_spatial(sp, omega=W, noise=D0, avalanches=1500, seed=34, method="heun", chains=4)
     assert a.n_steps < 0.3 * b.n_steps
-    for name in ("duration", "size", "v_peak", "tau_A", "n_slipped"):
-        x, y = a.avalanches[name].dropna().to_numpy(), b.avalanches[name].dropna().to_numpy()
-        assert abs(_z(x, y)) < 4, name
-        assert 0.9 < x.std() / y.std() < 1.1, name
-        if name != "n_slipped":
-            assert stats.ks_2samp(x, y).pvalue > 1e-4, name
-
-
-def test_rk4_conserves_the_mass():
-    sp = SpatialModel(cells=16)
-    run = simulate_spatial(sp, omega=W, noise=D0, t_end=1.5e4, seed=2, method="rk4", sample_every=50.0)
-    assert run.n_avalanches >= 3
-    hmax = np.abs(run.profiles["h"]).max().item()
-    bound = 10 * np.finfo(float).eps * hmax * math.sqrt(sp.cells * run.n_steps)
-    assert abs(run.mass_final - run.mass_initial) < bound
-    assert np.abs(run.profiles["h"].sum("x") - run.mass_initial).max().item() < bound  # the interpolated samples too
-    assert run.avalanches["size"].sum() > 1e6 * bound
+    _assert_same_statistics(
+        a.avalanches,
+        b.avalanches,
+        ("duration", "size", "v_peak", "tau_A", "n_slipped"),
+        z=4,
+        spread=(0.9, 1.1),
+        ks=True,
+    )
 
 
 def _advance(sp, y, slip, R, kernel, dt, t_span, d0=1e-40):

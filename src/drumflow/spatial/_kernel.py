@@ -290,6 +290,23 @@ def dder(Q, i, tau):
 
 
 @_jit
+def dense_samples(Q, y0, hh, t, t1, n, slip, R, samples, cap, every, pt, pw):
+    """The profile samples due in ``(t, t1]``, from the step's interpolant ``Q`` (a stuck interface's ``v`` is 0)."""
+    while R[R_NEXT_SAMPLE] <= t1 and R[R_N_SAMP] < cap:
+        ts = R[R_NEXT_SAMPLE]
+        r = (ts - t) / hh
+        row = int(R[R_N_SAMP])
+        samples[row, 0] = ts
+        samples[row, 1] = omega_at(ts, pt, pw)
+        for i in range(n):
+            samples[row, 2 + i] = dval(Q, y0, hh, i, r)
+        for j in range(n - 1):
+            samples[row, 2 + n + j] = max(dval(Q, y0, hh, n + j, r), 0.0) if slip[j] else 0.0
+        R[R_N_SAMP] = row + 1
+        R[R_NEXT_SAMPLE] = ts + every
+
+
+@_jit
 def event_value(kind, j, Q, y0, hh, tau, n, ell, sm, k):
     """0: ``v_j`` (stop), 1: ``sin(theta_m) - sin(theta_j)`` (onset), 2: ``dv_j/dt`` (peak), 3: ``v_j - v_r(theta_j)`` (fold)."""
     if kind == 0:
@@ -474,18 +491,7 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis):
                     R[R_PH] = PH_DA
         t1 = t + tau * hh
         if sampling:
-            while R[R_NEXT_SAMPLE] <= t1 and R[R_N_SAMP] < cap:
-                ts = R[R_NEXT_SAMPLE]
-                r = (ts - t) / hh
-                row = int(R[R_N_SAMP])
-                samples[row, 0] = ts
-                samples[row, 1] = omega_at(ts, pt, pw)
-                for i in range(n):
-                    samples[row, 2 + i] = dval(Q, y, hh, i, r)
-                for j in range(m):
-                    samples[row, 2 + n + j] = max(dval(Q, y, hh, n + j, r), 0.0) if slip[j] else 0.0
-                R[R_N_SAMP] = row + 1
-                R[R_NEXT_SAMPLE] = ts + every
+            dense_samples(Q, y, hh, t, t1, n, slip, R, samples, cap, every, pt, pw)
         for i in range(nv):
             y[i] = yn[i]
         t = t1
@@ -851,18 +857,7 @@ def rk_events(
                 R[R_PH] = PH_DA
     R[R_V_PEAK] = max(R[R_V_PEAK], vpk)
     if sampling:
-        while R[R_NEXT_SAMPLE] <= t1 and R[R_N_SAMP] < cap:
-            ts = R[R_NEXT_SAMPLE]
-            r = (ts - t) / hh
-            row = int(R[R_N_SAMP])
-            samples[row, 0] = ts
-            samples[row, 1] = w_c if const else omega_at(ts, pt, pw)
-            for i in range(n):
-                samples[row, 2 + i] = dval(Q, y, hh, i, r)
-            for j in range(m):
-                samples[row, 2 + n + j] = max(dval(Q, y, hh, n + j, r), 0.0) if slip[j] else 0.0
-            R[R_N_SAMP] = row + 1
-            R[R_NEXT_SAMPLE] = ts + every
+        dense_samples(Q, y, hh, t, t1, n, slip, R, samples, cap, every, pt, pw)
     sort_events(ev_tau, ev_j, ev_kind, ne)
     for e in range(ne):
         r = ev_tau[e]
