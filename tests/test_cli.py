@@ -1,5 +1,6 @@
 """The command-line contract and every bad-input case (one line on stderr, exit code 2)."""
 
+import importlib
 import json
 import math
 import os
@@ -395,6 +396,8 @@ def test_bad_input_touches_nothing(capsys, tmp_path, monkeypatch, args, words):
     (tmp_path / "old.png").write_bytes(b"not really a png")
     os.chmod(tmp_path / "old.png", 0o640)
     before = {p.name: (p.read_bytes(), p.stat().st_mode, p.stat().st_mtime_ns) for p in tmp_path.iterdir()}
+    if ("OUT" in args or "FIG" in args) and args[0] != "reproduce":
+        args = [*args, "--overwrite"]  # even allowed to replace them, a bad input writes nothing
     args = [{"OUT": "old.csv", "FIG": "old.png"}.get(a, a) for a in args]
     code, out, err = run_cli(capsys, *args)
     lines = err.strip().splitlines()
@@ -439,8 +442,9 @@ def test_noise_check_runs_before_anything_is_computed(capsys, monkeypatch):
     def fake(*a, **k):
         raise df.ParameterError("stopped here")
 
-    monkeypatch.setattr(sys.modules["drumflow.simulate"], "simulate", fake)
-    code, _, err = run_cli(capsys, "simulate", "--omega", "3e-4", "--noise", "1", "-n", "3")
+    monkeypatch.setattr(importlib.import_module("drumflow.simulate"), "simulate", fake)
+    # 1e-3 swamps the cycle but keeps the angle in range (a noise past the vertical is refused outright)
+    code, _, err = run_cli(capsys, "simulate", "--omega", "3e-4", "--noise", "1e-3", "-n", "3")
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 2 and "swamps the model" in lines[0] and "stopped here" in lines[1]
 
@@ -484,3 +488,186 @@ def test_the_console_entry_exits_at_once_with_everything_written(tmp_path):
     )
     ran = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert ran.returncode == 0 and ran.stdout.rstrip().endswith("handler ran") and "theta_m" in ran.stdout
+
+
+# ----------------------------------------------------------------------------- names in messages, regimes, n/a, files written
+
+
+def test_translate_leaves_english_words_in_sentences():
+    """An option name replaces a parameter used as a name, not the same word in a sentence."""
+    from drumflow.cli._common import option_names
+
+    spatial_names = option_names(cli.commands["spatial"].commands["simulate"])
+    msg = translate("omega = 0 must be > 0 (a drum at rest never avalanches)", spatial_names)
+    assert msg == "--omega = 0 must be > 0 (a drum at rest never avalanches)"
+    names = option_names(cli.commands["simulate"])
+    cases = {
+        "give avalanches (a count) or t_end (a time)": "give --avalanches/-n (a count) or --t-end (a time)",
+        "chains = 2 must be <= avalanches = 100 (each chain makes at least one)":
+            "--chains = 2 must be <= --avalanches/-n = 100 (each chain makes at least one)",
+        "method = 'fast' is for noisy runs: it needs noise > 0 (use method 'dopri5')":
+            "--method = 'fast' is for noisy runs: it needs --noise > 0 (use --method 'dopri5')",
+        "dt is the step of the noisy solver; a noise-free run uses rtol and atol":
+            "--dt is the step of the noisy solver; a noise-free run uses --rtol and --atol",
+        "rtol/atol are the tolerances": "--rtol/--atol are the tolerances",
+        "option 'seed' is not used": "option '--seed' is not used",
+        "avalanches: not an avalanche table": "--avalanches/-n: not an avalanche table",
+        "table is empty: there are no avalanches to analyse": "table is empty: there are no avalanches to analyse",
+        "the noise swamps the model; the method and the seed are kept": (
+            "the noise swamps the model; the method and the seed are kept"
+        ),
+    }  # fmt: skip
+    for message, expected in cases.items():
+        assert translate(message, names) == expected, message
+    assert translate("8 cells: no scanned drive stops", spatial_names) == "8 cells: no scanned drive stops"
+    assert translate("cells = 1 must lie in [2, 256]", spatial_names) == "--cells/-N = 1 must lie in [2, 256]"
+
+
+def test_spatial_omega_0_says_a_drum_at_rest_never_avalanches(capsys):
+    code, out, err = run_cli(capsys, "spatial", "simulate", "--omega", "0", "-n", "3")
+    lines = err.strip().splitlines()
+    assert code == 2 and out == "" and len(lines) == 1, err
+    assert "--omega" in lines[0] and "never avalanches" in lines[0] and "never --avalanches" not in lines[0]
+
+
+def test_stats_says_when_the_run_went_continuous(capsys):
+    """At omega = 5e-4 the chains flow on: the text says the regime and one warning line says so."""
+    code, out, err = run_cli(capsys, "stats", "--omega", "5e-4", "-n", "200", "-q")
+    lines = err.strip().splitlines()
+    assert code == 0 and "regime = continuous" in out.splitlines()[0], out
+    n = int(out.split("avalanches = ")[1].split()[0])
+    assert n < 200 and len(lines) == 1 and lines[0].startswith("drumflow: warning: the run ended in continuous flow")
+    assert f"with {n} of the 200 avalanches" in lines[0] and "--omega 5e-4" in lines[0]
+
+
+@pytest.mark.parametrize(
+    "low, high, regime, warned",
+    [
+        ("4.5e-4", "4.6e-4", "intermittent, continuous from omega_+, intermittent again from omega_-", None),
+        ("4e-4", "4.5e-4", "intermittent throughout", "stayed intermittent up to --omega-high 4.5e-4"),
+        ("4.7e-4", "5.5e-4", "intermittent, then continuous from omega_+ to the end", "did not stop on the way down"),
+    ],
+)
+def test_ramp_says_which_regimes_it_went_through(capsys, low, high, regime, warned):
+    args = ["ramp", "--rate", "1e-8", "--offsets", "1", "--omega-low", low, "--omega-high", high]
+    code, out, err = run_cli(capsys, *args)
+    assert code == 0 and f"regime: {regime}" in out, out
+    lines = err.strip().splitlines()
+    if warned is None:
+        assert err == ""
+    else:
+        assert len(lines) == 1 and lines[0].startswith("drumflow: warning:") and warned in lines[0], err
+        code, out, err = run_cli(capsys, *args, "--json")
+        assert code == 0 and json.loads(out)["omega_minus"] is None and warned in err
+
+
+def test_stats_table_keeps_its_columns_with_n_a(capsys, tmp_path):
+    """Two noise-free avalanches: tau_A has one value, its std is n/a; every cell ends where its header ends."""
+    import re
+
+    from drumflow.io import write_table
+
+    run = df.simulate(omega=3e-4, avalanches=2)
+
+    write_table(tmp_path / "det.csv", run.avalanches, run.metadata)
+    code, out, err = run_cli(capsys, "stats", "--from", tmp_path / "det.csv")
+    assert code == 0, err
+    lines = out.splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("phase"))
+    ends = [m.end() for m in re.finditer(r"\S+", lines[header])]
+    rows = lines[header + 1 : header + 5]
+    assert [r.split()[0] for r in rows] == ["tau_A", "tau_B", "tau_C", "tau_D"] and "n/a" in rows[0]
+    for row in rows:
+        assert [m.end() for m in re.finditer(r"\S+", row)] == ends, row
+
+
+def test_figures_say_where_they_were_written(capsys, tmp_path):
+    """As `drumflow simulate` does for its tables: `wrote PATH` on stdout in text mode, nothing with --json."""
+    ramp = ["ramp", "--rate", "1e-8", "--offsets", "1", "--omega-low", "4.5e-4", "--omega-high", "4.6e-4"]
+    f, loop = tmp_path / "f.png", tmp_path / "loop.png"
+    code, out, err = run_cli(capsys, *ramp, "--figure", f, "--loop-figure", loop)
+    assert code == 0, err
+    assert out.splitlines()[-2:] == [f"wrote {f}", f"wrote {loop}"] and f.exists() and loop.exists()
+    code, out, err = run_cli(capsys, *ramp, "--figure", tmp_path / "g.png", "--json")
+    assert code == 0 and "wrote" not in out and json.loads(out)["omega_plus"] and (tmp_path / "g.png").exists()
+    from drumflow.io import write_table
+
+    run = df.simulate(omega=3e-4, noise=1e-8, avalanches=12, seed=3, chains=2)
+    write_table(tmp_path / "t.csv", run.avalanches, run.metadata)
+    t4, t3 = tmp_path / "tail.png", tmp_path / "fig3.png"
+    code, out, err = run_cli(capsys, "stats", "--from", tmp_path / "t.csv", "--tail-figure", t4, "--figure", t3)
+    assert code == 0 and out.splitlines()[-2:] == [f"wrote {t3}", f"wrote {t4}"], err
+    code, out, err = run_cli(capsys, "stats", "-n", "20", "-q", "--out", tmp_path / "s.parquet")
+    assert code == 0 and out.splitlines()[-1] == f"wrote {tmp_path / 's.parquet'}", err
+
+
+def test_sweep_plot_help_names_every_measurement(capsys):
+    code, out, _ = run_cli(capsys, "sweep", "plot", "--help")
+    assert code == 0
+    text = " ".join(out.split())
+    assert all(f"({m}" in text for m in ("regime", "ramp", "stats", "slowdown", "spatial")), text
+
+
+def test_stats_from_refuses_quick(capsys, tmp_path):
+    """--quick sizes a simulation: beside --from it did nothing, silently."""
+    from drumflow.io import write_table
+
+    write_table(tmp_path / "t.csv", df.simulate(omega=3e-4, avalanches=2).avalanches, {})
+    code, out, err = run_cli(capsys, "stats", "--from", tmp_path / "t.csv", "--quick")
+    assert code == 2 and out == "" and "--quick" in err and "do not apply" in err and len(err.strip().splitlines()) == 1
+
+
+# ----------------------------------------------------------------------------- files that exist, chains, regimes
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["simulate", "--omega", "3e-4", "-n", "2", "--out", "EXISTING"],
+        ["simulate", "--omega", "3e-4", "-n", "2", "--sample-every", "50", "--samples-out", "EXISTING"],
+        ["spatial", "simulate", "--cells", "2", "--omega", "3e-4", "-n", "2", "--out", "EXISTING"],
+        ["steady", "--quick", "--figure", "EXISTING.png"],
+        ["slowdown", "--quick", "--figure", "EXISTING.png"],
+        ["stats", "-n", "20", "--out", "EXISTING"],
+        ["ramp", "--figure", "EXISTING.png"],
+    ],
+    ids=lambda a: " ".join(a[:2]),
+)
+def test_an_existing_output_is_refused_without_overwrite(capsys, tmp_path, monkeypatch, args):
+    monkeypatch.chdir(tmp_path)
+    for name in ("EXISTING", "EXISTING.png"):
+        (tmp_path / (name if name.endswith(".png") else "t.csv")).write_text("keep me")
+    args = ["t.csv" if a == "EXISTING" else a for a in args]
+    t = __import__("time").perf_counter()
+    code, out, err = run_cli(capsys, *args)
+    assert __import__("time").perf_counter() - t < 10  # refused before computing
+    assert code == 2 and "exists" in err and "--overwrite" in err and len(err.strip().splitlines()) == 1, err
+    assert (tmp_path / "t.csv").read_text() == "keep me" and (tmp_path / "EXISTING.png").read_text() == "keep me"
+
+
+def test_overwrite_replaces_the_file(capsys, tmp_path):
+    out = tmp_path / "t.csv"
+    out.write_text("old")
+    code, _, _ = run_cli(capsys, "simulate", "--omega", "3e-4", "-n", "2", "--out", str(out), "--overwrite")
+    assert code == 0 and out.read_text().startswith("t_B")
+
+
+def test_more_chains_than_avalanches_is_refused_not_clamped(capsys):
+    code, _, err = run_cli(capsys, "simulate", "--omega", "3e-4", "--noise", "1e-8", "-n", "100", "--chains", "1000")
+    assert code == 2 and "--chains = 1000 must be <=" in err
+
+
+def test_t_final_of_several_chains_says_it_is_a_sum(capsys):
+    code, out, _ = run_cli(capsys, "simulate", "--omega", "3e-4", "--noise", "1e-8", "-n", "8", "--chains", "4", "-q")
+    assert code == 0 and "t_final (sum over 4 chains):" in out
+    code, out, _ = run_cli(capsys, "simulate", "--omega", "3e-4", "-n", "2", "-q")
+    assert "t_final: " in out
+
+
+def test_a_count_that_ends_in_continuous_flow_says_so(capsys):
+    code, out, err = run_cli(capsys, "simulate", "--omega", "5e-4", "-n", "3", "-q")
+    assert code == 0 and "regime: continuous" in out
+    assert "ended in continuous flow after 0 of the 3 avalanches" in err
+    # and the table's columns stay aligned with n/a in them
+    rows = [ln for ln in out.splitlines() if ln.startswith("tau_")]
+    assert len({len(r) for r in rows}) == 1 and all("n/a" in r for r in rows)

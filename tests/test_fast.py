@@ -39,7 +39,10 @@ def _kernel_run(omega, d0, n, steps=None, seed=0):
     Fc[FK.F_TMAX] = 1e12
     rows = np.full((n, FK.NROW), np.nan)
     outs = np.zeros((1, FK.NOUT))
-    FK.run_fast(P, omega, d0, Fc, chain_seeds(seed, 1), rows, np.array([0, n]), np.array([0]), M.theta_r, outs)
+    FK.run_fast(
+        P, omega, d0, Fc, chain_seeds(seed, 1), rows, np.array([0, n]), np.array([0]), M.theta_r, outs,
+        np.zeros(1, np.int64),
+    )  # fmt: skip
     return pd.DataFrame(rows, columns=list(df.avalanches.KERNEL_COLUMNS)), outs[0]
 
 

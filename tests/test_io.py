@@ -286,6 +286,7 @@ def test_stats_out_records_the_integrator_it_ran(capsys, tmp_path):
     assert code == 0, err
     meta = read_table(p)[1]
     assert meta["method"] == "fast" and "dt" not in meta and "step_control" in meta
+    p = tmp_path / "s2.csv"
     code, _, err = run_cli(capsys, "stats", "-n", "5", "--method", "heun", "--dt", "0.1", "--out", p, "--json", "-q")
     assert code == 0, err
     meta = read_table(p)[1]
@@ -319,3 +320,206 @@ def test_columns_and_frame_write_the_same_table(tmp_path, suffix):
         assert ta.schema.types == tb.schema.types
         assert [c.null_count for c in ta.columns] == [c.null_count for c in tb.columns]
         assert ta.column("tau_A").null_count == int(np.isnan(run.columns["tau_A"]).sum())
+
+
+# ----------------------------------------------------------------------------- values, metadata and units on reading
+
+
+def one_line_error(capsys, *args):
+    code, out, err = run_cli(capsys, *args)
+    lines = err.strip().splitlines()
+    assert code == 2 and out == "" and "Traceback" not in err and len(lines) == 1, err
+    assert lines[0].startswith("drumflow: error: "), err
+    return lines[0]
+
+
+def test_every_column_has_a_rule_and_units():
+    from drumflow.avalanches import COLUMNS
+    from drumflow.io import COLUMN_SPECS, units_of
+
+    assert set(COLUMN_SPECS) == set(COLUMNS)
+    assert all(units_of(c) for c in COLUMNS) and units_of("tau_D") == units_of("t_B") == "sqrt(d/g)"
+    assert units_of("theta_A") == "rad" and units_of("chain") == units_of("tau_D_n") == units_of("n_chunks") == "1"
+    assert units_of("omega_plus_mean") == units_of("omega") and units_of("no_such_thing_at_all") is None
+
+
+def test_a_text_column_is_refused_in_one_line(capsys, tmp_path, avalanche_table):
+    """A text tau_D (the row count still that of the sidecar): one line naming the column, not a traceback."""
+    table, meta = avalanche_table
+    p = tmp_path / "badvals.csv"
+    bad = table.astype({"tau_D": object})
+    bad.loc[3, "tau_D"] = "abc"
+    write_table(p, bad, meta)
+    with pytest.raises(ParameterError) as exc:
+        read_table(p)
+    msg = str(exc.value)
+    assert all(w in msg for w in ("badvals.csv", "'tau_D'", "text", "'abc'", "row 4")), msg
+    line = one_line_error(capsys, "stats", "--from", p)
+    assert "'tau_D'" in line and "not numbers" in line
+    q = tmp_path / "text.parquet"
+    write_table(q, table.astype({"theta_B": str}), meta)
+    assert "'theta_B' holds text" in one_line_error(capsys, "stats", "--from", q)
+
+
+@pytest.mark.parametrize(
+    "column, value, rule",
+    [
+        ("tau_D", 20.9, "a duration must be >= 0"),
+        ("tau_B", np.inf, "a duration must be >= 0"),
+        ("theta_B", 2.0, "(0, pi/2)"),
+        ("theta_A", 0.0, "(0, pi/2)"),
+        ("theta_A", np.nan, "(0, pi/2)"),
+        ("v_peak", -0.5, "a velocity must be finite and >= 0"),
+        ("t_B", np.inf, "a time must be finite"),
+        ("omega_B", np.nan, "the drive must be finite and >= 0"),
+        ("chain", 0.5, "an integer >= 0"),
+    ],
+)
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_values_no_avalanche_can_have_are_refused(capsys, tmp_path, avalanche_table, column, value, rule, suffix):
+    table, meta = avalanche_table
+    bad = table.astype({column: float})
+    bad.loc[2, column] = value
+    if column == "tau_D":
+        bad[column] = -bad[column]  # every duration negative: analysed before (mean -20.9)
+    p = tmp_path / f"bad{suffix}"
+    write_table(p, bad, meta)
+    line = one_line_error(capsys, "stats", "--from", p)
+    assert f"column {column!r}" in line and rule in line and "row" in line, line
+
+
+def test_missing_durations_and_old_tables_still_read(tmp_path, avalanche_table):
+    table, meta = avalanche_table
+    assert table["tau_A"].isna().any()  # each chain's first row: no loading from a stop
+    gap = table.copy()
+    gap.loc[4, ["tau_C", "tau_D"]] = np.nan  # a phase that did not occur
+    write_table(tmp_path / "t.csv", gap, meta)
+    assert read_table(tmp_path / "t.csv")[0]["tau_D"].isna().sum() == 1
+    samples = pd.DataFrame({"t": [0.0, 1.0], "v": [0.0, -0.0], "theta": [0.6, 0.6], "omega": [3e-4, 3e-4]})
+    write_table(tmp_path / "s.parquet", samples, {})
+    assert len(read_table(tmp_path / "s.parquet")[0]) == 2
+
+
+def test_a_sidecar_with_other_columns_is_refused(tmp_path, avalanche_table):
+    table, meta = avalanche_table
+    p = tmp_path / "t.csv"
+    write_table(p, table, meta)
+    p.write_text(table.rename(columns={"tau_C": "tau_X"}).to_csv(index=False))
+    with pytest.raises(ParameterError, match="records t_B, tau_A, tau_B, tau_C"):
+        read_table(p)
+
+
+@pytest.fixture(scope="module")
+def saved_run(tmp_path_factory):
+    """A small noisy table with its metadata, as ``drumflow simulate --out`` writes it (seed 1, model's defaults
+    but rho = 2e-3)."""
+    folder = tmp_path_factory.mktemp("saved")
+    code = main(
+        ["simulate", "--omega", "3e-4", "--noise", "1e-8", "-n", "12", "--chains", "2", "--seed", "1",
+         "--rho", "2e-3", "--out", str(folder / "g.parquet"), "-q"]
+    )  # fmt: skip
+    assert code == 0
+    return folder / "g.parquet"
+
+
+@pytest.mark.parametrize(
+    "option, given, recorded",
+    [
+        ("--noise", "1e-9", "1e-8"),  # the trial's: a silent relabelling before
+        ("--omega", "4e-4", "0.0003"),
+        ("--rho", "1e-3", "0.002"),
+        ("--alpha", "1.1", "1"),
+        ("--law", "exponential", "'paper'"),
+        ("--seed", "2", "1"),
+        ("--method", "heun", "'fast'"),
+    ],
+)
+def test_stats_from_refuses_options_that_disagree_with_the_metadata(capsys, saved_run, option, given, recorded):
+    line = one_line_error(capsys, "stats", "--from", saved_run, option, given)
+    assert line.startswith(f"drumflow: error: {option} ") and "g.parquet" in line, line
+    assert f"whose metadata record {option[2:]} {recorded} " in line and f"leave out {option}" in line, line
+
+
+def test_stats_from_takes_the_model_from_the_metadata(capsys, saved_run):
+    """Options that agree are accepted; the model is the table's (rho = 2e-3), not the defaults."""
+    agree = ["--omega", "3e-4", "--noise", "1e-8", "--seed", "1", "--rho", "0.002"]
+    code, out, err = run_cli(capsys, "stats", "--from", saved_run, "--json", *agree)
+    assert code == 0 and err == "", err
+    d = json.loads(out)
+    code, out, err = run_cli(capsys, "stats", "--from", saved_run, "--json")
+    assert code == 0 and err == "" and json.loads(out) == d
+    assert d["noise"] == 1e-8 and d["tau_A_check"]["paper"] == pytest.approx(
+        (df.DrumModel(rho=2e-3).theta_m - df.DrumModel(rho=2e-3).theta_r) / 3e-4
+    )
+
+
+def test_a_parquet_without_metadata_warns_like_a_csv(capsys, tmp_path, avalanche_table):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table, _ = avalanche_table
+    p = tmp_path / "plain.parquet"
+    pq.write_table(pa.Table.from_pandas(table, preserve_index=False), p)
+    seen = []
+    back, meta = read_table(p, warn=seen.append)
+    assert meta == {} and len(back) == len(table)
+    assert len(seen) == 1 and "no drumflow metadata" in seen[0] and "unknown" in seen[0], seen
+    with pytest.warns(UserWarning, match="no drumflow metadata"):
+        read_table(p)
+    code, out, err = run_cli(capsys, "stats", "--from", p, "--json")
+    lines = err.strip().splitlines()
+    assert code == 0 and json.loads(out)["noise"] is None
+    assert len(lines) == 1 and lines[0].startswith("drumflow: warning:") and "no drumflow metadata" in lines[0]
+
+
+# ----------------------------------------------------------------------------- units in the netCDF outputs
+
+
+def assert_described(ds):
+    for name, var in {**ds.data_vars, **ds.coords}.items():
+        assert var.attrs.get("long_name"), name
+        if var.dtype.kind in "fiu":
+            assert var.attrs.get("units"), name
+
+
+@pytest.mark.parametrize(
+    "measure, axes",
+    [
+        ("stats", {"omega": "3e-4", "noise": "0,1e-8"}),
+        ("regime", {"omega": "3e-4:4e-4:2", "noise": "0"}),
+        ("ramp", {"rate": "1e-9"}),
+        ("slowdown", {"alpha": "1,1.1"}),
+        ("spatial", {"cells": "2,4", "omega": "3e-4"}),
+    ],
+)
+def test_sweep_results_have_units(tmp_path, measure, axes):
+    import xarray as xr
+
+    from drumflow.cli import cli
+    from drumflow.cli.sweep import build_config
+    from drumflow.sweep.store import assemble, netcdf_engine
+
+    kw = {p.name: p.default for p in cli.commands["sweep"].params}
+    ds = assemble(build_config({**kw, "measure": measure, **axes}), {})
+    assert_described(ds)
+    ds.to_netcdf(tmp_path / "r.nc", engine=netcdf_engine())
+    with xr.open_dataset(tmp_path / "r.nc") as back:
+        assert_described(back)
+        assert back["done"].attrs["units"] == "1"
+        if "omega" in back.coords:
+            assert back["omega"].attrs["units"] == "rad/sqrt(d/g)"
+        if measure == "stats":
+            assert back["tau_D_mean"].attrs["units"] == "sqrt(d/g)" and back["theta_A_mean"].attrs["units"] == "rad"
+
+
+def test_spatial_profiles_have_units(tmp_path):
+    import xarray as xr
+
+    from drumflow.spatial import SpatialModel, simulate_spatial
+
+    run = simulate_spatial(SpatialModel(cells=3), omega=3e-4, avalanches=2, sample_every=50.0)
+    run.profiles.to_netcdf(tmp_path / "p.nc", engine="h5netcdf")
+    with xr.open_dataset(tmp_path / "p.nc") as ds:
+        assert_described(ds)
+        assert ds["h"].attrs["units"] == "d" and ds["theta"].attrs["units"] == "rad"
+        assert ds["t"].attrs["units"] == "sqrt(d/g)" and ds["h"].dtype.kind == "f"

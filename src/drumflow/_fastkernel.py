@@ -65,7 +65,9 @@ _SAFETY = DP.SAFETY
 O_STATUS, O_T, O_V, O_TH, O_NMICRO, O_NSTEPS, O_NDRAWS, O_NROWS, O_NAV = range(9)
 O_STEPS_BC, O_STEPS_CD, O_STEPS_DA, O_NREJ, O_REJ_BC, O_REJ_CD, O_STEPS_EXP = range(9, 16)  # cost diagnostics
 NOUT = 16
-STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS = 0, 1, 2
+STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_STOPPED = 0, 1, 2, 3
+#: A slip step checks the stop request every this many steps (a power of two; about a millisecond)
+_POLL = 4096
 
 # ---------------------------------------------------------------- random numbers: xoshiro256**
 # Blackman & Vigna (2018). 256 bits of state per chain, seeded from SeedSequence.spawn:
@@ -489,12 +491,17 @@ def _increment(state, sq, tc, tf, R, b):
 
 # ---------------------------------------------------------------- fast chain
 @_jit
-def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
+def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out, stop_req):
     """One chain of the fast path (``docs/theory/fast-path.md``).
 
     Runs from rest at ``theta0`` (``t = 0``) until ``n_keep`` avalanches have been
     written to ``rows`` after ``n_burn`` discarded ones, or a limit is met; fills ``out``.
     The episode record ``E`` is that of the resumable kernels (:mod:`drumflow._kernels`).
+
+    ``stop_req[0] != 0`` (set by another thread: Ctrl-C) ends the chain at its next episode
+    or within :data:`_POLL` slip steps, with ``STATUS_STOPPED``; the rows written so far are
+    complete avalanches. ``out[O_NROWS]`` is kept up to date after every episode, so that
+    another thread can show the progress.
     """
     thm = p.theta_m
     kf = p.k
@@ -545,6 +552,9 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
     rej_cd = 0
     status = STATUS_TARGET
     while E[K.E_N_ROWS] < n_keep:
+        if stop_req[0] != 0:
+            status = STATUS_STOPPED
+            break
         # ---- loading: exact first passage of theta_m (no step, no discretisation error)
         L = thm - th
         if L > 0.0:
@@ -748,11 +758,17 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
                 break
             if t >= tmax:
                 break
+            if (n_steps & (_POLL - 1)) == 0 and stop_req[0] != 0:
+                break
+        out[O_NROWS] = E[K.E_N_ROWS]
         if continuous:
             status = STATUS_CONTINUOUS
             break
         if t >= tmax and v > 0.0:
             status = STATUS_TSTOP
+            break
+        if v > 0.0:  # a stop request inside a slip: the avalanche in progress is not written
+            status = STATUS_STOPPED
             break
     out[O_STATUS] = status
     out[O_T] = t
@@ -773,14 +789,15 @@ def fast_chain(p, omega, d0, Fc, state, rows, n_keep, n_burn, theta0, out):
 
 
 @_pjit
-def run_fast(p, omega, d0, Fc, states, rows, offsets, n_burn, theta0, outs):
+def run_fast(p, omega, d0, Fc, states, rows, offsets, n_burn, theta0, outs, stop_req):
     """All chains in parallel; chain ``i`` writes rows ``offsets[i]:offsets[i+1]``.
 
-    ``n_burn[i]`` avalanches are discarded at the start of chain ``i``.
+    ``n_burn[i]`` avalanches are discarded at the start of chain ``i``; ``stop_req`` as
+    :func:`fast_chain` (one int64, shared by all chains).
     """
     n = states.shape[0]
     for i in nb.prange(n):
         st = states[i].copy()  # the chain's own stream; a private copy keeps it in one thread's cache
         a = offsets[i]
         b = offsets[i + 1]
-        fast_chain(p, omega, d0, Fc, st, rows[a:b], b - a, n_burn[i], theta0, outs[i])
+        fast_chain(p, omega, d0, Fc, st, rows[a:b], b - a, n_burn[i], theta0, outs[i], stop_req)

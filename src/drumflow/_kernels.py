@@ -40,7 +40,9 @@ N_TOTAL, N_ROWS, N_MICRO, T_LASTA, T_B = E_N_AV, E_N_ROWS, E_N_MICRO, E_T_LASTA,
 
 # ---------------------------------------------------------------- controls
 C_RTOL, C_ATOL, C_HMAX, C_TSTOP, C_MAXSLIP, C_THR, C_FLOOR, C_SAMPLE, C_NTARGET, C_DT, C_D0, C_TPAUSE = range(12)
-NCTRL = 12
+# return to Python after this many steps in one call (so that every call is short: Ctrl-C, progress)
+C_STEP_PAUSE = 12
+NCTRL = 13
 
 # ---------------------------------------------------------------- outputs
 ROW_COLUMNS = KERNEL_COLUMNS
@@ -343,8 +345,8 @@ def record_samples(S, samples, t0, t1, Q, y0v, y0t, h, pt, pw, every, linear, v1
 
 
 @_jit
-def check_limits(S, Cc, t, stuck, rows, samples):
-    """Status code if the run must return to Python now, else -1."""
+def check_limits(S, Cc, t, stuck, rows, samples, steps):
+    """Status code if the run must return to Python now, else -1 (``steps``: steps taken in this call)."""
     if S[N_TOTAL] >= Cc[C_NTARGET]:
         return STATUS_TARGET
     if t >= Cc[C_TSTOP]:
@@ -355,8 +357,8 @@ def check_limits(S, Cc, t, stuck, rows, samples):
         return STATUS_ROWS_FULL
     if Cc[C_SAMPLE] > 0.0 and S[N_SAMP] >= samples.shape[0]:
         return STATUS_SAMPLES_FULL
-    if t >= Cc[C_TPAUSE]:
-        # back to Python (progress bar) between two steps: the steps themselves do not change
+    if t >= Cc[C_TPAUSE] or steps >= Cc[C_STEP_PAUSE]:
+        # back to Python (progress bar, Ctrl-C) between two steps: the steps themselves do not change
         return STATUS_PAUSE
     return -1
 
@@ -384,6 +386,7 @@ def run_det(p, pt, pw, S, Cc, rows, samples):
     th = S[TH]
     h = S[H]
     status = -1
+    steps0 = S[N_STEPS]
     fv, ft = rhs(t, v, th, E[E_PHASE] == PH_STICK, p, pt, pw)
     while True:
         if E[E_PHASE] == PH_STICK and th > thm:
@@ -392,7 +395,7 @@ def run_det(p, pt, pw, S, Cc, rows, samples):
             h = min(h, 1.0)
             fv, ft = rhs(t, v, th, False, p, pt, pw)
         stuck = E[E_PHASE] == PH_STICK
-        status = check_limits(S, Cc, t, stuck, rows, samples)
+        status = check_limits(S, Cc, t, stuck, rows, samples, S[N_STEPS] - steps0)
         if status >= 0:
             break
         hh = min(h, hmax, tstop - t, next_break(t, pt) - t)
@@ -551,6 +554,7 @@ def run_sde(p, pt, pw, S, Cc, rows, samples, rng):
     maxslip = Cc[C_MAXSLIP]
     n_target = Cc[C_NTARGET]
     tpause = Cc[C_TPAUSE]
+    step_pause = Cc[C_STEP_PAUSE]
     rows_cap = rows.shape[0]
     samples_cap = samples.shape[0] if every > 0.0 else 0
     sampling = every > 0.0
@@ -589,7 +593,7 @@ def run_sde(p, pt, pw, S, Cc, rows, samples, rng):
         if sampling and S[N_SAMP] >= samples_cap:
             status = STATUS_SAMPLES_FULL
             break
-        if t >= tpause:
+        if t >= tpause or n_steps >= step_pause:
             status = STATUS_PAUSE
             break
         hh = min(dt, tstop - t)

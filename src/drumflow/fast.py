@@ -14,6 +14,7 @@ is, and its step control: ``docs/theory/fast-path.md``.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
@@ -21,6 +22,8 @@ import numpy as np
 from ._version import __version__
 from .avalanches import columns as table_columns
 from .defaults import DEFAULT_CHAINS, DEFAULT_MAX_SLIP, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
+from .interrupt import RunInterrupted, StopRequest
+from .limits import check_noise_range, run_period
 from .model import DrumModel, ParameterError, check_count, check_finite
 from .run import Run, chain_seed, seed_repr, seed_sequence
 
@@ -206,6 +209,7 @@ def _check(model, omega, noise, avalanches, chains, threads, theta0, microslip_t
         raise ParameterError(
             "noise = 0: the fast path is for noisy runs; use simulate(..., method='dopri5') for D0 = 0"
         )
+    check_noise_range(model, omega, noise)
     avalanches = check_count("avalanches", avalanches)
     chains = min(check_count("chains", chains), avalanches)
     threads = check_threads(threads)
@@ -235,7 +239,7 @@ def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, 
     n_burn = np.full(chains, burn_in, dtype=np.int64)
     n_burn[0] = 0  # chain 0 is the run's own first trajectory: its first row keeps tau_A = NaN
     if t_max is None:
-        period = (model.theta_m - model.theta_r) / omega + 2e3
+        period = run_period(model, omega)
         t_max = min(1e12, 1e6 + 10.0 * (int(per.max()) + burn_in) * period)
     t_max = check_finite("t_max", t_max, positive=True)
     Fc[FK.F_THR] = thr
@@ -246,30 +250,42 @@ def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, 
     rows = np.full((avalanches, FK.NROW), np.nan)
     outs = np.zeros((chains, FK.NOUT))
     p = model.kernel_params()
-    # with a progress bar, the chains run in batches (each chain whole: the batching changes no number)
     bar = _bar(progress, avalanches)
-    batch = chains if bar is None else max(threads, -(-chains // 20))
-    old = numba.get_num_threads()
-    numba.set_num_threads(threads)
-    try:
-        for a in range(0, chains, batch):
-            b = min(chains, a + batch)
-            sub = offsets[a : b + 1] - offsets[a]
+    failed: list[BaseException] = []
+
+    def work() -> None:
+        # numba's thread count is a property of the calling thread: set it in the worker
+        numba.set_num_threads(threads)
+        try:
             FK.run_fast(
-                p, float(omega), float(noise), Fc, states[a:b], rows[offsets[a] : offsets[b]], sub, n_burn[a:b],
-                float(theta0), outs[a:b],
+                p, float(omega), float(noise), Fc, states, rows, offsets, n_burn, float(theta0), outs, stop.flag
             )  # fmt: skip
-            if bar is not None:
-                bar.update(int(outs[a:b, FK.O_NROWS].sum()))
-    finally:
-        numba.set_num_threads(old)
+        except BaseException as exc:  # handed to the main thread
+            failed.append(exc)
+
+    def show() -> None:
+        # the chains keep outs[:, O_NROWS] up to date; a torn read only misdraws the bar once
         if bar is not None:
-            bar.close()
+            bar.update(int(outs[:, FK.O_NROWS].sum()) - bar.n)
+
+    # The kernel runs in a worker thread so that the main thread stays responsive: it moves the
+    # bar and takes Ctrl-C, which the chains see through stop.flag within about a millisecond.
+    with StopRequest() as stop:
+        worker = threading.Thread(target=work, name="drumflow-fast", daemon=True)
+        worker.start()
+        try:
+            stop.wait(worker, show)
+        finally:
+            if bar is not None:
+                bar.close()
+    if failed:
+        raise failed[0]
     got = outs[:, FK.O_NROWS].astype(np.int64)
     keep = np.concatenate([np.arange(offsets[i], offsets[i] + got[i]) for i in range(chains)])
     chain = np.repeat(np.arange(chains, dtype=np.int64), got)
     status = outs[:, FK.O_STATUS].astype(np.int64)
     regime = "continuous" if np.any(status == FK.STATUS_CONTINUOUS) else "intermittent"
+    interrupted = bool(np.any(status == FK.STATUS_STOPPED))
     meta = {
         "drumflow_version": __version__,
         "model": model.params(),
@@ -295,7 +311,9 @@ def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, 
             "exponential": int(outs[:, FK.O_STEPS_EXP].sum()),
         },
     }
-    return Run(
+    if interrupted:
+        meta["interrupted"] = True
+    run = Run(
         columns=table_columns(rows[keep], chain),
         regime=regime,
         n_microslips=int(outs[:, FK.O_NMICRO].sum()),
@@ -306,6 +324,9 @@ def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, 
         n_steps=int(outs[:, FK.O_NSTEPS].sum()),
         metadata=meta,
     )
+    if interrupted:
+        raise RunInterrupted(run)
+    return run
 
 
 def _bar(enabled: bool, total: int):

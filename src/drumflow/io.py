@@ -18,6 +18,7 @@ from __future__ import annotations
 import csv
 import errno
 import json
+import math
 import os
 import secrets
 import stat
@@ -44,6 +45,12 @@ __all__ = [
     "write_error",
     "write_table",
     "read_table",
+    "check_table_values",
+    "table_settings",
+    "check_settings",
+    "COLUMN_SPECS",
+    "UNITS",
+    "units_of",
     "sidecar_path",
     "write_json_atomic",
     "save_figure",
@@ -497,6 +504,292 @@ TABLE_KEY = "table"
 #: Columns that mark an avalanche table (as opposed to a table of trajectory samples).
 _AVALANCHE_MARKS = ("t_B", "tau_D")
 
+# ----------------------------------------------------------------------------- units and the table's values
+
+#: Units of the model's quantities (``docs/model.md``): time in ``sqrt(d/g)``, the flowing layer's
+#: velocity in ``sqrt(d g)``, lengths and heights in ``d``, angles in radians; ``"1"`` for
+#: dimensionless numbers (counts, fractions, flags, friction coefficients).
+TIME_UNITS = "sqrt(d/g)"
+VELOCITY_UNITS = "sqrt(d g)"
+ANGLE_UNITS = "rad"
+DRIVE_UNITS = "rad/sqrt(d/g)"
+LENGTH_UNITS = "d"
+
+#: ``{column: (kind, units, long_name)}`` of the avalanche table (:data:`drumflow.avalanches.COLUMNS`).
+#: ``kind`` is what :func:`check_table_values` accepts: ``time`` (finite), ``duration`` (``>= 0``, or
+#: missing where the phase did not occur), ``angle`` (in ``(0, pi/2)``), ``velocity`` and ``drive``
+#: (finite, ``>= 0``), ``index`` (an integer ``>= 0``).
+COLUMN_SPECS: dict[str, tuple[str, str, str]] = {
+    "t_B": ("time", TIME_UNITS, "time of the stick-to-slip transition B that starts the avalanche (within its chain)"),
+    "tau_A": ("duration", TIME_UNITS, "loading time: B minus the previous stop"),
+    "tau_B": ("duration", TIME_UNITS, "C - B: rise to the first maximum of v"),
+    "tau_C": ("duration", TIME_UNITS, "D - C: slow decrease down to the fold v = v_r(theta)"),
+    "tau_D": ("duration", TIME_UNITS, "A - D: final decrease to the stop"),
+    "theta_B": ("angle", ANGLE_UNITS, "surface angle at the onset B"),
+    "theta_A": ("angle", ANGLE_UNITS, "surface angle at the avalanche's stop A"),
+    "v_peak": ("velocity", VELOCITY_UNITS, "largest velocity v of the avalanche"),
+    "omega_B": ("drive", DRIVE_UNITS, "drive omega at B"),
+    "chain": ("index", "1", "independent trajectory of the avalanche"),
+}
+
+#: Units of the other quantities the package writes (samples, spatial profiles and tables, sweep
+#: results); :func:`units_of` reads this mapping and :data:`COLUMN_SPECS`.
+UNITS: dict[str, str] = {
+    **{name: spec[1] for name, spec in COLUMN_SPECS.items()},
+    # trajectory samples and spatial profiles
+    "t": TIME_UNITS,
+    "v": VELOCITY_UNITS,
+    "theta": ANGLE_UNITS,
+    "omega": DRIVE_UNITS,
+    "h": LENGTH_UNITS,
+    "x": LENGTH_UNITS,
+    "x_if": LENGTH_UNITS,
+    "mass": LENGTH_UNITS,
+    # the spatial table, the sweep results
+    "duration": TIME_UNITS,
+    "size": LENGTH_UNITS,
+    "extent": "1",
+    "t_simulated": TIME_UNITS,
+    "bin": TIME_UNITS,
+    "bin_lower": TIME_UNITS,
+    "bin_upper": TIME_UNITS,
+    "theta_star": ANGLE_UNITS,
+    "v_star": VELOCITY_UNITS,
+    "omega_plus": DRIVE_UNITS,
+    "omega_minus": DRIVE_UNITS,
+    "omega_c": DRIVE_UNITS,
+    # the drive, the noise and the model
+    "rate": "rad/(d/g)",  # d omega/dt
+    "noise": "rad2/sqrt(d/g)",  # D0: theta gains variance D0 per unit time
+    "alpha": "1",
+    "alpha1": VELOCITY_UNITS,
+    "beta": "1",
+    "rho": "1/d",  # -rho v tan(theta) is a rate of theta
+    "cells": "1",
+    "replicate": "1",
+}
+
+_STAT_SUFFIXES = ("_mean", "_std", "_min", "_max", "_lo", "_hi")
+
+
+def units_of(name: str) -> str | None:
+    """The units of a quantity the package writes, by its name (``None`` if unknown).
+
+    Statistics (``tau_D_mean``, ``omega_plus_std``, ``omega_c_lo``) have their quantity's units;
+    counts, fractions and flags (``tau_D_n``, ``n_avalanches``, ``frac_local``, ``hist``,
+    ``regime``, ``done``, ``steady_stable``) are dimensionless, ``"1"``.
+
+    Parameters
+    ----------
+    name : str
+        A column, variable or coordinate name.
+
+    Returns
+    -------
+    str or None
+        The units (see :data:`UNITS`).
+
+    Examples
+    --------
+    >>> units_of("tau_D"), units_of("theta_A_mean"), units_of("n_avalanches"), units_of("x")
+    ('sqrt(d/g)', 'rad', '1', 'd')
+    """
+    if name in UNITS:
+        return UNITS[name]
+    if name.endswith("_n") or name.startswith(("n_", "frac_", "hist")) or name in ("regime", "done", "steady_stable"):
+        return "1"
+    for suffix in _STAT_SUFFIXES:
+        if name.endswith(suffix):
+            return units_of(name[: -len(suffix)])
+    return None
+
+
+_KIND_RULES = {
+    "time": "a time must be finite",
+    "duration": "a duration must be >= 0 (or empty, where the phase did not occur)",
+    "angle": "an angle must lie in (0, pi/2) (radians)",
+    "velocity": "a velocity must be finite and >= 0",
+    "drive": "the drive must be finite and >= 0",
+    "index": "a chain must be an integer >= 0",
+}
+
+
+def _bad_values(kind: str, x: np.ndarray) -> np.ndarray:
+    """Where the values ``x`` (float) break the rule of their column's ``kind``."""
+    with np.errstate(invalid="ignore"):
+        if kind == "duration":
+            return ~(np.isnan(x) | ((x >= 0) & np.isfinite(x)))
+        if kind == "angle":
+            return ~((x > 0) & (x < np.pi / 2))
+        if kind in ("velocity", "drive"):
+            return ~(np.isfinite(x) & (x >= 0))
+        if kind == "index":
+            return ~(np.isfinite(x) & (x >= 0) & (x == np.round(x)))
+        return ~np.isfinite(x)
+
+
+def check_table_values(table: pd.DataFrame, where: str = "the table") -> None:
+    """Refuse an avalanche table whose columns hold text, or values no avalanche can have.
+
+    Each column of :data:`drumflow.avalanches.COLUMNS` that the table has must be numeric and
+    obey its rule in :data:`COLUMN_SPECS`: durations ``>= 0`` or missing, angles in
+    ``(0, pi/2)``, ``v_peak`` and ``omega_B`` finite and ``>= 0``, ``t_B`` finite, ``chain`` an
+    integer ``>= 0``. Other columns are not checked.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The table.
+    where : str
+        The table, for the message (``"input file 'a.csv'"``).
+
+    Raises
+    ------
+    ParameterError
+        One line naming the column, the first bad value, its row (counted from 1) and the rule.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> check_table_values(pd.DataFrame({"tau_D": [20.5, -3.0]}), "input file 'a.csv'")
+    Traceback (most recent call last):
+    ...
+    drumflow.model.ParameterError: input file 'a.csv': column 'tau_D' has -3 in row 2: a duration must be >= 0 (or empty, where the phase did not occur)
+    """
+    from .avalanches import COLUMNS
+
+    for name in COLUMNS:
+        if name not in table.columns:
+            continue
+        kind = COLUMN_SPECS[name][0]
+        col = table[name]
+        if col.dtype.kind not in "iuf":
+            import pandas as pd
+
+            values = pd.to_numeric(col, errors="coerce") if col.dtype.kind in "OSU" else col.where(False)
+            text = values.isna() & col.notna()
+            i = int(np.argmax(text.to_numpy())) if bool(text.any()) else 0
+            raise ParameterError(
+                f"{where}: column {name!r} holds {'text' if col.dtype.kind in 'OSU' else col.dtype.name} "
+                f"({col.iloc[i]!r} in row {i + 1}), not numbers"
+            )
+        x = col.to_numpy(dtype=float)
+        bad = _bad_values(kind, x)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ParameterError(f"{where}: column {name!r} has {x[i]:.10g} in row {i + 1}: {_KIND_RULES[kind]}")
+
+
+# ----------------------------------------------------------------------------- the table's settings
+
+#: The model's parameters in a table's metadata (``"model"``, or ``"spatial"`` -> ``"model"``).
+MODEL_KEYS = ("alpha", "alpha1", "beta", "rho", "law")
+
+
+def table_settings(meta: Mapping) -> dict:
+    """The settings a table's metadata record, flat: what a command's options may also give.
+
+    Keys, where the metadata record them: the model's ``alpha``, ``alpha1``, ``beta``,
+    ``rho``, ``law``; ``omega`` (a constant drive: ``"omega"``, or a protocol with one value);
+    ``noise``; ``method``; ``dt``; ``seed`` (an integer seed: ``seed_int``, or ``seed`` itself).
+
+    Parameters
+    ----------
+    meta : mapping
+        The metadata of :func:`read_table`.
+
+    Returns
+    -------
+    dict
+        The recorded settings (none for empty metadata).
+
+    Examples
+    --------
+    >>> table_settings({"model": {"alpha": 1.0, "law": "paper"}, "protocol": {"times": [0.0], "omegas": [3e-4]},
+    ...                 "noise": 1e-8, "seed": {"entropy": 1}, "seed_int": 1})
+    {'alpha': 1.0, 'law': 'paper', 'omega': 0.0003, 'noise': 1e-08, 'seed': 1}
+    """
+    out: dict = {}
+    model = meta.get("model")
+    if not isinstance(model, Mapping) and isinstance(meta.get("spatial"), Mapping):
+        model = meta["spatial"].get("model")
+    if isinstance(model, Mapping):
+        out.update({k: model[k] for k in MODEL_KEYS if model.get(k) is not None})
+    omega = meta.get("omega")
+    protocol = meta.get("protocol")
+    if omega is None and isinstance(protocol, Mapping) and isinstance(protocol.get("omegas"), list):
+        omegas = protocol["omegas"]
+        if omegas and all(w == omegas[0] for w in omegas):
+            omega = omegas[0]
+    if _is_number(omega):
+        out["omega"] = float(omega)
+    for key in ("noise", "dt"):
+        if _is_number(meta.get(key)):
+            out[key] = float(meta[key])
+    if isinstance(meta.get("method"), str):
+        out["method"] = meta["method"]
+    seed = meta.get("seed_int", meta.get("seed"))
+    if isinstance(seed, int) and not isinstance(seed, bool):
+        out["seed"] = seed
+    return out
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _show(x) -> str:
+    """A recorded or given value as a person writes it: ``1e-9``, ``0.0003``, ``'paper'``."""
+    if isinstance(x, float):
+        s = format(x, ".10g")
+        if "e" in s:
+            m, e = s.split("e")
+            s = f"{m}e{int(e)}"
+        return s
+    return repr(x) if isinstance(x, str) else str(x)
+
+
+def _agree(recorded, given) -> bool:
+    if _is_number(recorded) and _is_number(given):
+        return math.isclose(float(recorded), float(given), rel_tol=1e-9, abs_tol=0.0)
+    return recorded == given
+
+
+def check_settings(meta: Mapping, given: Mapping[str, tuple[str, object]], where: str, *, error=ParameterError) -> None:
+    """Refuse a setting given beside a table that disagrees with what the table's metadata record.
+
+    Parameters
+    ----------
+    meta : mapping
+        The table's metadata (:func:`read_table`).
+    given : mapping
+        ``{key: (option, value)}`` for the settings given (keys of :func:`table_settings`);
+        a key the metadata do not record is not checked.
+    where : str
+        The table, for the message (``"the table 'g.parquet'"``).
+    error : type
+        The exception raised (a :class:`ParameterError`).
+
+    Raises
+    ------
+    ParameterError
+        One line naming the option, the value given and the table's.
+
+    Examples
+    --------
+    >>> check_settings({"noise": 1e-8}, {"noise": ("--noise", 1e-9)}, "the table 'g.parquet'")
+    Traceback (most recent call last):
+    ...
+    drumflow.model.ParameterError: --noise 1e-9 disagrees with the table 'g.parquet', whose metadata record noise 1e-8 (leave out --noise to use the table's value)
+    """
+    recorded = table_settings(meta)
+    for key, (option, value) in given.items():
+        if key in recorded and value is not None and not _agree(recorded[key], value):
+            raise error(
+                f"{option} {_show(value)} disagrees with {where}, whose metadata record {key} "
+                f"{_show(recorded[key])} (leave out {option} to use the table's value)"
+            )
+
 
 def _last_line(p: Path) -> bytes:
     """The file's last line, with its line end if it has one."""
@@ -510,7 +803,7 @@ def _last_line(p: Path) -> bytes:
 
 def _check_csv_complete(p: Path, table: pd.DataFrame, meta: dict) -> None:
     """Refuse a CSV cut short: its last line without a line end, with too few fields, or fewer
-    rows than its sidecar records."""
+    rows (or other columns) than its sidecar records."""
     last = _last_line(p)
     where = f"input file {str(p)!r}"
     if not last.endswith(b"\n"):
@@ -531,22 +824,32 @@ def _check_csv_complete(p: Path, table: pd.DataFrame, meta: dict) -> None:
             f"{where} has {len(table)} rows, its metadata {str(sidecar_path(p).name)!r} records {int(rows)}: "
             "the file is incomplete or was changed after it was written"
         )
+    names = (meta.get(TABLE_KEY) or {}).get("columns") if isinstance(meta.get(TABLE_KEY), dict) else None
+    if isinstance(names, list) and [str(c) for c in table.columns] != [str(c) for c in names]:
+        raise ParameterError(
+            f"{where} has the columns {', '.join(map(str, table.columns))}, its metadata "
+            f"{str(sidecar_path(p).name)!r} records {', '.join(map(str, names))}: "
+            "the file was changed after it was written"
+        )
 
 
 def read_table(path: str | os.PathLike, *, warn=None) -> tuple[pd.DataFrame, dict]:
     """Read an avalanche table written by :func:`write_table` (or any CSV/Parquet with its columns).
 
-    A CSV cut short (its last line without a line end or with too few fields, or fewer rows
-    than its sidecar records) is refused. A CSV without its sidecar is read with empty
-    metadata, after one line to ``warn`` (default: a :class:`UserWarning`). An avalanche
-    table written before the ``chain`` column existed gets ``chain = 0``.
+    A CSV cut short (its last line without a line end or with too few fields, fewer rows
+    than its sidecar records, or other columns) is refused. A table without metadata (a CSV
+    without its sidecar, a Parquet file without the ``drumflow`` key) is read with empty
+    metadata, after one line to ``warn`` (default: a :class:`UserWarning`). The columns of
+    :data:`drumflow.avalanches.COLUMNS` are checked (:func:`check_table_values`): numbers,
+    and values an avalanche can have. An avalanche table written before the ``chain``
+    column existed gets ``chain = 0``.
 
     Parameters
     ----------
     path : str or os.PathLike
         ``.csv``, ``.parquet`` or ``.pq`` file.
     warn : callable, optional
-        Called with one line of text for a CSV without its sidecar.
+        Called with one line of text for a table without metadata.
 
     Returns
     -------
@@ -558,7 +861,8 @@ def read_table(path: str | os.PathLike, *, warn=None) -> tuple[pd.DataFrame, dic
     Raises
     ------
     ParameterError
-        A missing, unreadable or incomplete file.
+        A missing, unreadable or incomplete file, or one whose columns hold text or values out
+        of range.
 
     Examples
     --------
@@ -587,14 +891,7 @@ def read_table(path: str | os.PathLike, *, warn=None) -> tuple[pd.DataFrame, dic
                     raise ParameterError(f"the metadata {str(side)!r} is not a JSON object")
             else:
                 meta = {}
-                msg = (
-                    f"{str(p)!r} has no metadata sidecar {side.name!r}: its noise, seed and model are unknown "
-                    "(reading the table alone)"
-                )
-                if warn is None:
-                    warnings.warn(msg, UserWarning, stacklevel=2)
-                else:
-                    warn(msg)
+                _no_metadata(p, f"no metadata sidecar {side.name!r}", warn)
             if p.stat().st_size == 0:
                 raise ParameterError(f"input file {str(p)!r} is empty")
             table = pd.read_csv(p)
@@ -604,16 +901,33 @@ def read_table(path: str | os.PathLike, *, warn=None) -> tuple[pd.DataFrame, dic
 
             tab = pq.read_table(p)
             raw = (tab.schema.metadata or {}).get(b"drumflow")
-            meta = json.loads(raw) if raw else {}
+            try:
+                meta = json.loads(raw) if raw else {}
+            except ValueError as exc:
+                raise ParameterError(f"could not read the drumflow metadata of {str(p)!r}: {exc}") from None
+            if not isinstance(meta, dict):
+                raise ParameterError(f"the drumflow metadata of {str(p)!r} are not a JSON object")
+            if not raw:
+                _no_metadata(p, "no drumflow metadata (no key 'drumflow' in its schema)", warn)
             table = tab.to_pandas()
     except ParameterError:
         raise
     except (OSError, ValueError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise ParameterError(f"could not read {str(p)!r}: {first}") from None
+    check_table_values(table, f"input file {str(p)!r}")
     if all(c in table.columns for c in _AVALANCHE_MARKS) and "chain" not in table.columns:
         table["chain"] = 0  # written before chains existed: one trajectory
     return table, meta
+
+
+def _no_metadata(p: Path, what: str, warn) -> None:
+    """The one line for a table read without metadata: to ``warn``, or a :class:`UserWarning`."""
+    msg = f"{str(p)!r} has {what}: its noise, seed and model are unknown (reading the table alone)"
+    if warn is None:
+        warnings.warn(msg, UserWarning, stacklevel=3)
+    else:
+        warn(msg)
 
 
 def to_jsonable(obj):

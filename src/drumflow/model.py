@@ -391,6 +391,23 @@ class DrumModel:
         """
         return self.rho * self.v_m * math.tan(self.theta_m)
 
+    @property
+    def omega_flow(self) -> float:
+        """``rho alpha / sqrt(beta)``: at a constant drive this fast a sliding pile can never stop.
+
+        In slip ``dv/dt <= sin(theta) - beta v^2 < 1 - beta v^2`` (the dry friction is never
+        negative), so ``v < 1/sqrt(beta)`` from rest. A sliding pile stops only at an angle
+        ``<= theta_m``, and ``theta`` can come back down through ``theta_m`` only while
+        ``rho v tan(theta_m) = rho alpha v >= omega``. Exact without noise (``docs/model.md``).
+
+        Examples
+        --------
+        >>> m = DrumModel()
+        >>> round(m.omega_flow, 7)
+        0.0014142
+        """
+        return self.rho * self.alpha / math.sqrt(self.beta)
+
     def constants(self) -> dict[str, float]:
         """All derived constants as a plain dictionary (the ``drumflow constants`` contract).
 

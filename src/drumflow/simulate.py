@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import os
 import warnings
-from concurrent.futures import ThreadPoolExecutor
+from functools import partial
 from typing import Literal
 
 import numpy as np
@@ -42,6 +42,8 @@ from .defaults import (
     MICROSLIP_THRESHOLD,
 )
 from .fast import FastSteps, check_threads, simulate_fast
+from .interrupt import RunInterrupted, StopRequest, run_on_threads
+from .limits import DriveWarning, check_creep, check_fixed_step, check_noise_range, drive_warning, run_period
 from .model import NOISE_RATIO_LIMIT, DrumModel, NoiseWarning, ParameterError, check_count, check_finite
 from .protocol import Protocol, constant
 from .run import Regime, Run, chain_seed, seed_repr, seed_sequence
@@ -54,6 +56,10 @@ METHODS = ("auto", "dopri5", "heun", "fast")
 #: A run that does not stop on continuous flow (a ramp) is continuous at its end when the slip in
 #: progress has lasted this many times longer than the longest avalanche (B to A) it completed.
 _CONTINUOUS_FACTOR = 5.0
+
+#: Steps one kernel call takes at most (a few hundredths of a second): the run then returns to
+#: Python, which moves the bar and takes Ctrl-C; the steps themselves do not change.
+STEP_CHUNK = 1_000_000
 
 _BUF_ROWS = 1 << 16
 _BUF_SAMPLES = 1 << 16
@@ -256,6 +262,10 @@ def simulate(
         avalanches = check_count("avalanches", avalanches)
     if chains is not None:
         chains = check_count("chains", chains)
+        if avalanches is not None and chains > avalanches:
+            raise ParameterError(
+                f"chains = {chains} must be <= avalanches = {avalanches} (each chain makes at least one)"
+            )
     v0 = check_finite("v0", v0, nonneg=True)
     t0 = check_finite("t0", t0)
     if t_end is not None:
@@ -297,6 +307,17 @@ def simulate(
             NoiseWarning,
             stacklevel=2,
         )
+    # the limits of a run (drumflow.limits): refuse what leaves the model's range or would never finish
+    check_noise_range(model, w_ref, noise)
+    flow_msg = drive_warning(model, w_ref)
+    if flow_msg is not None:
+        warnings.warn(flow_msg, DriveWarning, stacklevel=2)
+    # a constant drive, given as omega or as a constant protocol
+    w_const = omega if protocol is None else (float(protocol.omegas[0]) if protocol.is_constant else None)
+    if w_const is not None and avalanches is not None and v0 == 0 and _flow_is_certain(model, w_const, noise):
+        return _certain_flow(model, w_const, noise, chosen, seed, theta0, t0, avalanches)
+    if w_const is not None and avalanches is not None and noise == 0 and t_max is None:
+        check_creep(model, w_const)  # with its own t_max a run is bounded: it may look for creep
 
     if chosen == "fast":
         return simulate_fast(
@@ -334,6 +355,12 @@ def _simulate_trajectories(
                 f"dt = {dt:g} is too large: stochastic Heun is stable only for dt <= {limit:.4g} "
                 "(2 / the fastest rate of the model)"
             )
+        w_max = float(np.max(proto.omegas))
+        if t_end is not None:
+            span, what = t_end - t0, f"t_end = {t_end:g}"
+        else:
+            span, what = avalanches * run_period(model, w_max), f"{avalanches} avalanches at omega = {w_max:g}"
+        check_fixed_step(model, w_max, dt, span, what)
     else:
         rtol = check_finite("rtol", DEFAULT_RTOL if rtol is None else rtol, positive=True)
         atol = check_finite("atol", DEFAULT_ATOL if atol is None else atol, positive=True)
@@ -354,7 +381,7 @@ def _simulate_trajectories(
         t_max = t_end  # a time-limited run (a ramp, say) runs to its end
     elif t_max is None:
         w = float(np.mean(proto.omegas))
-        period = (model.theta_m - model.theta_r) / w + 2e3 if w > 0 else 1e6
+        period = run_period(model, w) if w > 0 else 1e6
         t_max = t0 + min(1e12, 1e6 + 10.0 * (int(per.max()) + 1) * period)
     t_max = check_finite("t_max", t_max)
     tstop = min(t_max, t_end) if t_end is not None else t_max
@@ -376,17 +403,16 @@ def _simulate_trajectories(
 
     bar = _progress(progress, avalanches, t0, tstop)
     try:
-        if chains == 1:
-            rng = np.random.Generator(np.random.PCG64(ss)) if use_sde else None
-            results = [job.run(avalanches, 0, rng, bar)]
-        else:
-            # one generator per chain from its own child seed: results do not depend on the threads
-            rngs = [np.random.Generator(np.random.PCG64(chain_seed(ss, i))) for i in range(chains)]
-            with ThreadPoolExecutor(max_workers=threads) as pool:
-                results = list(pool.map(lambda i: job.run(int(per[i]), 1 if i else 0, rngs[i], None), range(chains)))
+        with StopRequest() as stop:
+            if chains == 1:
+                rng = np.random.Generator(np.random.PCG64(ss)) if use_sde else None
+                results = [job.run(avalanches, 0, rng, stop, bar)]
+            else:
+                results = _run_chain_threads(job, per, ss, threads, stop, bar)
     finally:
         if bar is not None:
             bar.close()
+    interrupted = any(r[3] for r in results)
 
     rows = np.concatenate([r[0] for r in results]) if results else np.empty((0, K.NROW))
     chain_col = np.concatenate([np.full(len(r[0]), i, dtype=np.int64) for i, r in enumerate(results)])
@@ -398,6 +424,8 @@ def _simulate_trajectories(
         # that is still far longer than any avalanche it completed: that is continuous flow too
         longest = float(np.nanmax(np.nansum(rows[:, 2:5], axis=1)))
         continuous = [c or d > _CONTINUOUS_FACTOR * longest for c, d in zip(continuous, sliding, strict=True)]
+    if proto.is_constant and _flow_is_certain(model, float(proto.omegas[0]), noise):
+        continuous = [c or d > 0 for c, d in zip(continuous, sliding, strict=True)]  # sliding: it never stops
     regime: Regime = "continuous" if any(continuous) else "intermittent"
     samples = None
     if sample_every is not None:
@@ -428,7 +456,9 @@ def _simulate_trajectories(
         meta["burn_in"] = 1
         meta["chain_rows"] = [len(r[0]) for r in results]
         meta["chains_continuous"] = int(sum(continuous))
-    return Run(
+    if interrupted:
+        meta["interrupted"] = True
+    run = Run(
         columns=table_columns(rows, chain_col),
         regime=regime,
         n_microslips=int(sum(r[2][K.N_MICRO] for r in results)),
@@ -439,6 +469,63 @@ def _simulate_trajectories(
         n_steps=int(sum(r[2][K.N_STEPS] for r in results)),
         metadata=meta,
         sliding_for=sliding[0],
+    )
+    if interrupted:
+        raise RunInterrupted(run)
+    return run
+
+
+def _run_chain_threads(job, per, ss, threads, stop, bar) -> list:
+    """Independent chains of ``job`` on ``threads`` threads; the main thread moves the bar and takes Ctrl-C."""
+    chains = len(per)
+    # one generator per chain from its own child seed: results do not depend on the threads
+    rngs = [np.random.Generator(np.random.PCG64(chain_seed(ss, i))) for i in range(chains)]
+    done = np.zeros(chains)  # avalanches kept so far, per chain (each chain writes its own entry)
+    tasks = [partial(job.run, int(per[i]), 1 if i else 0, rngs[i], stop, None, done, i) for i in range(chains)]
+    return run_on_threads(tasks, threads, stop, None if bar is None else lambda: bar.update_to(float(done.sum())))
+
+
+def _flow_is_certain(model: DrumModel, omega: float, noise: float) -> bool:
+    """Whether a sliding pile can never stop at this constant drive (:attr:`DrumModel.omega_flow`).
+
+    Exact without noise; with a noise that does not swamp the cycle (:data:`NOISE_RATIO_LIMIT`)
+    the noise cannot hold the angle down against a drift that carries it away from ``theta_m``.
+    """
+    return omega >= model.omega_flow and not model.noise_ratio(omega, noise) > NOISE_RATIO_LIMIT
+
+
+def _certain_flow(model, omega, noise, method, seed, theta0, t0, avalanches) -> Run:
+    """The run at ``omega >= omega_flow`` from rest: continuous from its onset (:mod:`drumflow.limits`).
+
+    No kernel runs: the first slip can never stop. The run ends at the (mean) onset time,
+    ``t0 + (theta_m - theta0) / omega``, with no avalanche in its table.
+    """
+    theta0 = model.theta_r if theta0 is None else check_finite("theta0", theta0)
+    t_b = t0 + max(model.theta_m - theta0, 0.0) / omega
+    meta = {
+        "drumflow_version": __version__,
+        "model": model.params(),
+        "protocol": {"times": [0.0], "omegas": [float(omega)]},
+        "noise": noise,
+        "method": "bound",
+        "method_not_run": method,
+        "continuous_by": f"omega = {omega:g} >= omega_flow = rho alpha/sqrt(beta) = {model.omega_flow:.6g}: "
+        "a sliding pile can never stop (drumflow.limits)",
+        "seed": seed_repr(seed_sequence(seed)) if seed is not None else None,
+        "chains": 1,
+        "initial": {"t0": t0, "v0": 0.0, "theta0": theta0},
+        "avalanches_requested": avalanches,
+    }
+    return Run(
+        columns=table_columns(np.empty((0, K.NROW)), np.empty(0, dtype=np.int64)),
+        regime="continuous",
+        n_microslips=0,
+        samples=None,
+        t_final=float(t_b),
+        v_final=0.0,
+        theta_final=float(max(model.theta_m, theta0)),
+        n_steps=0,
+        metadata=meta,
     )
 
 
@@ -462,8 +549,13 @@ class _Trajectory:
         self.t0, self.v0, self.theta0 = t0, v0, theta0
         self.sample_every = sample_every
 
-    def run(self, avalanches, burn_in, rng, bar):
-        """Rows, samples and the final state ``S`` of one trajectory (``burn_in`` avalanches discarded)."""
+    def run(self, avalanches, burn_in, rng, stop, bar=None, done=None, index=0):
+        """Rows, samples, the final state ``S`` of one trajectory (``burn_in`` avalanches discarded),
+        and whether ``stop`` ended it early.
+
+        Progress goes to ``bar`` (one trajectory in the main thread) or to ``done[index]`` (the
+        avalanches kept so far, for a chain on a worker thread).
+        """
         Cc = self.Cc.copy()
         tstop = Cc[K.C_TSTOP]
         S = np.zeros(K.NSTATE)
@@ -486,6 +578,10 @@ class _Trajectory:
         # chunks of ~1% of the job so that the bar moves; the chunking changes no number
         n_chunk = max(1, (avalanches or 0) // 100)
         t_chunk = (tstop - self.t0) / 100.0
+        # and at most STEP_CHUNK steps per call, so that a call is short whatever the step (Ctrl-C)
+        Cc[K.C_STEP_PAUSE] = STEP_CHUNK
+        n_kept = 0
+        stopped = False
         while True:
             if avalanches is not None:
                 Cc[K.C_NTARGET] = min(n_target, S[K.N_TOTAL] + n_chunk)
@@ -499,21 +595,27 @@ class _Trajectory:
                 status = K.run_det(self.p, self.pt, self.pw, S, Cc, rows_buf, samp_buf)
             if S[K.N_ROWS] > 0:
                 row_chunks.append(rows_buf[: int(S[K.N_ROWS])].copy())
+                n_kept += int(S[K.N_ROWS])
                 S[K.N_ROWS] = 0
             if S[K.N_SAMP] > 0:
                 samp_chunks.append(samp_buf[: int(S[K.N_SAMP])].copy())
                 S[K.N_SAMP] = 0
             if bar is not None:
                 bar.update_to(S[K.N_TOTAL] if avalanches is not None else S[K.T] - self.t0)
+            if done is not None:
+                done[index] = n_kept
             if status == K.STATUS_CONTINUOUS:
                 break
             if status == K.STATUS_TARGET and S[K.N_TOTAL] >= n_target:
                 break
             if status == K.STATUS_TSTOP and S[K.T] >= tstop:
                 break
+            if stop.requested:
+                stopped = True
+                break
         rows = np.concatenate(row_chunks) if row_chunks else np.empty((0, K.NROW))
         samples = np.concatenate(samp_chunks) if samp_chunks else np.empty((0, 4))
-        return rows, samples, S
+        return rows, samples, S, stopped
 
 
 def _progress(enabled: bool, avalanches: int | None, t0: float, tstop: float):

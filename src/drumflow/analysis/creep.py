@@ -32,7 +32,7 @@ import numpy as np
 from ..model import DrumModel, ParameterError, check_finite
 from ._checks import check_model
 
-__all__ = ["CreepBracket", "normal_form_threshold", "omega_creep_estimate", "omega_creep"]
+__all__ = ["CreepBracket", "normal_form_threshold", "creep_scale", "omega_creep_estimate", "omega_creep"]
 
 #: The normal form's runaway level: ``V`` this large is an avalanche (it blows up in finite time).
 _RUNAWAY_V = 1e3
@@ -107,7 +107,20 @@ def _onset_coefficients(m: DrumModel) -> tuple[float, float]:
     return math.sqrt(1.0 + m.alpha**2), m.alpha * m.alpha1 - m.beta
 
 
-def omega_creep_estimate(model: DrumModel | None = None) -> float:
+def creep_scale(model: DrumModel | None = None) -> float:
+    """The scale of ``omega_creep``: ``(rho alpha)^{3/2} sqrt(a) / b`` (:func:`omega_creep_estimate` over ``Omega*``).
+
+    Examples
+    --------
+    >>> f"{creep_scale():.4e}"
+    '2.5071e-05'
+    """
+    m = check_model(model)
+    a, b = _onset_coefficients(m)
+    return (m.rho * m.alpha) ** 1.5 * math.sqrt(a) / b
+
+
+def omega_creep_estimate(model: DrumModel | None = None, rtol: float = 1e-13) -> float:
     """``omega_creep`` to leading order in ``rho``: ``Omega* (rho alpha)^{3/2} sqrt(a) / b``.
 
     ``a = sqrt(1 + alpha^2)`` is ``d(sin theta - alpha cos theta)/d theta`` at ``theta_m`` and
@@ -118,6 +131,8 @@ def omega_creep_estimate(model: DrumModel | None = None) -> float:
     ----------
     model : DrumModel or None
         Parameters (the paper's if ``None``).
+    rtol : float
+        Tolerance of ``Omega*`` (:func:`normal_form_threshold`).
 
     Returns
     -------
@@ -131,7 +146,8 @@ def omega_creep_estimate(model: DrumModel | None = None) -> float:
     """
     m = check_model(model)
     a, b = _onset_coefficients(m)
-    return normal_form_threshold() * (m.rho * m.alpha) ** 1.5 * math.sqrt(a) / b
+    # the product in this order, as it always was (creep_scale groups it otherwise: other last bits)
+    return normal_form_threshold(rtol) * (m.rho * m.alpha) ** 1.5 * math.sqrt(a) / b
 
 
 @dataclass(frozen=True)

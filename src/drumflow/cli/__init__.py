@@ -61,10 +61,12 @@ def main(argv: list[str] | None = None) -> int:
     """Console entry point: one line and exit code 2 for bad input, no traceback."""
     import warnings
 
+    from ..limits import DriveWarning
     from ..model import NoiseWarning
 
-    # the commands print their own one-line noise warning (_common.warn_noise), in option names
+    # the commands print their own one-line warnings (_common.warn_noise, warn_drive), in option names
     warnings.filterwarnings("ignore", category=NoiseWarning)
+    warnings.filterwarnings("ignore", category=DriveWarning)
     try:
         rv = cli.main(args=argv, prog_name="drumflow", standalone_mode=False)
     except ParameterError as exc:

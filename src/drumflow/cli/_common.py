@@ -34,10 +34,16 @@ __all__ = [
     "check_figure_path",
     "check_output_path",
     "seed_option",
+    "keep_interrupted",
+    "continuous_note",
+    "interrupted_path",
+    "overwrite_option",
+    "overwriting",
     "noise_warning",
     "NOISE_RATIO_LIMIT",
     "warn",
     "warn_noise",
+    "warn_drive",
     "translate",
 ]
 
@@ -104,11 +110,39 @@ def num(x: float) -> str:
     return f"{m}e{int(e)}"
 
 
+def _keep_overwrite(ctx: click.Context, param, value: bool) -> bool:
+    ctx.meta[_OVERWRITE_KEY] = value
+    return value
+
+
+_OVERWRITE_KEY = "drumflow.overwrite"
+
+#: ``--overwrite``: without it, a command refuses to replace a file it would write
+#: (:func:`check_output_path`, :func:`check_figure_path` read the flag from the click context).
+overwrite_option = click.option(
+    "--overwrite",
+    is_flag=True,
+    expose_value=False,
+    callback=_keep_overwrite,
+    help="Replace output files that exist (without it, the command refuses before computing anything).",
+)
+
+
+def overwriting() -> bool:
+    """Whether the running command was given ``--overwrite`` (``True`` outside a command: the API's habit)."""
+    ctx = click.get_current_context(silent=True)
+    return True if ctx is None else bool(ctx.meta.get(_OVERWRITE_KEY, False))
+
+
 def check_output_path(path, *, table: bool = True):
-    """:func:`drumflow.io.check_output_path` (fail before computing anything)."""
+    """:func:`drumflow.io.check_output_path` (fail before computing anything), and refuse to
+    replace an existing file unless the command was given ``--overwrite``."""
     from ..io import check_output_path as check
 
-    return check(path, table=table)
+    p = check(path, table=table)
+    if p.exists() and not overwriting():
+        raise OptionError(f"output file {str(path)!r} exists: give --overwrite to replace it, or another path")
+    return p
 
 
 def check_figure_path(path):
@@ -126,15 +160,64 @@ def check_figure_path(path):
 def save_figure(fig, path) -> None:
     """Save a figure atomically (:func:`drumflow.io.save_figure`, format from the suffix), failing
     with one line if the path is bad."""
+    from pathlib import Path
+
+    from ..io import FIGURE_FORMATS
+    from ..io import check_output_path as check
     from ..io import save_figure as save
 
-    check_figure_path(path)
+    check(path, table=False)  # existence was checked before computing (check_figure_path)
+    if Path(path).suffix.lower() not in FIGURE_FORMATS:
+        raise OptionError(f"figure file {str(path)!r}: use a .png, .pdf or .svg suffix")
     save(fig, path, dpi=150)
 
 
 seed_option = click.option(
     "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the noise (an integer >= 0)."
 )
+
+
+# ------------------------------------------------------------------ Ctrl-C: keep what was complete
+
+
+def continuous_note(done: int, asked: int, why: str | None = None, regime: str = "continuous") -> str:
+    """The warning of a count of avalanches that ended in another regime than asked."""
+    msg = f"the run ended in {regime} flow after {done} of the {asked} avalanches asked for"
+    return msg + (f" ({why})" if why else "; the table holds the avalanches before it")
+
+
+def interrupted_path(path):
+    """Where an interrupted run's table goes: ``NAME.interrupted.SUFFIX`` beside ``path``, never
+    ``path`` itself (a complete earlier result there stays as it was); ``-2``, ``-3``... if taken."""
+    from pathlib import Path
+
+    p = Path(path)
+    for k in range(1, 1000):
+        tag = "interrupted" if k == 1 else f"interrupted-{k}"
+        q = p.with_name(f"{p.stem}.{tag}{p.suffix}")
+        if not q.exists():
+            return q
+    raise OptionError(f"no free name for the interrupted run's table beside {str(path)!r}")
+
+
+def keep_interrupted(run, out, meta_extra: dict) -> None:
+    """Ctrl-C: write the completed avalanches beside ``out`` (marked interrupted) and say so in one line."""
+    from ..io import write_table
+
+    table = run.columns if hasattr(run, "columns") else run.avalanches
+    n = run.n_avalanches
+    asked = run.metadata.get("avalanches_requested")
+    done = f"{n} of {asked} avalanches" if asked else f"{n} avalanches (t = {run.t_final:.6g})"
+    if out is None or n == 0:
+        hint = "" if out is not None else " (with --out, they would be kept in NAME.interrupted.SUFFIX)"
+        click.echo(f"drumflow: interrupted after {done}; nothing written{hint}", err=True)
+        return
+    target = interrupted_path(out)
+    write_table(target, table, {**run.metadata, **meta_extra})
+    click.echo(
+        f"drumflow: interrupted after {done}; they are in {target} (metadata: interrupted); {out} was not written",
+        err=True,
+    )
 
 
 # ------------------------------------------------------------------ noise that swamps the model
@@ -159,6 +242,15 @@ def noise_warning(model: DrumModel, omega: float, noise: float, option: str = "-
 def warn(message: str) -> None:
     """One line on stderr: ``drumflow: warning: ...``."""
     click.echo(f"drumflow: warning: {message}", err=True)
+
+
+def warn_drive(model: DrumModel, omega: float) -> None:
+    """:func:`drumflow.limits.drive_warning` on stderr, if there is one (a drive above ``omega_flow``)."""
+    from ..limits import drive_warning
+
+    msg = drive_warning(model, omega)
+    if msg is not None:
+        warn(msg)
 
 
 def warn_noise(model: DrumModel, omega: float, noise: float, option: str = "--noise") -> None:
@@ -229,13 +321,51 @@ def option_names(command: click.Command) -> dict[str, str]:
 
 
 def translate(message: str, names: dict[str, str]) -> str:
-    """Replace the API parameter names in ``message`` by the command's options (whole words only)."""
+    """Replace the API parameter names in ``message`` by the command's options.
+
+    Whole words only (``dt_max``, ``sub-dt`` and ``--dt`` stay). A name that is also an English
+    word (``avalanches``, ``noise``, ``seed``, ``cells``, ...) is replaced only where it is used as
+    a name: before ``=``, ``<``, ``>``, ``!=``, ``(`` or a quoted value (``avalanches = 0``,
+    ``avalanches (a count)``, ``method 'heun'``), quoted itself (``'seed'``), as the subject that
+    opens the message (``avalanches: ...``), or listed with another name (``avalanches and t_end``,
+    ``noise, seed``). In a sentence it stays a word: ``a drum at rest never avalanches``, ``8 cells: ...``.
+    """
     if not names:
         return message
+    words = frozenset(
+        {
+            "avalanches", "noise", "method", "seed", "offset", "offsets", "threads", "observe", "perturbation",
+            "rate", "cells", "chains", "chunks", "workers", "law", "layer",
+        }
+    )  # fmt: skip
     pattern = re.compile(
         r"(?<![-\w])(" + "|".join(map(re.escape, sorted(names, key=len, reverse=True))) + r")(?![-\w])"
     )
-    return pattern.sub(lambda m: names[m.group(1)], message)
+    found = list(pattern.finditer(message))
+
+    def used_as_name(m: re.Match) -> bool:
+        before, after = message[: m.start()], message[m.end() :]
+        if re.match(r"\s*(?:[=<>(]|!=)|\s+['\"]", after):
+            return True
+        if before and before[-1] in "'\"`" and after[:1] == before[-1]:
+            return True
+        return m.start() == 0 and after.startswith(":")
+
+    named = [m.group(1) not in words or used_as_name(m) for m in found]
+    changed = True
+    while changed:  # a word listed with a name is a name: "avalanches and t_end", "noise, seed"
+        changed = False
+        for i in range(len(found)):
+            for j in (i - 1, i + 1):
+                if not named[i] and 0 <= j < len(found) and named[j]:
+                    gap = message[found[min(i, j)].end() : found[max(i, j)].start()]
+                    if re.fullmatch(r"\s+(?:and|or)\s+|\s*[,/]\s*", gap):
+                        named[i] = changed = True
+    out, last = [], 0
+    for m, is_name in zip(found, named, strict=True):
+        out += [message[last : m.start()], names[m.group(1)] if is_name else m.group(1)]
+        last = m.end()
+    return "".join(out) + message[last:]
 
 
 class DrumCommand(click.Command):

@@ -19,8 +19,10 @@ from ._common import (
     make_model,
     model_options,
     num,
+    overwrite_option,
     save_figure,
     seed_option,
+    warn,
     warn_noise,
 )
 
@@ -55,6 +57,7 @@ from ._common import (
     "--rate-figure", type=click.Path(dir_okay=False), default=None, help="With --sweep: omega_+- against the rate."
 )
 @figure_option
+@overwrite_option
 @json_option
 @click.pass_context
 def ramp_cmd(ctx, alpha, alpha1, beta, rho, law, rate, noise, seed, omega_low, omega_high, offset, offsets, dt, rtol, sweep, quick, loop_figure, rate_figure, figure, as_json):  # fmt: skip
@@ -115,22 +118,33 @@ def ramp_cmd(ctx, alpha, alpha1, beta, rho, law, rate, noise, seed, omega_low, o
                 omega_high=omega_high, rtol=rtol, dt=dt,
             )  # fmt: skip
             d["offset_spread"] = sp.to_dict()
+    written = []
     if figure is not None:
         from ..plotting.hysteresis import plot_fig1
 
         save_figure(plot_fig1(single), figure)
+        written.append(figure)
     if loop_figure is not None:
         from ..plotting.hysteresis import plot_loop
 
         save_figure(plot_loop(single), loop_figure)
+        written.append(loop_figure)
     if rate_figure is not None:
         from ..plotting.hysteresis import plot_rate_dependence
 
         save_figure(plot_rate_dependence(res), rate_figure)
+        written.append(rate_figure)
+    regime = None
+    if not sweep:
+        regime, problem = ramp_regime(single.transitions, omega_low, omega_high)
+        if problem is not None:
+            warn(problem)
     if as_json:
         emit_json(d)
         return
     click.echo(f"rate = {fmt(d['rate'], '.3g')}   D0 = {fmt(d['noise'], '.3g')}")
+    if regime is not None:
+        click.echo(f"regime: {regime}")
     click.echo(
         f"omega_+ = {fmt(d['omega_plus'], '.8g')}   (this run, start offset {fmt(d.get('offset', 0.0), '.4g')}; paper: {num(paper.OMEGA_PLUS)})"
     )
@@ -142,6 +156,32 @@ def ramp_cmd(ctx, alpha, alpha1, beta, rho, law, rate, noise, seed, omega_low, o
         )
     if sweep:
         click.echo(json.dumps(to_jsonable(d.get("paper")), indent=1)[:2000])
+    for path in written:
+        click.echo(f"wrote {path}")
+
+
+def ramp_regime(tr, omega_low: float, omega_high: float) -> tuple[str, str | None]:
+    """The regimes one up-down ramp went through, and a warning where it did not go through continuous
+    flow and back (then omega_+ or omega_- is missing), else ``None``."""
+    if not tr.became_continuous:
+        why = (
+            " (a slip ran across the turn, but not yet as long as the longest avalanche before it: "
+            "the turn came too soon to tell)"
+            if tr.straddling
+            else ""
+        )
+        return (
+            f"intermittent throughout (no continuous flow up to --omega-high {num(omega_high)})",
+            f"the ramp stayed intermittent up to --omega-high {num(omega_high)}{why}: it has no omega_+ and no "
+            "omega_- (give a larger --omega-high)",
+        )
+    if not tr.stopped:
+        return (
+            "intermittent, then continuous from omega_+ to the end (no stop on the way down)",
+            f"the flow did not stop on the way down to --omega-low {num(omega_low)}: the ramp has no omega_- "
+            "(give a smaller --omega-low)",
+        )
+    return "intermittent, continuous from omega_+, intermittent again from omega_-", None
 
 
 #: Options of one ramp, which --sweep does not use.

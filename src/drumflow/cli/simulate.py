@@ -12,15 +12,19 @@ from ._common import (
     DrumCommand,
     OptionError,
     check_output_path,
+    continuous_note,
     emit_json,
     fmt,
     json_option,
+    keep_interrupted,
     make_model,
     model_options,
+    overwrite_option,
     quiet_option,
     seed_option,
     start_numba,
     warn,
+    warn_drive,
     warn_noise,
 )
 
@@ -86,6 +90,7 @@ ONLY_IF_GIVEN = ("dt", "method", "rtol", "atol", "chains")
 @click.option(
     "--out", "-o", type=click.Path(dir_okay=False), default=None, help="Write the avalanche table (.csv or .parquet)."
 )
+@overwrite_option
 @json_option
 @quiet_option
 def simulate_cmd(
@@ -94,13 +99,21 @@ def simulate_cmd(
 ):  # fmt: skip
     """Simulate the drum and print the avalanche table's summary (or all of it with --json).
 
+    Ctrl-C stops the run within about a second: the avalanches completed so far are written
+    to NAME.interrupted.SUFFIX beside --out (marked "interrupted" in its metadata), --out
+    itself is not written, and the exit code is 130. An existing --out is kept unless
+    --overwrite is given. Inputs that could not finish (a step too small for the run, a noise
+    past the vertical, a count of avalanches at a drive where none come) are refused at once.
+
     \b
     Examples:
       drumflow simulate --omega 3e-4 --avalanches 5
       drumflow simulate --omega 3e-4 --noise 1e-8 -n 2000 --seed 1 --json
       drumflow simulate --omega 4.5e-4 --rate 1e-9 --omega-stop 4.9e-4 --sample-every 1 --samples-out ramp.csv
     """
+    from ..interrupt import RunInterrupted
     from ..io import write_table
+    from ..limits import check_noise_range
     from ..protocol import constant, ramp
 
     model = make_model(alpha, alpha1, beta, rho, law)
@@ -125,28 +138,34 @@ def simulate_cmd(
             check_output_path(path)
     proto = constant(omega) if rate is None else ramp(omega, omega_stop, rate)
     # the fastest drive of the run: if even there the noise swamps the loading, it does everywhere
+    check_noise_range(model, omega if rate is None else max(omega, omega_stop), noise)  # an error before a warning
     warn_noise(model, omega if rate is None else max(omega, omega_stop), noise)
+    warn_drive(model, omega if rate is None else max(omega, omega_stop))
     given = {"dt": dt, "method": method, "rtol": rtol, "atol": atol, "chains": chains}
     extra = {k: given[k] for k in ONLY_IF_GIVEN if given[k] is not None}
     start_numba()
     from ..simulate import simulate
 
-    run = simulate(
-        model,
-        protocol=proto,
-        noise=noise,
-        avalanches=avalanches,
-        t_end=t_end,
-        seed=seed,
-        v0=v0,
-        theta0=theta0,
-        microslip_threshold=microslip_threshold,
-        sample_every=sample_every,
-        t_max=t_max,
-        max_slip=max_slip,
-        progress=not quiet,
-        **extra,
-    )
+    try:
+        run = simulate(
+            model,
+            protocol=proto,
+            noise=noise,
+            avalanches=avalanches,
+            t_end=t_end,
+            seed=seed,
+            v0=v0,
+            theta0=theta0,
+            microslip_threshold=microslip_threshold,
+            sample_every=sample_every,
+            t_max=t_max,
+            max_slip=max_slip,
+            progress=not quiet,
+            **extra,
+        )
+    except RunInterrupted as stopped:
+        keep_interrupted(stopped.result, out, meta_extra={"seed_int": seed})
+        raise click.exceptions.Exit(130) from None
     if avalanches is not None and run.regime == "intermittent" and run.n_avalanches < avalanches:
         # the run met its time limit first: say so, or a short table reads as the answer
         limit = "--t-end" if t_end is not None and run.t_final >= t_end else "--t-max"
@@ -159,6 +178,8 @@ def simulate_cmd(
                 "micro-slips (at slow drives the pile can creep in them instead of avalanching)"
             )
         warn(msg + (f"; give a larger {limit} to go on" if limit == "--t-max" else ""))
+    if avalanches is not None and run.regime == "continuous":
+        warn(continuous_note(run.n_avalanches, avalanches, run.metadata.get("continuous_by")))
     meta = {**run.metadata, "seed_int": seed if run.metadata.get("seed") is not None else None}
     written = []
     if out is not None:
@@ -170,14 +191,19 @@ def simulate_cmd(
         d["metadata"] = meta
         emit_json(d)
         return
+    n_chains = run.metadata.get("chains") or 1
+    # several chains: their simulated times add up (so that avalanches / t_final is a rate); say so
+    t_label = "t_final" if n_chains == 1 else f"t_final (sum over {n_chains} chains)"
     click.echo(
-        f"regime: {run.regime}   avalanches: {run.n_avalanches}   micro-slips: {run.n_microslips}   t_final: {run.t_final:.6g}"
+        f"regime: {run.regime}   avalanches: {run.n_avalanches}   micro-slips: {run.n_microslips}   "
+        f"{t_label}: {run.t_final:.6g}"
     )
     click.echo(settings_line(meta))
     s = run.summary()
     click.echo(f"{'phase':6s} {'mean':>14s} {'std':>12s} {'n':>8s}")
     for k, v in s.items():
-        click.echo(f"{k:6s} {fmt(v['mean'], '14.8g')} {fmt(v['std'], '12.5g')} {v['n']:8d}")
+        # fmt gives "n/a" for a missing value: right-align it in the column's width too
+        click.echo(f"{k:6s} {fmt(v['mean'], '14.8g'):>14s} {fmt(v['std'], '12.5g'):>12s} {v['n']:8d}")
     for p in written:
         click.echo(f"wrote {p}")
 

@@ -14,6 +14,7 @@ from ._common import (
     make_model,
     model_options,
     num,
+    overwrite_option,
     save_figure,
 )
 
@@ -23,6 +24,7 @@ from ._common import (
 @click.option("--quick", is_flag=True, help="Fewer points.")
 @click.option("--rtol", type=float, default=1e-12, show_default=True, help="Tolerance of the deterministic runs.")
 @figure_option
+@overwrite_option
 @json_option
 def slowdown(alpha, alpha1, beta, rho, law, quick, rtol, figure, as_json):
     """Critical slowing down (Fig. 4(a)): tau_D as omega approaches the exact end omega_c of the
@@ -70,3 +72,5 @@ def slowdown(alpha, alpha1, beta, rho, law, quick, rtol, figure, as_json):
         f"logarithmic law: tau_D = -a ln(omega_c - omega) + b,  a = {d['log_coefficient']:.4g} +- {d['log_coefficient_stderr']:.2g}"
     )
     click.echo(f"best law close to omega_c (AIC): {d['best_law']}")
+    if figure is not None:
+        click.echo(f"wrote {figure}")

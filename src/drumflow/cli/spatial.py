@@ -9,13 +9,17 @@ from ._common import (
     DrumCommand,
     OptionError,
     check_output_path,
+    continuous_note,
     emit_json,
     fmt,
     json_option,
+    keep_interrupted,
     make_model,
     model_options,
+    overwrite_option,
     quiet_option,
     save_figure,
+    warn,
 )
 
 __all__ = ["spatial"]
@@ -81,6 +85,7 @@ def spatial() -> None:
 @click.option("--profiles-out", type=click.Path(dir_okay=False), default=None, help="Profiles h(x,t), v(x,t) (.nc).")
 @click.option("--sample-every", type=float, default=None, help="Keep profiles at this interval.")
 @click.option("--figure", type=click.Path(dir_okay=False), default=None, help="Kymograph of v(x, t) (.png/.pdf/.svg).")
+@overwrite_option
 @json_option
 @quiet_option
 def simulate_spatial_cmd(
@@ -89,6 +94,10 @@ def simulate_spatial_cmd(
     as_json, quiet,
 ):  # fmt: skip
     """Simulate N columns and print the avalanche table's summary.
+
+    Ctrl-C stops the run within a second or two: the completed avalanches go to
+    NAME.interrupted.SUFFIX beside --out (marked "interrupted"), --out is not written, and the
+    exit code is 130. Existing output files are kept unless --overwrite is given.
 
     \b
     Examples:
@@ -120,10 +129,18 @@ def simulate_spatial_cmd(
         disorder_seed=disorder_seed,
     )
     extra = {k: v for k, v in {"dt": dt, "rtol": rtol, "atol": atol, "method": method}.items() if v is not None}
-    run = simulate_spatial(
-        sp, omega=omega, noise=noise, avalanches=avalanches, t_end=t_end, seed=seed, theta0=theta0,
-        sample_every=sample_every, chains=chains, threads=threads, progress=not quiet, **extra,
-    )  # fmt: skip
+    from ..interrupt import RunInterrupted
+
+    try:
+        run = simulate_spatial(
+            sp, omega=omega, noise=noise, avalanches=avalanches, t_end=t_end, seed=seed, theta0=theta0,
+            sample_every=sample_every, chains=chains, threads=threads, progress=not quiet, **extra,
+        )  # fmt: skip
+    except RunInterrupted as stopped:
+        keep_interrupted(stopped.result, out, meta_extra={"seed_int": seed if noise > 0 else None})
+        raise click.exceptions.Exit(130) from None
+    if avalanches is not None and run.regime != "intermittent":
+        warn(continuous_note(run.n_avalanches, avalanches, None, run.regime))
     meta = {**run.metadata, "seed_int": seed if noise > 0 else None}
     written = []
     if out is not None:
@@ -131,7 +148,9 @@ def simulate_spatial_cmd(
 
         written += write_table(out, run.avalanches, meta)
     if profiles_out is not None:
-        run.profiles.to_netcdf(profiles_out, engine="h5netcdf")
+        from ..io import atomic_write
+
+        atomic_write(profiles_out, lambda tmp: run.profiles.to_netcdf(tmp, engine="h5netcdf"), "netCDF file")
         written.append(profiles_out)
     if figure is not None:
         from ..plotting.spatial import kymograph

@@ -21,6 +21,7 @@ from ._common import (
     make_model,
     model_options,
     num,
+    overwrite_option,
     quiet_option,
     save_figure,
     seed_option,
@@ -81,11 +82,13 @@ from ._common import (
 )
 @figure_option
 @click.option("--quick", is_flag=True, help="Small sizes.")
+@overwrite_option
 @json_option
 @quiet_option
+@click.pass_context
 def stats(
-    alpha, alpha1, beta, rho, law, omega, noise, avalanches, seed, dt, method, from_file, p, out, tail_figure, figure,
-    quick, as_json, quiet,
+    ctx, alpha, alpha1, beta, rho, law, omega, noise, avalanches, seed, dt, method, from_file, p, out, tail_figure,
+    figure, quick, as_json, quiet,
 ):  # fmt: skip
     """Distributions of tau_A..tau_D with noise (Fig. 3) and the power-law test of the tau_D tail (Fig. 4(b)).
 
@@ -94,9 +97,14 @@ def stats(
       drumflow stats --json                               # omega = 3e-4, D0 = 1e-8, 1e4 avalanches
       drumflow stats --omega 4.6e-4 --tail-figure fig4b.png
       drumflow stats --from table.parquet --json
+
+    With --from, the model, omega and D0 are the table's (from its metadata); an option
+    given beside it must agree with the metadata.
     """
     from ..io import FORMATS, read_table, write_table
 
+    if from_file is not None and (avalanches is not None or out is not None or quick):
+        raise OptionError("--from analyses a saved table: --avalanches, --quick and --out do not apply")
     model = make_model(alpha, alpha1, beta, rho, law)
     if out is not None:
         check_output_path(out)
@@ -105,8 +113,6 @@ def stats(
             check_figure_path(path)
     table = meta = None
     if from_file is not None:
-        if avalanches is not None or out is not None:
-            raise OptionError("--from analyses a saved table: --avalanches and --out do not apply")
         suffix = Path(from_file).suffix.lower()
         if suffix not in FORMATS:
             raise OptionError(
@@ -114,6 +120,7 @@ def stats(
                 "read .csv or .parquet tables"
             )
         table, meta = read_table(from_file, warn=warn)
+        model = _table_model(ctx, meta, from_file)
     else:
         warn_noise(model, paper.FIG3_OMEGA if omega is None else omega, paper.STATS_NOISE if noise is None else noise)
 
@@ -123,26 +130,42 @@ def stats(
         model, omega=omega, noise=noise, avalanches=avalanches, seed=seed, table=table, p=p, quick=quick,
         metadata=meta, dt=dt, method=method, progress=not quiet,
     )  # fmt: skip
+    written = []
     if out is not None and res.table is not None:
-        write_table(out, res.table, table_metadata(model, res.omega, res.noise, seed, method, dt))
+        written += write_table(out, res.table, table_metadata(model, res.omega, res.noise, seed, method, dt))
     if figure is not None:
         from ..plotting.statistics import plot_fig3
 
         save_figure(plot_fig3(res, deterministic=res.deterministic), figure)
+        written.append(figure)
     if tail_figure is not None:
         from ..plotting.statistics import plot_fig4b
 
         save_figure(plot_fig4b(res), tail_figure)
+        written.append(tail_figure)
     d = res.to_dict()
+    if res.regime is not None and res.regime != "intermittent" and from_file is None:
+        # the statistics are of the avalanches before the flow went on: say so, or they read as the answer
+        from ..analysis.statistics import FULL_AVALANCHES, QUICK_AVALANCHES
+
+        asked = avalanches if avalanches is not None else QUICK_AVALANCHES if quick else FULL_AVALANCHES
+        warn(
+            f"the run ended in {res.regime} flow (regime: {res.regime}) with {d['n_avalanches']} of the {asked} "
+            f"avalanches asked for: at --omega {num(res.omega)} the flow went on without stopping; the statistics "
+            "are of the avalanches before that (intermittent flow needs a smaller --omega)"
+        )
     if as_json:
         emit_json(d)
         return
-    click.echo(f"omega = {fmt(d['omega'])}   D0 = {fmt(d['noise'])}   avalanches = {d['n_avalanches']}")
+    regime = f"   regime = {d['regime']}" if d.get("regime") is not None else ""
+    click.echo(f"omega = {fmt(d['omega'])}   D0 = {fmt(d['noise'])}   avalanches = {d['n_avalanches']}{regime}")
     click.echo(f"{'phase':6s} {'mean':>12s} {'std':>10s} {'median':>12s} {'p99':>12s}")
     for k in ("tau_A", "tau_B", "tau_C", "tau_D"):
         x = d[k]
+        # fmt writes a missing value as n/a, without the width: pad every cell to its column
         click.echo(
-            f"{k:6s} {fmt(x['mean'], '12.6g')} {fmt(x['std'], '10.4g')} {fmt(x['median'], '12.6g')} {fmt(x['p99'], '12.6g')}"
+            f"{k:6s} {fmt(x['mean'], '.6g'):>12s} {fmt(x['std'], '.4g'):>10s} {fmt(x['median'], '.6g'):>12s} "
+            f"{fmt(x['p99'], '.6g'):>12s}"
         )
     t = d["tail"]
     click.echo(
@@ -151,6 +174,38 @@ def stats(
         f"R(exponential) = {fmt(t['R_exponential'], '.3g')} (p = {fmt(t['p_exponential'], '.2g')});  "
         f"paper: p = {p:g}, its argument: 1 + 1/p = {1 + 1 / p:.3g}"
     )
+    for path in written:
+        click.echo(f"wrote {path}")
+
+
+#: ``drumflow stats`` options that a table's metadata record (keys of :func:`drumflow.io.table_settings`).
+_TABLE_OPTIONS = {
+    "alpha": "--alpha", "alpha1": "--alpha1", "beta": "--beta", "rho": "--rho", "law": "--law", "omega": "--omega",
+    "noise": "--noise", "seed": "--seed", "method": "--method", "dt": "--dt",
+}  # fmt: skip
+
+
+def _table_model(ctx: click.Context, meta: dict, path: str):
+    """The model of a table read with --from: the options given must agree with its metadata
+    (one line naming the option otherwise); the parameters not given are the table's."""
+    from click.core import ParameterSource
+
+    from ..io import MODEL_KEYS, check_settings, table_settings
+
+    given = {
+        key: (option, ctx.params[key])
+        for key, option in _TABLE_OPTIONS.items()
+        if ctx.get_parameter_source(key) == ParameterSource.COMMANDLINE
+    }
+    check_settings(meta, given, f"the table {path!r}", error=OptionError)
+    recorded = table_settings(meta)
+    params = {k: ctx.params[k] if k in given or k not in recorded else recorded[k] for k in MODEL_KEYS}
+    try:
+        return make_model(**params)
+    except OptionError:
+        raise
+    except ValueError as exc:  # a ParameterError too: the metadata's model is not a model
+        raise OptionError(f"the table {path!r}: its metadata record a model that is not valid: {exc}") from None
 
 
 def table_metadata(model, omega: float, noise: float, seed: int, method: str, dt) -> dict:

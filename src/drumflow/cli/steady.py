@@ -15,6 +15,7 @@ from ._common import (
     make_model,
     model_options,
     num,
+    overwrite_option,
     save_figure,
 )
 
@@ -34,6 +35,7 @@ from ._common import (
     help="Save Fig. 2(a): F(v) with one avalanche loop.",
 )
 @figure_option
+@overwrite_option
 @json_option
 def steady(alpha, alpha1, beta, rho, law, quick, bifurcation_figure, friction_figure, figure, as_json):
     """The continuous-flow branch (Eq. 5), its stability change (Hopf point, first Lyapunov coefficient),
@@ -57,6 +59,7 @@ def steady(alpha, alpha1, beta, rho, law, quick, bifurcation_figure, friction_fi
             save_figure(ps.plot_bifurcation(res), bifurcation_figure)
         if friction_figure:
             save_figure(ps.plot_friction_loop(model), friction_figure)
+    written = [p for p in (figure, bifurcation_figure, friction_figure) if p]
     d = res.to_dict()
     if as_json:
         emit_json(d)
@@ -73,3 +76,5 @@ def steady(alpha, alpha1, beta, rho, law, quick, bifurcation_figure, friction_fi
     click.echo(
         f"flow exponent x = {d['flow_exponent']:.6f} +- {d['flow_exponent_stderr']:.2g} (Eq. 7: {num(paper.FLOW_EXPONENT)})"
     )
+    for path in written:
+        click.echo(f"wrote {path}")

@@ -319,7 +319,8 @@ def run_cmd(**kw) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON summary (the figure written, the sweep) on stdout.")
 def plot_cmd(results: str, out: str | None, dpi: int, overwrite: bool, as_json: bool) -> None:
     """Draw a sweep's figure: the phase diagram (regime), omega_+- against the ramp rate (ramp),
-    the mean phase durations (stats) or omega_c (slowdown).
+    the mean phase durations (stats), omega_c (slowdown), or the avalanches' durations, sizes,
+    extent and time sliding against the number of columns N (spatial, a grid over --cells).
 
     An existing figure file is kept unless --overwrite is given.
     """

@@ -1,8 +1,11 @@
 """``drumflow reproduce``: every analysis on the paper's parameters, its figures, ``results.json`` and ``report.md``.
 
-Stages (each saved as soon as it is done, so an interruption loses nothing computed):
-constants, the continuous-flow branch, critical slowing down, hysteresis under ramps,
-noisy statistics for Fig. 3 and Fig. 4(b), figures and the report (:mod:`.markdown`).
+Stages: constants, the continuous-flow branch, critical slowing down, hysteresis under
+ramps, noisy statistics for Fig. 3 and Fig. 4(b), figures and the report (:mod:`.markdown`).
+Everything is written to a staging folder inside the output folder, ``.drumflow-partial/``,
+whose ``results.json`` is saved after each stage (an interruption loses nothing computed);
+only a complete run is moved into the output folder. So the output folder always holds one
+complete run, or what it held before.
 The paper's values set beside drumflow's come from :mod:`drumflow.paper`; ``docs/paper.md``
 says how the project reads them.
 """
@@ -119,8 +122,45 @@ def _save(fig, out: Path, stem: str, files: list[Path]) -> None:
     plt.close(fig)
 
 
+#: The staging folder of a run in progress, inside the output folder.
+STAGING = ".drumflow-partial"
+
+
+def holds_complete_run(out: Path) -> bool:
+    """Whether folder ``out`` holds a complete ``reproduce`` run (its ``report.md`` and ``results.json``).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> holds_complete_run(Path(tempfile.mkdtemp()))
+    False
+    """
+    return (out / "report.md").is_file() and (out / "results.json").is_file()
+
+
+def _commit(staging: Path, out: Path, files: list[Path]) -> list[Path]:
+    """Move the staged files into ``out`` (``results.json`` and ``report.md`` last), then remove
+    ``staging``. Ctrl-C is held off for these few renames, so the folder is never half replaced."""
+    import os
+
+    from ..interrupt import StopRequest
+
+    order = sorted(files, key=lambda p: p.name in ("results.json", "report.md"))
+    with StopRequest():
+        for p in order:
+            os.replace(p, out / p.name)
+        for rest in staging.iterdir():  # nothing else is staged; a stray temporary file is dropped
+            rest.unlink()
+        staging.rmdir()
+    return [out / p.name for p in files]
+
+
 def reproduce(
-    out_dir: str | Path = "drumflow-results", quick: bool = False, progress: bool = True, seed: int = 0
+    out_dir: str | Path = "drumflow-results",
+    quick: bool = False,
+    progress: bool = True,
+    seed: int = 0,
+    overwrite: bool = False,
 ) -> ReproduceResult:
     """Run every analysis on the paper's parameters and write figures, ``results.json`` and ``report.md``.
 
@@ -134,6 +174,9 @@ def reproduce(
         Stage lines / progress bars on stderr.
     seed : int
         Seed of the noisy runs (Fig. 3 uses ``seed``, Fig. 4(b) ``seed + 1``).
+    overwrite : bool
+        Replace a complete earlier run in ``out_dir``; without it such a folder is refused
+        before anything is computed.
 
     Returns
     -------
@@ -169,10 +212,18 @@ def reproduce(
         raise ParameterError(f"output folder {str(out)!r} cannot be created: {exc.strerror or exc}") from None
     if not out.is_dir():
         raise ParameterError(f"output folder {str(out)!r} is not a folder")
-    probe = out / ".drumflow-write-test"
+    if holds_complete_run(out) and not overwrite:
+        raise ParameterError(
+            f"output folder {str(out)!r} holds a complete run (report.md, results.json): give --overwrite to "
+            "replace it, or another --out"
+        )
+    import shutil
+
+    staging = out / STAGING
     try:
-        probe.write_text("")
-        probe.unlink()
+        if staging.exists():  # an earlier run that was interrupted: its stages are not resumed
+            shutil.rmtree(staging)
+        staging.mkdir()
     except OSError as exc:
         raise ParameterError(f"output folder {str(out)!r} is not writable: {exc.strerror or exc}") from None
 
@@ -203,7 +254,7 @@ def reproduce(
     st = _Stages(names, progress)
 
     def checkpoint() -> None:
-        write_json_atomic(out / "results.json", results)
+        write_json_atomic(staging / "results.json", results)
 
     try:
         t = st.start(names[0])
@@ -262,26 +313,26 @@ def reproduce(
             **{k: float(det[k]) for k in ("tau_A", "tau_B", "tau_C", "tau_D", "theta_A", "v_peak")},
         }
         # the figures mark the run from start offset 0; the report's table gives the mean over offsets
-        _save(ph.plot_fig1(hyst.fig1, mark_note=OFFSET0_NOTE), out, "fig1", files)
-        _save(ph.plot_loop(hyst.fig1, mark_note=OFFSET0_NOTE), out, "fig1_loop", files)
-        _save(ph.plot_rate_dependence(hyst), out, "hysteresis_rate", files)
-        _save(pss.plot_friction_loop(model, omega=paper.FIG3_OMEGA), out, "fig2", files)
-        _save(pss.plot_bifurcation(steady), out, "bifurcation", files)
-        _save(pss.plot_flow_curve(steady), out, "flow_curve", files)
-        _save(pst.plot_fig3(s3, deterministic=s3.deterministic), out, "fig3", files)
+        _save(ph.plot_fig1(hyst.fig1, mark_note=OFFSET0_NOTE), staging, "fig1", files)
+        _save(ph.plot_loop(hyst.fig1, mark_note=OFFSET0_NOTE), staging, "fig1_loop", files)
+        _save(ph.plot_rate_dependence(hyst), staging, "hysteresis_rate", files)
+        _save(pss.plot_friction_loop(model, omega=paper.FIG3_OMEGA), staging, "fig2", files)
+        _save(pss.plot_bifurcation(steady), staging, "bifurcation", files)
+        _save(pss.plot_flow_curve(steady), staging, "flow_curve", files)
+        _save(pst.plot_fig3(s3, deterministic=s3.deterministic), staging, "fig3", files)
         # Fig. 4 as its two panels, each a figure of its own (one set of files, each readable)
-        _save(psd.plot_slowdown(slow), out, "fig4a", files)
-        _save(pst.plot_fig4b(s4), out, "fig4b", files)
+        _save(psd.plot_slowdown(slow), staging, "fig4a", files)
+        _save(pst.plot_fig4b(s4), staging, "fig4b", files)
         results["timings_s"][names[6]] = time.perf_counter() - t
         results["timings_s"]["total"] = sum(v for k, v in results["timings_s"].items() if k != "total")
         results["figures"] = [p.name for p in files]
         results["derived"] = derived_numbers(results)
         checkpoint()
-        files.append(out / "results.json")
+        files.append(staging / "results.json")
         report = make_report(results)
-        (out / "report.md.tmp").write_text(report)
-        (out / "report.md.tmp").replace(out / "report.md")
-        files.append(out / "report.md")
+        (staging / "report.md").write_text(report)
+        files.append(staging / "report.md")
+        files = _commit(staging, out, files)
         st.done(names[6], t)
     finally:
         st.close()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any, Literal
 
 import numpy as np
@@ -23,6 +24,8 @@ from ..defaults import (
     MICROSLIP_THRESHOLD,
     SPATIAL_RK4_DT,
 )
+from ..interrupt import RunInterrupted, StopRequest, run_on_threads
+from ..limits import check_creep, check_fixed_step, run_period
 from ..model import ParameterError, check_count, check_finite
 from ..protocol import Protocol, constant
 from ..run import chain_seed, seed_repr, seed_sequence
@@ -385,6 +388,13 @@ def simulate_spatial(
                 f"dt = {dt:g} is too large for {spatial.cells} cells: {name} is stable only for "
                 f"dt <= {limit:.4g} ({STABILITY_BOUND[method]:.4g} / (fastest friction rate + 4 kappa + 4 coupling v_max))"
             )
+        # the work and the stiffness of fast continuous flow, as for the 0-D model (drumflow.limits)
+        w_max = float(np.max(proto.omegas))
+        if t_end is not None:
+            span, what = t_end, f"t_end = {t_end:g}"
+        else:
+            span, what = avalanches * run_period(model, w_max), f"{avalanches} avalanches at omega = {w_max:g}"
+        check_fixed_step(model, w_max, dt, span, what)
     else:
         if dt is not None:
             raise ParameterError("dt is the step of the noisy solver; a noise-free run uses rtol and atol")
@@ -414,12 +424,15 @@ def simulate_spatial(
         max_slip = check_finite("max_slip", max_slip, positive=True)
     if stop_on_continuous is None:
         stop_on_continuous = proto.is_constant
+    if t_max is None and avalanches is not None and noise == 0 and proto.is_constant:
+        # the 0-D model's creep end (exact at N = 2): below it a count of avalanches would run to t_max
+        check_creep(model, float(proto.omegas[0]))
     if t_max is None:
         if t_end is not None:
             t_max = t_end
         else:
             w = float(np.mean(proto.omegas))
-            period = (model.theta_m - model.theta_r) / w + 2e3 if w > 0 else 1e6
+            period = run_period(model, w) if w > 0 else 1e6
             t_max = min(1e13, 1e6 + 10.0 * (avalanches + 1) * period)
     t_max = check_finite("t_max", t_max, positive=True)
     tstop = min(t_max, t_end) if t_end is not None else t_max
@@ -486,19 +499,21 @@ def simulate_spatial(
 
     bar = _progress(progress, avalanches, 0.0, tstop)
     tracker = None if bar is None else _Progress(bar, jobs, by_time=avalanches is None)
+    # the kernels return to Python every `chunk` time units (Ctrl-C, the bar); they resume exactly
+    chunk = PROGRESS_EVERY if method in ("dopri5", "adaptive") else min(PROGRESS_EVERY, STEP_CHUNK * dt)
     try:
-        if chains == 1 or threads == 1:
-            for i, job in enumerate(jobs):
-                job.run(K, kernel, p, pt, pw, dis, tracker, i)
-        else:
-            from concurrent.futures import ThreadPoolExecutor
-
-            # the kernels release the GIL (nogil): each chain runs whole on one Python thread
-            with ThreadPoolExecutor(max_workers=min(threads, chains)) as pool:
-                list(pool.map(lambda ij: ij[1].run(K, kernel, p, pt, pw, dis, tracker, ij[0]), enumerate(jobs)))
+        with StopRequest() as stop:
+            runs = [partial(job.run, K, kernel, p, pt, pw, dis, stop, chunk, tracker, i) for i, job in enumerate(jobs)]
+            if chains == 1 or threads == 1:
+                for run_chain in runs:
+                    run_chain()
+            else:
+                # the kernels release the GIL (nogil): each chain runs whole on one Python thread
+                run_on_threads(runs, min(threads, chains), stop)
     finally:
         if bar is not None:
             bar.close()
+    interrupted = any(job.stopped for job in jobs)
     first = jobs[0]
     y, slip, R = first.y, first.slip, first.R
     regimes = [_regime(K, job.status, job.R, stop_on_continuous, max_slip) for job in jobs]
@@ -537,11 +552,13 @@ def simulate_spatial(
         meta["rtol"], meta["atol"] = rtol, atol
     if chains > 1:
         meta.update(chains=chains, burn_in=burn_in, chain_rows=[len(b) for b in blocks], chain_regimes=regimes)
+    if interrupted:
+        meta["interrupted"] = True
     profiles = None
     if sample_every is not None:
         samp = first.samp_chunks
         profiles = _profiles(spatial, np.concatenate(samp) if samp else np.empty((0, width)), meta)
-    return SpatialRun(
+    result = SpatialRun(
         model=spatial,
         avalanches=table,
         regime=regime,
@@ -558,6 +575,9 @@ def simulate_spatial(
         episode_start=float(R[K.R_T_B]) if R[K.R_INAV] != 0.0 else math.nan,
         open_episode_time=float(sum(job.R[K.R_T] - job.R[K.R_T_B] for job in jobs if job.R[K.R_INAV] != 0.0)),
     )
+    if interrupted:
+        raise RunInterrupted(result)
+    return result
 
 
 def _onset_rate(model) -> float:
@@ -579,8 +599,10 @@ def _regime(K, status: int, R: np.ndarray, stop_on_continuous: bool, max_slip: f
     return "intermittent"
 
 
-#: Simulated time between the kernels' returns to Python when a progress bar is shown.
+#: Simulated time between the kernels' returns to Python (the progress bar, Ctrl-C).
 PROGRESS_EVERY = 1000.0
+#: A fixed-step kernel returns to Python after at most this many steps (a few hundredths of a second).
+STEP_CHUNK = 100_000
 
 
 class _Progress:
@@ -637,13 +659,14 @@ class _Chain:
         self.row_chunks: list[np.ndarray] = []
         self.samp_chunks: list[np.ndarray] = []
         self.status = -1
+        self.stopped = False
 
-    def run(self, K, kernel, p, pt, pw, dis, tracker: _Progress | None = None, index: int = 0) -> None:
+    def run(self, K, kernel, p, pt, pw, dis, stop, chunk: float, tracker: _Progress | None = None, index: int = 0):
+        """Run the chain until a limit is met or ``stop`` is requested (then :attr:`stopped` is true)."""
         y, slip, ever, R, Cc, rows, samples = self.y, self.slip, self.ever, self.R, self.Cc, self.rows, self.samples
         while True:
-            if tracker is not None:
-                # return to Python now and then for the bar; the kernels resume exactly
-                Cc[K.C_TPAUSE] = R[K.R_T] + PROGRESS_EVERY
+            # return to Python every `chunk` time units (Ctrl-C, the bar); the kernels resume exactly
+            Cc[K.C_TPAUSE] = R[K.R_T] + chunk
             if kernel is K.run_det:
                 status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis)
             elif kernel is K.run_sde or kernel is K.run_sde_rk4:
@@ -659,6 +682,9 @@ class _Chain:
             if tracker is not None:
                 tracker.update(index, R[K.R_T], R[K.R_N_AV] - self.burn)
             if status in (K.STATUS_ROWS_FULL, K.STATUS_SAMPLES_FULL, K.STATUS_PAUSE):
+                if stop.requested:
+                    self.stopped = True
+                    break
                 continue
             break
         self.status = status
@@ -679,15 +705,25 @@ def _profiles(spatial: SpatialModel, S: np.ndarray, meta: dict):
     h = S[:, 2 : 2 + n]
     v = S[:, 2 + n : 2 + 2 * n - 1]
     theta = np.arcsin(np.clip((h[:, :-1] - h[:, 1:]) / spatial.spacing, -1.0, 1.0))
+    from ..io import units_of
+
     attrs = {k: str(v_) if isinstance(v_, (dict, list)) else v_ for k, v_ in meta.items() if v_ is not None}
+
+    def var(dims, values, long_name: str, name: str):
+        return (dims, values, {"long_name": long_name, "units": units_of(name)})
+
     return xr.Dataset(
         {
-            "h": (("t", "x"), h, {"long_name": "column height (mean 0)"}),
-            "v": (("t", "x_if"), v, {"long_name": "flowing-layer velocity at the interface"}),
-            "theta": (("t", "x_if"), theta, {"long_name": "local surface angle"}),
-            "omega": (("t",), S[:, 1]),
-            "mass": (("t",), h.sum(axis=1), {"long_name": "sum of the column heights"}),
+            "h": var(("t", "x"), h, "column height (mean 0)", "h"),
+            "v": var(("t", "x_if"), v, "flowing-layer velocity at the interface", "v"),
+            "theta": var(("t", "x_if"), theta, "local surface angle", "theta"),
+            "omega": var(("t",), S[:, 1], "drive omega", "omega"),
+            "mass": var(("t",), h.sum(axis=1), "sum of the column heights", "mass"),
         },
-        coords={"t": S[:, 0], "x": spatial.positions(), "x_if": spatial.interface_positions()},
+        coords={
+            "t": var(("t",), S[:, 0], "time", "t"),
+            "x": var(("x",), spatial.positions(), "position of the column along the surface", "x"),
+            "x_if": var(("x_if",), spatial.interface_positions(), "position of the interface", "x_if"),
+        },
         attrs=attrs,
     )

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..io import atomic_write, to_jsonable, write_error
+from ..io import atomic_write, to_jsonable, units_of, write_error
 from ..model import ParameterError
 from .config import SweepConfig
 from .grid import DIMS, point_key
@@ -244,17 +244,22 @@ def assemble(config: SweepConfig, points: Mapping[tuple[int, ...], Mapping[str, 
             arr = np.full(shape, np.nan)
         for idx, vals in points.items():
             arr[idx] = np.asarray(vals[name], dtype=float) if arr.dtype.kind == "f" else int(vals[name])
-        data_vars[name] = (grid.dims + tuple(edims), arr, attrs)
+        data_vars[name] = (grid.dims + tuple(edims), arr, _with_units(name, attrs))
     done = np.zeros(grid.shape, dtype=np.int8)
     for idx in points:
         done[idx] = 1
-    data_vars["done"] = (grid.dims, done, {"long_name": "1 where the point has been computed"})
-    coords: dict[str, Any] = {d: (d, np.asarray(v, dtype=float), _COORD_ATTRS.get(d, {})) for d, v in grid.axes}
+    data_vars["done"] = (grid.dims, done, _with_units("done", {"long_name": "1 where the point has been computed"}))
+    coords: dict[str, Any] = {
+        d: (d, np.asarray(v, dtype=float), _with_units(d, _COORD_ATTRS.get(d, {}))) for d, v in grid.axes
+    }
     for d, v in grid.base:
         if v is not None:
-            coords[d] = ((), float(v), _COORD_ATTRS.get(d, {}))
+            coords[d] = ((), float(v), _with_units(d, _COORD_ATTRS.get(d, {})))
     for name, (dim, vals, attrs) in extra.items():
-        coords[name] = (dim, vals, attrs)
+        if np.asarray(vals).dtype.kind in "OSU":  # labels (the phases): a long name, no units
+            coords[name] = (dim, vals, {"long_name": _LABEL_NAMES.get(name, name), **attrs})
+        else:
+            coords[name] = (dim, vals, _with_units(name, attrs))
     ds = xr.Dataset(data_vars=data_vars, coords=coords)
     ds.attrs = {
         "title": f"drumflow parameter sweep ({config.measurement})",
@@ -276,7 +281,7 @@ def assemble(config: SweepConfig, points: Mapping[tuple[int, ...], Mapping[str, 
 
 
 _COORD_ATTRS = {
-    "omega": {"long_name": "drum angular velocity omega (dimensionless)"},
+    "omega": {"long_name": "drum angular velocity omega"},
     "noise": {"long_name": "noise strength D0: <eta(t) eta(t')> = D0 delta(t - t')"},
     "rate": {"long_name": "ramp rate |d omega / dt|"},
     "replicate": {"long_name": "replicate (independent seeds)"},
@@ -287,6 +292,20 @@ _COORD_ATTRS = {
     "cells": {"long_name": "columns N of the spatial drum (N - 1 interfaces)"},
 }
 assert set(_COORD_ATTRS) == set(DIMS)
+
+#: Long names of the label coordinates (strings, without units).
+_LABEL_NAMES = {"phase": "avalanche phase (tau_A: loading, tau_B, tau_C, tau_D: the slip)"}
+
+
+def _with_units(name: str, attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """``attrs`` with the variable's ``units`` (:func:`drumflow.io.units_of`, the model's units;
+    ``tests/test_io.py`` checks that every variable has them) and a ``long_name`` (the name itself
+    where the measurement gives none)."""
+    out = {"long_name": name, **attrs}
+    units = units_of(name)
+    if units is not None:
+        out.setdefault("units", units)
+    return out
 
 
 def read_dataset(path: str | os.PathLike):
