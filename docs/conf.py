@@ -28,6 +28,9 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    # MathJax served from the site itself (its files come with the package and are copied into
+    # _static/mathjax/ at the end of the build): the formulas render offline, with no CDN
+    "sphinx-mathjax-offline",
     "sphinx.ext.doctest",
     "numpydoc",
     "myst_nb",
@@ -40,6 +43,11 @@ root_doc = "index"
 exclude_patterns = ["_build", "README.md", "**/.ipynb_checkpoints", "jupyter_execute"]
 templates_path = ["_templates"]
 html_static_path = ["_static"]
+
+# ---------------------------------------------------------------- math
+# The local copy (above); set here too so that the page headers name it whatever the
+# extension's order. ``_check_local_mathjax`` fails the build if the file is missing.
+mathjax_path = "mathjax/tex-chtml.js"
 
 # ---------------------------------------------------------------- MyST and MyST-NB
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
@@ -120,6 +128,9 @@ html_theme_options = {
 }
 html_context = {"default_mode": "light"}
 html_css_files = ["drumflow.css"]
+# The pages made of wide figures give the left sidebar's width to the text column (the top
+# bar still has every section; the right-hand outline stays).
+html_sidebars = {"reproducing": [], "tutorials/*": []}
 html_show_sourcelink = False
 
 # ---------------------------------------------------------------- doctest builder
@@ -192,7 +203,17 @@ def _fix_literal_blocks(app, what, name, obj, options, lines: list[str]) -> None
         k += 1
 
 
+def _check_local_mathjax(app, exc) -> None:
+    """After the copy (priority after the extension's): the pages load MathJax from _static, so it must be there."""
+    if exc is not None or app.builder.format != "html":
+        return
+    path = Path(app.outdir) / "_static" / mathjax_path
+    if not path.is_file():
+        raise RuntimeError(f"MathJax is not in the built site ({path}): install the docs extra (sphinx-mathjax-offline)")
+
+
 def setup(app):
+    app.connect("build-finished", _check_local_mathjax, priority=900)
     app.connect("autodoc-process-docstring", _fix_literal_blocks, priority=400)
     app.connect("autodoc-skip-member", _skip_namedtuple_fields)
     for event in (

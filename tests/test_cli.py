@@ -671,3 +671,9 @@ def test_a_count_that_ends_in_continuous_flow_says_so(capsys):
     # and the table's columns stay aligned with n/a in them
     rows = [ln for ln in out.splitlines() if ln.startswith("tau_")]
     assert len({len(r) for r in rows}) == 1 and all("n/a" in r for r in rows)
+
+
+def test_spatial_figures_keep_an_earlier_set_without_overwrite(capsys, tmp_path):
+    (tmp_path / "results.json").write_text("{}")
+    code, _, err = run_cli(capsys, "spatial", "figures", "-o", str(tmp_path), "--quick")
+    assert code == 2 and "--overwrite" in err and (tmp_path / "results.json").read_text() == "{}"

@@ -138,11 +138,13 @@ class _Bar:
 def test_the_bar_moves_with_chains_on_threads(monkeypatch):
     bar = _Bar()
     monkeypatch.setattr(sim_module, "_progress", lambda *a, **k: bar)
-    run = df.simulate(omega=3e-4, noise=1e-8, avalanches=400, seed=4, method="heun", chains=2, progress=True)
-    assert run.n_avalanches == 400
+    t = time.perf_counter()
+    run = df.simulate(omega=3e-4, noise=1e-8, avalanches=3000, seed=4, method="heun", chains=2, progress=True)
+    took = time.perf_counter() - t
+    assert run.n_avalanches == 3000
     moving = sorted(set(bar.values))
-    # the bar saw the work in progress, not only 0 and the end
-    assert len([x for x in moving if 0 < x < 400]) >= 3, moving
+    # the bar saw the work in progress (it is moved every 0.1 s), not only 0 and the end
+    assert len([x for x in moving if 0 < x < 3000]) >= min(3, int(took / 0.1) - 2), (moving, took)
 
 
 # ---------------------------------------------------------------- the command line, in its own process

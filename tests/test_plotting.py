@@ -26,7 +26,7 @@ from drumflow import paper
 from drumflow.analysis.hysteresis import analyse_hysteresis
 from drumflow.analysis.slowdown import analyse_slowdown
 from drumflow.analysis.steady import analyse_steady
-from drumflow.model import DrumModel
+from drumflow.model import DrumModel, ParameterError
 from drumflow.plotting import hysteresis as ph
 from drumflow.plotting import slowdown as psd
 from drumflow.plotting import steady as pss
@@ -241,6 +241,14 @@ def test_bifurcation_legend_outside_and_off_scale_marked(steady):
     # the unstable cycle near omega_c is visible: nothing covers it
     text = _texts(fig)
     assert "off scale" in text
+    # the zoom's title: omega_H in math, not "4.739715e-04" (rendered "e − 04"), and clear of the edge arrows
+    zoom_title = axes[1].title
+    assert "\\times 10^{-4}" in zoom_title.get_text() and "e-0" not in zoom_title.get_text()
+    tb = zoom_title.get_window_extent()
+    arrows = [ln for ln in axes[1].get_lines() if str(ln.get_marker()) == "$\\Uparrow$"]
+    assert arrows, "no off-scale arrow on the top edge to keep clear of"
+    for ln in arrows:
+        assert not tb.overlaps(ln.get_window_extent()), "the title touches the off-scale arrows"
 
 
 def test_bifurcation_into_given_axes(steady):
@@ -277,6 +285,21 @@ def test_slowdown_panel_b_canard_visible_legend_clear(slow):
     _assert_legends_clear(fig)
     title = fig.get_suptitle() if hasattr(fig, "get_suptitle") else ""
     assert "bracket" in title
+
+
+def test_slowdown_names_the_lowest_aic_and_tells_the_canard_from_the_logarithm(slow):
+    fig = _render(psd.plot_slowdown(slow))
+    ax_b = fig.get_axes()[1]
+    labels = [str(a.get_label()) for a in ax_b.get_children() if hasattr(a, "get_label")]
+    aic = {law: f.aic for law, f in slow.near_fits.items()}
+    aic["canard"] = slow.canard_fit.aic
+    best = min(aic, key=aic.get)
+    assert psd.lowest_aic(slow) == best
+    assert any(lab.startswith("fitted range (lowest AIC: " + psd.LAW_NAMES[best]) for lab in labels)
+    canard = next(lab for lab in labels if lab.startswith("canard"))
+    log = next(lab for lab in labels if lab.startswith("logarithm"))
+    assert "s_x" in canard and "\\Lambda(s_x)" in canard  # an exit time, not a coefficient times a logarithm
+    assert "\\ln(\\omega_c" in log and "\\ln(\\omega_c" not in canard
 
 
 def test_slowdown_into_a_subfigure(slow):
@@ -350,17 +373,21 @@ def test_sweep_hysteresis_explains_omega_minus_above_plus():
     assert leg.get_window_extent().x0 >= ax.get_window_extent().x1  # beside the axes, not on the data
 
 
-def test_sweep_stats_curves_stay_visible():
+def _stats_ds(log: bool = False) -> xr.Dataset:
     om = np.linspace(3e-4, 4.7e-4, 5)
     noise = np.array([0.0, 1e-9])
     v = {}
     for p in ("tau_A", "tau_B", "tau_C", "tau_D"):
-        v[f"{p}_mean"] = (("noise", "omega"), np.tile(100.0 + 1e5 * om, (2, 1)))
-        v[f"{p}_std"] = (("noise", "omega"), np.ones((2, 5)))
+        mean = 100.0 + 1e5 * om if not log else np.geomspace(10.0, 1e4, 5)  # spanning decades: a log axis
+        v[f"{p}_mean"] = (("noise", "omega"), np.tile(mean, (2, 1)))
+        v[f"{p}_std"] = (("noise", "omega"), np.ones((2, 5)) if not log else np.tile(2.0 * mean, (2, 1)))
     v["n_avalanches"] = (("noise", "omega"), np.full((2, 5), 100.0))
     v["done"] = (("noise", "omega"), np.ones((2, 5), np.int8))
-    ds = xr.Dataset(v, coords={"noise": noise, "omega": om}, attrs={"measurement": "stats", "seed": 0})
-    fig = _render(psw.plot_stats(ds))
+    return xr.Dataset(v, coords={"noise": noise, "omega": om}, attrs={"measurement": "stats", "seed": 0})
+
+
+def test_sweep_stats_curves_stay_visible():
+    fig = _render(psw.plot_stats(_stats_ds()))
     ax = fig.get_axes()[0]
     lines = [ln for ln in ax.get_lines() if ln.get_marker() not in ("None", "_", None, "")]
     markers = {(ln.get_marker(), ln.get_markersize()) for ln in lines}
@@ -370,8 +397,193 @@ def test_sweep_stats_curves_stay_visible():
 
 @pytest.mark.parametrize("measurement", ["regime", "ramp"])
 def test_plot_sweep_dispatch(measurement):
+    """plot_sweep draws the figure of the results' own measurement, and refuses results of none."""
     ds = _regime_ds(np.linspace(4.6e-4, 4.8e-4, 4), [0.0]) if measurement == "regime" else _ramp_ds()
-    _render(psw.plot_sweep(ds))
+    own = {"regime": psw.plot_phase_diagram, "ramp": psw.plot_hysteresis}[measurement]
+    fig, ref = _render(psw.plot_sweep(ds)), _render(own(ds))
+    assert len(fig.get_axes()) == len(ref.get_axes())
+    assert [a.get_title() for a in fig.get_axes()] == [a.get_title() for a in ref.get_axes()]
+    assert fig.get_suptitle() == ref.get_suptitle()
+    with pytest.raises(ParameterError, match="not a drumflow sweep"):
+        psw.plot_sweep(ds.assign_attrs(measurement="nothing"))
+
+
+# ----------------------------------------------------------------------------- sizes on the site
+@pytest.mark.parametrize("name", ["fig4b", "phase_diagram", "stats_sweep"])
+def test_multi_panel_figures_fit_a_text_column(name, slow):
+    """At most two panels a row, at most 11 inches wide: shown in a text column the labels stay readable."""
+    if name == "fig4b":
+        from drumflow.analysis.statistics import analyse_statistics
+        from drumflow.plotting.statistics import plot_fig4b
+
+        fig = plot_fig4b(analyse_statistics(omega=3e-4, noise=1e-8, avalanches=200, seed=1, scan=False))
+    elif name == "phase_diagram":
+        fig = psw.plot_phase_diagram(_regime_ds(np.linspace(4.6e-4, 4.8e-4, 4), [0.0, 1e-9]))
+    else:
+        fig = psw.plot_stats(_stats_ds())
+    _render(fig)
+    assert fig.get_size_inches()[0] <= 11.0
+    rows = {}
+    for ax in fig.get_axes():
+        bb = ax.get_position()
+        rows.setdefault(round(bb.y0, 2), []).append(ax)
+    assert max(len(r) for r in rows.values()) <= 2, "more than two panels side by side"
+
+
+def test_rate_dependence_legend_below_the_axes(hyst):
+    fig = _render(ph.plot_rate_dependence(hyst))
+    ax = fig.get_axes()[0]
+    assert fig.get_size_inches()[0] <= 9.0
+    leg = ax.get_legend()
+    assert leg.get_window_extent().y1 <= ax.get_window_extent().y0  # under the axes, not beside them
+    assert leg.get_window_extent().x1 <= fig.bbox.x1 + 1
+
+
+# ----------------------------------------------------------------------------- the spatial drum
+@pytest.fixture(scope="module")
+def spatial_run():
+    from drumflow.spatial import SpatialModel, simulate_spatial
+
+    return simulate_spatial(SpatialModel(cells=4), 3e-4, avalanches=6, sample_every=2.0)
+
+
+def test_kymograph_counts_what_ends_in_view_and_keeps_the_band_clear(spatial_run):
+    from drumflow.plotting.spatial import avalanche_ends, burst_count, kymograph
+
+    run = spatial_run
+    tab = run.avalanches
+    end = tab["t_B"].to_numpy() + tab["duration"].to_numpy()
+    # a window that cuts the run: some avalanches end inside it, others after it
+    t_range = (0.0, float(0.5 * (end[2] + end[3])))
+    fig = _render(kymograph(run.profiles, t_range=t_range, avalanches=tab))
+    ax, ax2 = fig.get_axes()[:2]
+    title = ax.get_title()
+    expected = int(((end >= 0.0) & (end <= run.profiles["t"].sel(t=slice(*t_range))[-1].item())).sum())
+    assert 0 < expected < len(tab)
+    assert f"{expected} avalanches ended in view" in title
+    assert len(avalanche_ends(tab, t_range)) == expected
+    ends = [ln for ln in ax2.get_lines() if ln.get_linestyle() == "--"]
+    assert len(ends) == expected  # each end is marked
+    view = run.profiles.sel(t=slice(*t_range))
+    assert f"{burst_count(view)} bursts" in title and burst_count(view) >= expected
+    # radians: the angles lie between 0 and pi/2, and the axis says so
+    assert "rad" in ax2.get_ylabel()
+    lo, hi = ax2.get_ylim()
+    assert 0.0 < lo < hi < math.pi / 2
+    # the legend covers neither panel (the grey band of local angles fills the lower one)
+    assert not ax2.get_legend() and fig.legends
+    lb = fig.legends[0].get_window_extent()
+    for a in (ax, ax2):
+        assert not lb.overlaps(a.get_window_extent())
+
+
+def test_kymograph_counts_bursts_joined_by_creep_once():
+    from drumflow.plotting.spatial import burst_count
+
+    v = np.array([0, 0.5, 0.08, 0.3, 0.06, 0.0, 0.2, 0.0])[:, None] * np.ones((1, 3))
+    ds = xr.Dataset({"v": (("t", "x_if"), v)}, attrs={"microslip_threshold": 0.1})
+    # 0.08 and 0.06 stay above half the threshold: the jitter of one burst, not new ones
+    assert burst_count(ds) == 2
+    # a higher threshold: 0.08 and 0.06 fall below its half, so the three peaks above it are three bursts
+    assert burst_count(ds, threshold=0.18) == 3
+
+
+def test_profiles_reference_angles_labelled_in_math_and_not_clipped():
+    from drumflow.plotting.spatial import profiles
+
+    x = np.arange(8.0)
+    th = 0.66 + 0.2 * np.sin(np.pi * (x[:-1] + 0.5) / 7)
+    curve = {"x": x, "h": -np.cumsum(np.r_[0, np.sin(th)]), "x_if": x[:-1] + 0.5, "theta": th, "label": "a"}
+    m = DrumModel()
+    fig = _render(profiles([curve], theta_m=m.theta_m, theta_r=m.theta_r))
+    ax2 = fig.get_axes()[1]
+    labels = {t.get_text(): t for t in ax2.texts}
+    assert set(labels) >= {r"$\theta_m$", r"$\theta_r$"}
+    lo, hi = ax2.get_ylim()
+    assert lo < m.theta_r < m.theta_m < hi  # the reference lines are inside the axes
+    for t in labels.values():
+        bb = t.get_window_extent()  # with the renderer of the last draw
+        assert fig.bbox.x0 <= bb.x0 and bb.x1 <= fig.bbox.x1 and fig.bbox.y0 <= bb.y0 and bb.y1 <= fig.bbox.y1
+    assert "rad" in ax2.get_ylabel()
+    _assert_legends_clear(fig)
+
+
+def test_rest_fraction_ramp_legend_clear_of_the_curves():
+    from drumflow.plotting.spatial import rest_fraction_vs_omega
+
+    w = np.array([8e-4, 1.2e-3, 1.6e-3, 2e-3])
+    scan = pd.DataFrame(
+        {"omega": w, "rest_mean": [0.2, 0.02, 1e-4, 0.0], "rest_min": [0.1, 0.01, 5e-5, 0.0],
+         "rest_max": [0.3, 0.03, 2e-4, 0.0], "stop_rate": [1e-3, 1e-4, 1e-6, 0.0]}
+    )  # fmt: skip
+
+    def ramp(lo, hi, peak):
+        om = np.linspace(lo, hi, 24)
+        up = np.maximum(1e-6, peak * np.exp(-(((om - lo) / (hi - lo) - 0.4) ** 2) / 0.02))
+        return pd.DataFrame(
+            {"omega": np.r_[om, om[::-1]], "leg": ["up"] * 24 + ["down"] * 24, "rest_fraction": np.r_[up, up[::-1]]}
+        )
+
+    # N = 16 starts at the floor on the left, where a legend at the lower left would hide it
+    ramps = {"N = 8": ramp(1.32e-3, 1.78e-3, 6e-3), "N = 16": ramp(1.23e-3, 1.96e-3, 3e-4)}
+    fig = _render(rest_fraction_vs_omega({"N = 8": scan}, ramps=ramps))
+    ax = fig.get_axes()[2]
+    leg = ax.get_legend()
+    pts = np.concatenate([_points(ln) for ln in _data_lines(ax)])
+    assert not _inside(leg.get_window_extent(), pts, pad=1.0).any()
+
+
+def _spatial_sweep_ds() -> xr.Dataset:
+    cells = np.array([2, 4, 8])
+    v = {}
+    for q, mean in (("duration", [50.0, 200.0, 900.0]), ("size", [30.0, 400.0, 5e3]), ("extent", [1.0, 0.9, 0.7])):
+        v[f"{q}_mean"] = (("cells",), np.asarray(mean))
+        v[f"{q}_std"] = (("cells",), 3.0 * np.asarray(mean))  # heavy tails: std above the mean
+    v["frac_sliding"] = (("cells",), np.array([0.1, 0.2, 0.4]))
+    v["frac_local"] = (("cells",), np.array([0.0, 0.1, 0.3]))
+    v["regime"] = (("cells",), np.zeros(3, np.int8))
+    v["n_avalanches"] = (("cells",), np.full(3, 100.0))
+    v["done"] = (("cells",), np.ones(3, np.int8))
+    return xr.Dataset(
+        v, coords={"cells": cells, "omega": 3e-4, "noise": 1e-8}, attrs={"measurement": "spatial", "seed": 0}
+    )
+
+
+def _errorbar_lower_ends(ax: Axes) -> np.ndarray:
+    from matplotlib.collections import LineCollection
+
+    lows = [
+        np.asarray(seg)[:, 1].min() for c in ax.collections if isinstance(c, LineCollection) for seg in c.get_segments()
+    ]
+    return np.asarray(lows)
+
+
+def test_error_bars_on_log_axes_stay_above_zero():
+    from drumflow.plotting.spatial import plot_spatial_sweep
+
+    fig = _render(plot_spatial_sweep(_spatial_sweep_ds()))
+    logs = [a for a in fig.get_axes() if a.get_yscale() == "log"]
+    assert len(logs) == 2
+    for ax in logs:
+        lows = _errorbar_lower_ends(ax)
+        assert lows.size and (lows > 0).all(), lows
+    fig2 = _render(psw.plot_stats(_stats_ds(log=True)))
+    ax = fig2.get_axes()[0]
+    assert ax.get_yscale() == "log"
+    lows = _errorbar_lower_ends(ax)
+    assert lows.size and (lows > 0).all(), lows
+
+
+def test_log_error_bars_keep_the_mean_inside():
+    from drumflow.plotting._figure import log_error_bars
+
+    m, sd = np.array([1.0, 10.0, 100.0]), np.array([0.01, 10.0, 1e3])
+    lo, hi = log_error_bars(m, sd)
+    assert np.all(m - lo > 0) and np.all(hi > 0)
+    # the bar is symmetric in log: mean / g to mean * g
+    assert np.allclose((m - lo) * (m + hi), m**2)
+    # a small relative std gives almost the linear bar
+    assert lo[0] == pytest.approx(0.01, rel=0.02) and hi[0] == pytest.approx(0.01, rel=0.02)
 
 
 def test_loop_bins_without_avalanches(hyst):

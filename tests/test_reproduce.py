@@ -82,10 +82,71 @@ def test_report_table(quick_run):
 def test_report_verdicts_follow_the_numbers(quick_run):
     """The verdicts are computed: flip a number and the sentence changes."""
     r = json.loads((quick_run.out_dir / "results.json").read_text())
-    r["slowdown"]["best_law"] = "power_law_fitted"
+    # the report names the best law by the AICs it prints: make the near-end power law the lowest
+    r["slowdown"]["aic_power_law_fitted"] = min(r["slowdown"][f"aic_{k}"] for k in ("canard", "logarithmic")) - 10.0
     text = make_report(r)
     holds = text.split("- Holds:")[1].split("- Does not hold:")[0]
     assert "a power-law divergence of τ_D" in holds
+    assert "the best law is the **near-end power law** law" in text
+
+
+def test_report_names_the_law_with_the_lowest_aic(quick_run):
+    """The best law is the one with the lowest of the AICs the report prints, the canard law included."""
+    r = json.loads((quick_run.out_dir / "results.json").read_text())
+    sl = r["slowdown"]
+    for law, name in (("canard", "canard"), ("logarithmic", "logarithmic")):
+        others = [sl[f"aic_{k}"] for k in ("canard", "logarithmic", "power_law_fitted", "power_law_paper") if k != law]
+        q = json.loads(json.dumps(r))
+        q["slowdown"][f"aic_{law}"] = min(others) - 1.0
+        text = make_report(q)
+        assert f"the best law is the **{name}** law" in text, law
+        assert f"smaller is better) as {name} " in text and f"the best is the **{name}** law" in text, law
+        fails = text.split("- Does not hold:")[1]
+        assert f"prefer the {name} law (lowest AIC" in fails
+
+
+def test_p_values_are_not_exponents(quick_run):
+    """p is the exponent; a p-value is written P, and one that underflowed is printed as a bound, never "= 0"."""
+    r = json.loads((quick_run.out_dir / "results.json").read_text())
+    r["stats_fig4b"]["tail"]["p_exponential"] = 0.0
+    text = make_report(r).split("## Symbols")[0]
+    assert "P < 1e-16" in text
+    assert not re.search(r"\bP = 0(?![.\d])", text) and not re.search(r"\bp = 0(?![.\d])", text)
+    assert "(p = " not in text and "p < 0." not in text  # p-values are not written p
+    # the exponent keeps its symbol
+    assert f"p = {r['paper']['p']}" in text
+
+
+def test_omega_minus_compared_within_the_solver_sensitivity(quick_run):
+    r = json.loads((quick_run.out_dir / "results.json").read_text())
+    tol = r["derived"]["tolerance_omega_minus"]
+    assert tol["spread"] == pytest.approx(tol["max"] - tol["min"]) and tol["spread"] > 0
+    cell = _table_rows((quick_run.out_dir / "report.md").read_text())["ω_− (D0 = 0)"]
+    inside = abs(r["hysteresis"]["paper"]["residual_minus"]) <= tol["spread"]
+    assert ("within the solver sensitivity" in cell) == inside
+    assert ("outside the solver sensitivity" in cell) == (not inside)
+    # a residual far beyond the sensitivity is reported as no agreement
+    r["hysteresis"]["paper"]["residual_minus"] = 10 * tol["spread"]
+    assert "outside the solver sensitivity" in _table_rows(make_report(r))["ω_− (D0 = 0)"]
+
+
+def test_loop_widths_are_a_table(quick_run):
+    text = (quick_run.out_dir / "report.md").read_text()
+    fig1 = text.split("## Fig. 1")[1].split("## Fig. 2")[0]
+    head = "| rate | D0 | ω_+ − ω_− (first events) | ω_+^f − ω_−^f (time stuck) | ramps with a transition |"
+    assert head in fig1
+    lines = fig1.splitlines()
+    i = lines.index(head)
+    assert lines[i - 1] == "" and lines[i + 1] == "|---|---|---|---|---|"
+    rows = []
+    for line in lines[i + 2 :]:
+        if not line.startswith("|"):
+            assert line == ""  # a blank line ends the table
+            break
+        rows.append(line)
+    summ = json.loads((quick_run.out_dir / "results.json").read_text())["hysteresis"]["summary"]
+    assert rows and len(rows) <= len(summ) and all(len(x.split(" | ")) == 5 for x in rows), rows
+    assert " | rate " not in fig1  # no longer one paragraph joined by bars
 
 
 def test_unwritable_out(capsys, tmp_path):
@@ -147,7 +208,7 @@ def test_stats_from_file(capsys, tmp_path):
 # ------------------------------------------------------------------ every number of the table has its source
 _NUM = re.compile(r"(?<![\w^.])[−-]?\d+(?:\.\d+)?(?:e[−+-]?\d+)?")
 #: numbers that are part of a symbol or formula, not values
-_SYMBOLIC = ("1 + 1/p", "2√c − 1", "→ 1/2", "rate → 0", "D0 = 0", "offset 0")
+_SYMBOLIC = ("1 + 1/p", "2√c − 1", "→ 1/2", "rate → 0", "D0 = 0", "offset 0", "P < 1e-16")
 
 
 def _number(text: str) -> float:

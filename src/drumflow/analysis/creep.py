@@ -110,6 +110,16 @@ def _onset_coefficients(m: DrumModel) -> tuple[float, float]:
 def creep_scale(model: DrumModel | None = None) -> float:
     """The scale of ``omega_creep``: ``(rho alpha)^{3/2} sqrt(a) / b`` (:func:`omega_creep_estimate` over ``Omega*``).
 
+    Parameters
+    ----------
+    model : DrumModel or None
+        Parameters (the paper's if ``None``).
+
+    Returns
+    -------
+    float
+        The scale; ``omega_creep`` is about 0.22 times it.
+
     Examples
     --------
     >>> f"{creep_scale():.4e}"

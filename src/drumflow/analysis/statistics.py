@@ -134,6 +134,29 @@ class PhaseStats:
         }
 
 
+def p_value_text(p) -> str:
+    """A p-value as the report prints it: ``P = 0.0068``, ``P < 1e-16`` (never ``P = 0``), ``P n/a``.
+
+    Parameters
+    ----------
+    p : float or None
+        The p-value.
+
+    Returns
+    -------
+    str
+        ``"P = ..."`` with two significant digits, ``"P < 1e-16"`` below ``1e-16``.
+
+    Examples
+    --------
+    >>> p_value_text(0.0), p_value_text(3.7e-07), p_value_text(None)
+    ('P < 1e-16', 'P = 3.7e-07', 'P n/a')
+    """
+    if p is None or not isinstance(p, (int, float)) or not math.isfinite(p):
+        return "P n/a"
+    return "P < 1e-16" if p < 1e-16 else f"P = {p:.2g}"
+
+
 def _phase_stats(name: str, x: np.ndarray) -> PhaseStats:
     x = x[np.isfinite(x)]
     n = int(x.size)
@@ -635,8 +658,11 @@ def _lognormal_words(fit: dict, nested_lr: float, nested_p: float, threshold: fl
     if not fit["converged"]:
         return 0, "the lognormal fit did not converge: no test"
     if nested_p < threshold:
-        return -1, f"lognormal favoured over power law (nested LR 2Δln L = {nested_lr:.3g}, p = {nested_p:.2g})"
-    return 0, f"power law and lognormal not distinguished (nested LR 2Δln L = {nested_lr:.3g}, p = {nested_p:.2g})"
+        return -1, f"lognormal favoured over power law (nested LR 2Δln L = {nested_lr:.3g}, {p_value_text(nested_p)})"
+    return (
+        0,
+        f"power law and lognormal not distinguished (nested LR 2Δln L = {nested_lr:.3g}, {p_value_text(nested_p)})",
+    )
 
 
 def _verdict(ln_score: int, ln_text: str, R_ex: float, p_ex: float, threshold: float) -> str:
@@ -650,11 +676,11 @@ def _verdict(ln_score: int, ln_text: str, R_ex: float, p_ex: float, threshold: f
     if not (math.isfinite(R_ex) and math.isfinite(p_ex)):
         s_ex, t_ex = 0, "no test against the exponential"
     elif p_ex >= threshold:
-        s_ex, t_ex = 0, f"power law and exponential not distinguished (R = {R_ex:+.2f}, p = {p_ex:.2g})"
+        s_ex, t_ex = 0, f"power law and exponential not distinguished (R = {R_ex:+.2f}, {p_value_text(p_ex)})"
     elif R_ex > 0:
-        s_ex, t_ex = 1, f"power law favoured over exponential (R = {R_ex:+.2f}, p = {p_ex:.2g})"
+        s_ex, t_ex = 1, f"power law favoured over exponential (R = {R_ex:+.2f}, {p_value_text(p_ex)})"
     else:
-        s_ex, t_ex = -1, f"exponential favoured over power law (R = {R_ex:+.2f}, p = {p_ex:.2g})"
+        s_ex, t_ex = -1, f"exponential favoured over power law (R = {R_ex:+.2f}, {p_value_text(p_ex)})"
     if ln_score < 0 or s_ex < 0:
         head = "not a power law"
     else:

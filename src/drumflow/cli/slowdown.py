@@ -71,6 +71,13 @@ def slowdown(alpha, alpha1, beta, rho, law, quick, rtol, figure, as_json):
     click.echo(
         f"logarithmic law: tau_D = -a ln(omega_c - omega) + b,  a = {d['log_coefficient']:.4g} +- {d['log_coefficient_stderr']:.2g}"
     )
-    click.echo(f"best law close to omega_c (AIC): {d['best_law']}")
+    from ..report.markdown import LAW_NAMES, aic_ranking
+
+    rank = aic_ranking(d)  # the canard law ranked with the closed forms, as in report.md and Fig. 4(a)
+    click.echo(
+        "laws close to omega_c by AIC (lowest first): "
+        + ", ".join(f"{LAW_NAMES[law]} {aic:.1f}" for law, aic in rank)
+        + (f"; best: {LAW_NAMES[rank[0][0]]}" if rank else "")
+    )
     if figure is not None:
         click.echo(f"wrote {figure}")

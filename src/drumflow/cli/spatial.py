@@ -17,6 +17,7 @@ from ._common import (
     make_model,
     model_options,
     overwrite_option,
+    overwriting,
     quiet_option,
     save_figure,
     warn,
@@ -155,7 +156,7 @@ def simulate_spatial_cmd(
     if figure is not None:
         from ..plotting.spatial import kymograph
 
-        save_figure(kymograph(run.profiles), figure)
+        save_figure(kymograph(run.profiles, avalanches=run.avalanches), figure)
         written.append(figure)
     if as_json:
         emit_json({"summary": run.summary(), "metadata": meta, "mass_drift": run.mass_final - run.mass_initial})
@@ -179,6 +180,7 @@ def simulate_spatial_cmd(
 @click.option("--avalanches", "-n", type=int, default=1000, show_default=True, help="Avalanches per size run.")
 @click.option("--seed", type=int, default=1, show_default=True, help="Seed of the noisy runs.")
 @click.option("--quick", is_flag=True, help="Fewer runs (300 avalanches, N <= 8): about a minute.")
+@overwrite_option
 @json_option
 def figures_cmd(out_dir, avalanches, seed, quick, as_json):
     """Write the kymograph, the steady profiles, the size distributions (with their tail fits) and
@@ -190,6 +192,13 @@ def figures_cmd(out_dir, avalanches, seed, quick, as_json):
     """
     if avalanches < 100:
         raise OptionError(f"--avalanches {avalanches} must be >= 100 (the tail fit needs 100 sizes)")
+    from pathlib import Path
+
+    if (Path(out_dir) / "results.json").exists() and not overwriting():
+        raise OptionError(
+            f"--out {out_dir!r} holds an earlier set of figures (results.json): give --overwrite to replace it, "
+            "or another --out"
+        )
     from ..spatial.figures import make_figures
 
     res = make_figures(out_dir, avalanches=avalanches, seed=seed, quick=quick, log=lambda s: click.echo(s, err=True))

@@ -167,11 +167,13 @@ def stats(
             f"{k:6s} {fmt(x['mean'], '.6g'):>12s} {fmt(x['std'], '.4g'):>10s} {fmt(x['median'], '.6g'):>12s} "
             f"{fmt(x['p99'], '.6g'):>12s}"
         )
+    from ..analysis.statistics import p_value_text
+
     t = d["tail"]
     click.echo(
         f"tau_D tail: alpha = {fmt(t['alpha'], '.4g')} from xmin = {fmt(t['xmin'], '.4g')};  "
-        f"R(lognormal) = {fmt(t['R_lognormal'], '.3g')} (p = {fmt(t['p_lognormal'], '.2g')}),  "
-        f"R(exponential) = {fmt(t['R_exponential'], '.3g')} (p = {fmt(t['p_exponential'], '.2g')});  "
+        f"R(lognormal) = {fmt(t['R_lognormal'], '.3g')} ({p_value_text(t['p_lognormal'])}),  "
+        f"R(exponential) = {fmt(t['R_exponential'], '.3g')} ({p_value_text(t['p_exponential'])});  "
         f"paper: p = {p:g}, its argument: 1 + 1/p = {1 + 1 / p:.3g}"
     )
     for path in written:

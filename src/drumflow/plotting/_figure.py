@@ -22,6 +22,8 @@ __all__ = [
     "free_region",
     "loop_closes_note",
     "notes_below_legend",
+    "sci_tex",
+    "log_error_bars",
 ]
 
 # inside positions tried in this order; "outside" is the last resort
@@ -35,6 +37,76 @@ _LOCS = (
     "upper center",
     "lower center",
 )
+
+
+def sci_tex(x: float, digits: int = 7) -> str:
+    r"""``x`` in scientific notation for mathtext, ``4.739715 \times 10^{-4}``, with ``digits`` significant digits.
+
+    Parameters
+    ----------
+    x : float
+        The number.
+    digits : int
+        Significant digits of the mantissa (trailing zeros dropped).
+
+    Returns
+    -------
+    str
+        The TeX of the number, to be put between ``$`` signs; ``"0"``, ``"nan"`` or ``"inf"`` as ``%g`` prints them.
+
+    Examples
+    --------
+    >>> print(sci_tex(4.7397152e-4))
+    4.739715 \times 10^{-4}
+    >>> sci_tex(1e-7, 3)
+    '10^{-7}'
+    """
+    x = float(x)
+    if x == 0 or not np.isfinite(x):
+        return f"{x:g}"
+    e = int(np.floor(np.log10(abs(x))))
+    m = float(f"{x / 10.0**e:.{digits}g}")
+    if abs(m) >= 10.0:  # 9.9999999 rounded up
+        e, m = e + 1, m / 10.0
+    if m == 1.0:
+        return f"10^{{{e}}}"
+    if m == -1.0:
+        return f"-10^{{{e}}}"
+    return f"{m:.{digits}g} \\times 10^{{{e}}}"
+
+
+def log_error_bars(mean, std) -> np.ndarray:
+    """Error bars for a log axis: ``mean / g`` to ``mean * g`` with ``g = exp(s)``, ``s^2 = ln(1 + std^2/mean^2)``.
+
+    ``s`` is the standard deviation of ``ln X`` for a lognormal ``X`` with that mean and
+    standard deviation; unlike ``mean - std``, the lower end ``mean / g`` is always above 0.
+    Returned as the ``(2, n)`` array of lower and upper lengths ``yerr`` of ``errorbar``; NaN
+    where the mean is not positive or the std not finite.
+
+    Parameters
+    ----------
+    mean, std : array_like of float
+        Means and standard deviations.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[mean - mean/g, mean*g - mean]``.
+
+    Examples
+    --------
+    >>> e = log_error_bars([10.0], [30.0])
+    >>> bool(10.0 - e[0, 0] > 0)
+    True
+    """
+    m = np.asarray(mean, dtype=float)
+    sd = np.asarray(std, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g = np.exp(np.sqrt(np.log1p((sd / m) ** 2)))
+        ok = (m > 0) & np.isfinite(g)
+        lo = np.where(ok, m - m / g, np.nan)
+        hi = np.where(ok, m * g - m, np.nan)
+    return np.vstack([np.atleast_1d(lo), np.atleast_1d(hi)])
 
 
 def new_figure(fig: FigureBase | None, size: tuple[float, float]) -> FigureBase:
@@ -168,7 +240,9 @@ def free_region(
     return None
 
 
-def notes_below_legend(ax: Axes, legend: Legend, notes: Sequence[str], gap: float = 10.0) -> None:
+def notes_below_legend(
+    ax: Axes, legend: Legend, notes: Sequence[str], gap: float = 10.0, fontsize: float = 7.5
+) -> None:
     """Write ``notes`` (paragraphs) below ``legend``, left-aligned with it, ``gap`` points under it.
 
     Parameters
@@ -181,6 +255,8 @@ def notes_below_legend(ax: Axes, legend: Legend, notes: Sequence[str], gap: floa
         The paragraphs, separated by a blank line.
     gap : float
         Vertical offset below the legend, in points.
+    fontsize : float
+        Font size of the notes, in points.
 
     Examples
     --------
@@ -199,7 +275,7 @@ def notes_below_legend(ax: Axes, legend: Legend, notes: Sequence[str], gap: floa
         textcoords="offset points",
         ha="left",
         va="top",
-        fontsize=7.5,
+        fontsize=fontsize,
         color="0.15",
         annotation_clip=False,
     )

@@ -428,7 +428,8 @@ def plot_rate_dependence(result: HysteresisResult, ax: Axes | None = None) -> Fi
     (Skipped: its input, the whole hysteresis study, takes minutes to compute.)
     """
     if ax is None:
-        fig = Figure(figsize=(12.0, 5.6), layout="constrained")
+        # the legend and the notes go below the axes: the figure fits a text column
+        fig = Figure(figsize=(8.5, 9.6), layout="constrained")
         ax = fig.add_subplot()
     summ = result.summary()
     noises = sorted(summ["noise"].unique())
@@ -564,6 +565,14 @@ def plot_rate_dependence(result: HysteresisResult, ax: Axes | None = None) -> Fi
         lab = ", ".join("0" if d0 == 0 else f"{d0:.0e}" for d0, _ in closes)
         notes.append(loop_closes_note(lab))
     # the data first, then fits and reference lines
-    leg = ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-    notes_below_legend(ax, leg, notes)
+    tight = ax.get_tightbbox().transformed(ax.transAxes.inverted())  # below the x label
+    leg = ax.legend(
+        handles=handles,
+        fontsize=8,
+        ncols=2,
+        loc="upper left",
+        bbox_to_anchor=(0.0, tight.y0 - 0.03),
+        borderaxespad=0.0,
+    )
+    notes_below_legend(ax, leg, notes, fontsize=8)
     return _fig_of(ax)

@@ -17,15 +17,47 @@ from ..model import ParameterError
 from ._figure import new_figure as _new_figure
 from ._figure import place_legend
 
-__all__ = ["plot_slowdown"]
+__all__ = ["plot_slowdown", "lowest_aic", "LAW_NAMES"]
 
 _STYLE = {
     "power_law_paper": {"color": "C3", "ls": "--", "label": r"power law, $\omega_+$ fixed (paper)"},
     # the near-end fit (panels b, c); panel (a)'s fit on the paper's window is the "window power law"
     "power_law_fitted": {"color": "C1", "ls": "-.", "label": "near-end power law (end fitted)"},
-    "logarithmic": {"color": "C0", "ls": "-", "label": r"$-a\ln(\omega_c-\omega)+b$"},
-    "canard": {"color": "C4", "ls": (0, (1, 1)), "label": r"canard: $\Lambda^{-1}(\ln 1/\delta + C) + T_0$"},
+    "logarithmic": {"color": "C0", "ls": "-", "label": r"logarithm: $-a\ln(\omega_c-\omega)+b$"},
+    # the exit time from the canard: not a logarithm (its coefficient 1/lambda_n drifts with delta)
+    "canard": {"color": "C4", "ls": (0, (1, 1)), "label": r"canard: $s_x + T_0$, $\Lambda(s_x) = \ln(1/\delta) + C$"},
 }
+
+#: The laws' names in the figure and in ``report.md``.
+LAW_NAMES = {
+    "canard": "canard",
+    "logarithmic": "logarithmic",
+    "power_law_fitted": "near-end power law",
+    "power_law_paper": "paper's power law",
+}
+
+
+def lowest_aic(result: SlowdownResult) -> str | None:
+    """The law with the lowest AIC on the near-end points, the canard law included.
+
+    ``result.best_law`` ranks the closed forms only (the two power laws and the
+    logarithm); the canard law is fitted on the same points with as many constants,
+    so it is ranked with them here.
+
+    Parameters
+    ----------
+    result : SlowdownResult
+        From :func:`drumflow.analysis.slowdown.analyse_slowdown`.
+
+    Returns
+    -------
+    str or None
+        A key of :data:`LAW_NAMES` (``None`` if nothing was fitted).
+    """
+    aic = {law: f.aic for law, f in result.near_fits.items() if math.isfinite(f.aic)}
+    if result.canard_fit is not None and math.isfinite(result.canard_fit.aic):
+        aic["canard"] = result.canard_fit.aic
+    return min(aic, key=aic.get) if aic else None
 
 
 def _sci(x: float, digits: int = 4) -> str:
@@ -77,7 +109,7 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
     """
     if not isinstance(result, SlowdownResult):
         raise ParameterError(f"result must be a SlowdownResult (from analyse_slowdown), not {type(result).__name__}")
-    fig = _new_figure(fig, (12.0, 9.0))
+    fig = _new_figure(fig, (11.0, 10.0))
     (ax_a, ax_b), (ax_c, ax_d) = fig.subplots(2, 2)
     wc = result.omega_c
     sel = result.selected & np.isfinite(result.tau_D_near)
@@ -109,7 +141,7 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
     ax_a.set_xlabel(r"drum angular velocity $\omega$ ($10^{-4}$, dimensionless)")
     ax_a.set_ylabel(r"$\tau_D$ (D$\to$A, time units)")
     ax_a.set_title("(a) paper's window: 20 $\\omega$ in $[3, 4.73] \\times 10^{-4}$", fontsize=10)
-    ax_a.legend(fontsize=7.5, loc="upper left")
+    ax_a.legend(fontsize=8, loc="upper left")
 
     # (b) against the distance to the end
     d = result.distance / wc
@@ -143,13 +175,20 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
         tc = result.canard.exit_time(np.log(1.0 / dd) + cf.param("C")) + cf.param("T0")
         st = _STYLE["canard"]
         ax_b.plot(dd, tc, color=st["color"], ls=st["ls"], lw=2.2, label=st["label"] + f", AIC {cf.aic:.0f}", zorder=4)
-    ax_b.axvspan(d[sel].min(), d[sel].max(), color="C0", alpha=0.07, label=f"fitted range (best: {result.best_law})")
+    best = lowest_aic(result)
+    ax_b.axvspan(
+        d[sel].min(),
+        d[sel].max(),
+        color="C0",
+        alpha=0.07,
+        label=f"fitted range (lowest AIC: {LAW_NAMES.get(best, 'n/a')})",
+    )
     ax_b.set_xscale("log")
     ax_b.set_ylim(0.0, 1.15 * np.nanmax(result.tau_D_near))
     ax_b.set_xlabel(r"distance to the end $\delta/\omega_c = (\omega_c - \omega)/\omega_c$")
     ax_b.set_ylabel(r"$\tau_D$ (time units)")
     ax_b.set_title("(b) close to the end: a logarithm is a straight line here", fontsize=10)
-    place_legend(ax_b, locs=("lower left", "upper right", "lower center"), outside="below", fontsize=7)
+    place_legend(ax_b, locs=("lower left", "upper right", "lower center"), outside="below", fontsize=8)
 
     # (c) residuals on the fitted range
     for law, f in result.near_fits.items():
@@ -171,7 +210,7 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
         f"{math.sqrt(result.near_fits['power_law_paper'].rss / result.near_fits['power_law_paper'].n):.2f}, not shown)",
         fontsize=9,
     )
-    ax_c.legend(fontsize=7.5)
+    ax_c.legend(fontsize=8)
 
     # (d) the local coefficient of the logarithm
     a_loc = result.local_log_coefficient
@@ -208,10 +247,12 @@ def plot_slowdown(result: SlowdownResult, fig: Figure | None = None) -> Figure:
     ax_d.set_xlabel(r"$\delta/\omega_c$")
     ax_d.set_ylabel(r"local coefficient $a(\delta)$ (time units)")
     ax_d.set_title("(d) the coefficient of the logarithm drifts as the repulsion rate grows", fontsize=10)
-    ax_d.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(0.0, 0.9))
+    ax_d.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.0, 0.9))
 
     fig.suptitle(
-        rf"Critical slowing down (paper Fig. 4(a)), $D_0 = 0$: end of the intermittent regime "
+        rf"Critical slowing down (paper Fig. 4(a)), $D_0 = 0$"
+        "\n"
+        rf"end of the intermittent regime "
         rf"$\omega_c = {_sci(0.5 * (result.critical.lo + result.critical.hi), 12)}$ "
         rf"(bisection bracket of width ${_sci(result.critical.hi - result.critical.lo, 2)}$)",
         fontsize=11,

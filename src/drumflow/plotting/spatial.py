@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import ParameterError
-from ._figure import new_figure
+from ._figure import log_error_bars, new_figure, place_legend
 
 __all__ = [
     "kymograph",
+    "burst_count",
+    "avalanche_ends",
     "profiles",
     "size_distributions",
     "plot_spatial_sweep",
@@ -17,10 +19,78 @@ __all__ = [
 ]
 
 
-def kymograph(ds, *, fig=None, t_range=None, title: str | None = None):
-    """``v(x, t)`` as an image (time across, position up), with the mean angle below.
+def burst_count(ds, threshold: float | None = None) -> int:
+    """Bursts in the profiles: rises of the largest velocity ``max_x v`` above ``threshold``.
+
+    A burst is counted when ``max_x v`` crosses ``threshold`` upwards (default: the run's
+    ``microslip_threshold``, 0.1); the count re-arms once it has fallen below half of it.
+    Bursts joined by creep, with some interface sliding between them, belong to one avalanche
+    (``docs/spatial.md``), so a window can show more bursts than avalanches.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The profiles (``run.profiles``), with ``v`` against ``t``.
+    threshold : float, optional
+        Velocity a burst must exceed.
+
+    Returns
+    -------
+    int
+        The number of bursts that start within the samples.
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> v = np.array([0, 0.5, 0.02, 0.3, 0.0, 0.0, 0.2])[:, None] * np.ones((1, 3))
+    >>> burst_count(xr.Dataset({"v": (("t", "x_if"), v)}), threshold=0.1)
+    3
+    """
+    thr = float(threshold if threshold is not None else ds.attrs.get("microslip_threshold", 0.1))
+    vmax = np.nanmax(ds["v"].to_numpy(), axis=1)
+    n, armed = 0, True
+    for x in vmax:
+        if armed and x > thr:
+            n, armed = n + 1, False
+        elif not armed and x < 0.5 * thr:
+            armed = True
+    return n
+
+
+def avalanche_ends(avalanches, t_range: tuple[float, float]) -> np.ndarray:
+    """End times ``t_B + duration`` of the avalanches that end within ``t_range`` (inclusive), sorted.
+
+    Parameters
+    ----------
+    avalanches : pandas.DataFrame
+        The avalanche table (:data:`drumflow.spatial.COLUMNS`).
+    t_range : tuple of float
+        The window ``(t0, t1)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The end times in the window.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> tab = pd.DataFrame({"t_B": [10.0, 500.0, 900.0], "duration": [300.0, 250.0, 400.0]})
+    >>> avalanche_ends(tab, (0.0, 1000.0)).tolist()
+    [310.0, 750.0]
+    """
+    t0, t1 = t_range
+    end = np.asarray(avalanches["t_B"], float) + np.asarray(avalanches["duration"], float)
+    return np.sort(end[np.isfinite(end) & (end >= t0) & (end <= t1)])
+
+
+def kymograph(ds, *, fig=None, t_range=None, title: str | None = None, avalanches=None):
+    """``v(x, t)`` as an image (time across, position up), with the angles below (radians).
 
     ``ds`` is ``run.profiles`` (:func:`drumflow.spatial.simulate_spatial` with ``sample_every``).
+    The title counts the bursts in view (:func:`burst_count`) and, given the avalanche
+    table, the avalanches that end in view (:func:`avalanche_ends`, whole surface at rest),
+    whose ends are marked in the lower panel.
 
     Parameters
     ----------
@@ -31,12 +101,14 @@ def kymograph(ds, *, fig=None, t_range=None, title: str | None = None):
     t_range : tuple of float, optional
         Time window shown (default: all samples).
     title : str, optional
-        Title of the figure.
+        First line of the title (default: the number of columns); the counts follow on a second line.
+    avalanches : pandas.DataFrame, optional
+        The run's avalanche table (``run.avalanches``): avalanches ending in view are counted and marked.
 
     Returns
     -------
     matplotlib.figure.Figure
-        The image, its colour bar and the mean angle.
+        The image, its colour bar and the angles.
 
     Raises
     ------
@@ -48,7 +120,7 @@ def kymograph(ds, *, fig=None, t_range=None, title: str | None = None):
     >>> import matplotlib.pyplot as plt
     >>> from drumflow.spatial import SpatialModel, simulate_spatial
     >>> run = simulate_spatial(SpatialModel(cells=4), 3e-4, avalanches=5, sample_every=5.0)
-    >>> fig = kymograph(run.profiles)
+    >>> fig = kymograph(run.profiles, avalanches=run.avalanches)
     >>> len(fig.axes)
     3
     >>> plt.close(fig)
@@ -57,8 +129,8 @@ def kymograph(ds, *, fig=None, t_range=None, title: str | None = None):
         raise ParameterError("kymograph needs profiles: run with sample_every")
     if t_range is not None:
         ds = ds.sel(t=slice(*t_range))
-    fig = new_figure(fig, (8.0, 5.0))
-    ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1])
+    fig = new_figure(fig, (8.0, 5.6))
+    ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1.2])
     t = ds["t"].to_numpy()
     x = ds["x_if"].to_numpy()
     L = float(ds["x"].to_numpy()[-1])
@@ -67,16 +139,26 @@ def kymograph(ds, *, fig=None, t_range=None, title: str | None = None):
     im = ax.pcolormesh(t, x / L, v, shading="nearest", cmap="magma", vmin=0.0, vmax=vmax, rasterized=True)
     fig.colorbar(im, ax=ax, label="v (flowing-layer velocity)", pad=0.01)
     ax.set_ylabel("position x / L (interface)")
-    ax.set_title(title or f"kymograph of v(x, t): {ds.sizes['x']} columns")
+    thr = float(ds.attrs.get("microslip_threshold", 0.1))
+    counts = f"{burst_count(ds, thr)} bursts (max v > {thr:g})"
     h = ds["h"].to_numpy()
-    chord = np.degrees(np.arcsin(np.clip((h[:, 0] - h[:, -1]) / L, -1, 1)))
-    th = np.degrees(ds["theta"].to_numpy())
-    ax2.fill_between(t, th.min(axis=1), th.max(axis=1), color="0.8", label="min-max of local angles")
+    chord = np.arcsin(np.clip((h[:, 0] - h[:, -1]) / L, -1, 1))
+    th = ds["theta"].to_numpy()
+    ax2.fill_between(t, th.min(axis=1), th.max(axis=1), color="0.8", label="min-max of the local angles")
     ax2.plot(t, chord, color="C0", lw=1.0, label="mean angle (chord)")
-    ax2.set_ylabel("angle (deg)")
+    if avalanches is not None:
+        ends = avalanche_ends(avalanches, (float(t[0]), float(t[-1])))
+        counts = (
+            f"{ends.size} avalanche{'' if ends.size == 1 else 's'} ended in view (whole surface at rest), " + counts
+        )
+        for k, te in enumerate(ends):
+            ax2.axvline(te, color="C3", lw=0.9, ls="--", label="end of an avalanche" if k == 0 else None)
+    ax.set_title((title or f"kymograph of v(x, t): {ds.sizes['x']} columns") + "\n" + counts, fontsize=10)
+    ax2.set_ylabel(r"angle $\theta$ (rad)")
     ax2.set_xlabel("t")
-    ax2.legend(loc="upper right", fontsize=7, ncols=2)
     ax2.set_xlim(t[0], t[-1])
+    # below the panels: inside, the legend would cover the band of local angles
+    fig.legend(*ax2.get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8, frameon=False)
     return fig
 
 
@@ -126,24 +208,38 @@ def profiles(curves, *, fig=None, theta_m: float | None = None, theta_r: float |
         tilt = (c["h"][0] - c["h"][-1]) / L  # the straight chord, removed to show the S
         chord = c["h"][0] - tilt * c["x"] - (c["h"][0] - tilt * c["x"]).mean()
         ax.plot(c["x"] / L, (c["h"] - chord) / L, "o-", ms=2.5, color=col, label=c["label"])
-        ax2.plot(c["x_if"] / L, np.degrees(c["theta"]), "o-", ms=2.5, color=col, label=c["label"])
+        ax2.plot(c["x_if"] / L, c["theta"], "o-", ms=2.5, color=col, label=c["label"])
         pr = c.get("predicted")
         if pr is not None:
-            ax2.plot(pr["x_if"] / L, np.degrees(pr["theta"]), "k--", lw=0.8)
+            ax2.plot(pr["x_if"] / L, pr["theta"], "k--", lw=0.8)
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel("x / L")
     ax.set_ylabel("(h - straight chord) / L")
     ax.set_title("surface minus its chord: the S")
-    for val, name in ((theta_m, "theta_m"), (theta_r, "theta_r")):
+    lo, hi = ax2.get_ylim()
+    for val, name in ((theta_m, r"$\theta_m$"), (theta_r, r"$\theta_r$")):
         if val is not None:
-            ax2.axhline(np.degrees(val), color="0.5", lw=0.7, ls=":")
+            lo, hi = min(lo, val), max(hi, val)
+            ax2.axhline(val, color="0.5", lw=0.7, ls=":")
+            # beside the axes, at the line's height: inside it would sit on the curves or the frame
             ax2.annotate(
-                name, (0.01, np.degrees(val)), xycoords=ax2.get_yaxis_transform(), fontsize=7, color="0.4", va="bottom"
+                name,
+                (1.0, val),
+                xycoords=ax2.get_yaxis_transform(),
+                xytext=(3, 0),
+                textcoords="offset points",
+                fontsize=9,
+                color="0.3",
+                va="center",
+                ha="left",
+                annotation_clip=False,
             )
+    pad = 0.05 * (hi - lo)
+    ax2.set_ylim(lo - pad, hi + pad)
     ax2.set_xlabel("x / L")
-    ax2.set_ylabel("local angle theta (deg)")
+    ax2.set_ylabel(r"local angle $\theta$ (rad)")
     ax2.set_title("local angles (dashed: mass-balance prediction)", fontsize=10)
-    ax2.legend(fontsize=7, loc="lower center")
+    place_legend(ax2, locs=("lower center", "upper center", "upper right", "upper left"), fontsize=7)
     return fig
 
 
@@ -296,6 +392,8 @@ def plot_spatial_sweep(ds, *, fig=None):
                     y, e = p[q].values, None
                 else:
                     y, e = p[f"{q}_mean"].values, p[f"{q}_std"].values
+                    if logy:  # mean ÷× the lognormal's factor: the bar stays above 0 on the log axis
+                        e = log_error_bars(y, e)
                 col = f"C{i}"
                 ax.errorbar(n, y, yerr=e, color=col, ls=styles[k % 4], lw=1.0, capsize=2, label=lab)
                 ax.plot(n[~cont], y[~cont], "o", color=col, ms=4)
@@ -324,7 +422,11 @@ def plot_spatial_sweep(ds, *, fig=None):
     axs[1].plot([], [], "o", mfc="white", mec="0.3", label="ended in continuous flow")
     axs[1].legend(fontsize=7)
     nav = int(np.nansum(ds["n_avalanches"].values))
-    fig.suptitle(f"spatial drum sweep: {nav} avalanches, seed {ds.attrs.get('seed')} (error bars: std)", fontsize=10)
+    fig.suptitle(
+        f"spatial drum sweep: {nav} avalanches, seed {ds.attrs.get('seed')} (error bars: std; on the log axes "
+        r"mean $\div\times\, e^{s}$, $s^2 = \ln(1 + \mathrm{std}^2/\mathrm{mean}^2)$)",
+        fontsize=10,
+    )
     return fig
 
 
@@ -473,6 +575,12 @@ def rest_fraction_vs_omega(scans, *, ramps=None, fig=None, omega_c_0d: float | N
         ax.set_ylabel("fraction at rest in the window (floor 1e-6)")
         ax.set_title("along slow up-down ramps", fontsize=9)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7, loc="lower left")
+        # where it covers no curve (the legs of the larger N start at the left edge)
+        place_legend(
+            ax,
+            locs=("lower right", "upper right", "center right", "lower left", "upper left"),
+            outside="below",
+            fontsize=7,
+        )
     fig.suptitle(r"end of intermittency: time at rest after a transient ($D_0 = 0$, drum layer)", fontsize=10)
     return fig

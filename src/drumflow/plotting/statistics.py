@@ -181,8 +181,9 @@ def plot_fig4b(result: StatsResult, fig: Figure | None = None, bins: int = 60) -
     from ..analysis.statistics import scan_verdict
 
     result = _check_result(result)
-    fig = _new_figure(fig, (19.0, 5.2))
-    ax_lin, ax_semi, ax_log, ax_scan = fig.subplots(1, 4)
+    # two panels a row: at the width of a text column the labels stay readable
+    fig = _new_figure(fig, (10.0, 8.0))
+    (ax_lin, ax_semi), (ax_log, ax_scan) = fig.subplots(2, 2)
     x = _finite(result.table["tau_D"])
     x = x[x > 0]
     n = x.size
@@ -291,7 +292,7 @@ def plot_fig4b(result: StatsResult, fig: Figure | None = None, bins: int = 60) -
             ha="left",
             bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9},
         )
-        ax_scan.legend(fontsize=7, loc="upper right")
+        ax_scan.legend(fontsize=8, loc="upper right")
     else:
         ax_scan.text(0.5, 0.5, "no scan", ha="center", va="center", transform=ax_scan.transAxes)
     ax_scan.set_xlabel(r"$x_{min}$ (time units)")

@@ -19,7 +19,7 @@ from .. import paper
 from ..analysis.steady import SteadyResult
 from ..model import DrumModel, ParameterError, check_finite
 from ..simulate import simulate
-from ._figure import free_region, place_legend
+from ._figure import free_region, place_legend, sci_tex
 
 __all__ = ["plot_flow_curve", "plot_bifurcation", "plot_friction_loop"]
 
@@ -197,7 +197,7 @@ def plot_bifurcation(result: SteadyResult, axes: Sequence[Axes] | None = None) -
     result = _check_result(result)
     own = axes is None
     if axes is None:
-        fig = Figure(figsize=(11.5, 8.4), layout="constrained")
+        fig = Figure(figsize=(10.5, 9.0), layout="constrained")
         axs = fig.subplots(2, 2, gridspec_kw={"width_ratios": [1.25, 1.0]})
         axes = [axs[0, 0], axs[0, 1], axs[1, 0], axs[1, 1]]
     else:
@@ -346,9 +346,11 @@ def plot_bifurcation(result: SteadyResult, axes: Sequence[Axes] | None = None) -
             if row == 1:
                 ax.set_xlabel(r"$\omega$  ($10^{-4}$)" if col == 0 else r"$(\omega - \omega_H)$  ($10^{-7}$)")
     axes[0].set_title("Steady branch and avalanche cycle at fixed $\\omega$ ($D_0 = 0$)")
+    # the pad keeps the title clear of the off-scale arrows drawn on the top edge
     axes[1].set_title(
-        rf"Zoom: $\omega_H = {oh:.6e}$, window width ${(oc - oh) * 1e7:.3f}\times10^{{-7}}$",
+        rf"Zoom on the Hopf point $\omega_H = {sci_tex(oh, 7)}$" "\n" rf"bistable window width ${sci_tex(oc - oh, 4)}$",
         fontsize=10,
+        pad=16,
     )
     for ax, lim in zip((axes[1], axes[3]), zoom_ylim, strict=True):
         if lim is not None:
@@ -359,7 +361,7 @@ def plot_bifurcation(result: SteadyResult, axes: Sequence[Axes] | None = None) -
         for hnd, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             seen.setdefault(lab, hnd)
     if own:
-        fig.legend(list(seen.values()), list(seen.keys()), loc="outside lower center", ncols=4, fontsize=7.5)
+        fig.legend(list(seen.values()), list(seen.keys()), loc="outside lower center", ncols=3, fontsize=8)
     else:
         place_legend(axes[0], handles=list(seen.values()), labels=list(seen.keys()), fontsize=7)
     return fig

@@ -28,7 +28,7 @@ from matplotlib.patches import Patch
 
 from .. import paper
 from ..model import ParameterError
-from ._figure import loop_closes_note, notes_below_legend
+from ._figure import log_error_bars, loop_closes_note, notes_below_legend
 
 __all__ = ["plot_phase_diagram", "plot_hysteresis", "plot_stats", "plot_slowdown", "plot_sweep"]
 
@@ -95,10 +95,12 @@ def _edges(x: np.ndarray) -> np.ndarray:
     return np.concatenate([[x[0] - (mid[0] - x[0])], mid, [x[-1] + (x[-1] - mid[-1])]])
 
 
-def _figure(axes, n: int, size: tuple[float, float], **kw) -> tuple[Figure, list[Axes]]:
+def _figure(axes, n: int, size: tuple[float, float], grid: tuple[int, int] | None = None, **kw):
+    """A new figure of ``n`` axes (``grid`` rows and columns, default one row), or the given ``axes``."""
     if axes is None:
         fig = Figure(figsize=size, layout="constrained")
-        return fig, list(fig.subplots(1, n, **kw)) if n > 1 else [fig.add_subplot()]
+        rows, cols = grid or (1, n)
+        return fig, list(np.ravel(fig.subplots(rows, cols, **kw))) if n > 1 else [fig.add_subplot()]
     axs = [axes] if isinstance(axes, Axes) else list(np.ravel(axes))
     if len(axs) != n or not all(isinstance(a, Axes) for a in axs):
         raise ParameterError(f"this figure needs {n} matplotlib Axes")
@@ -146,7 +148,13 @@ def plot_phase_diagram(ds, axes=None) -> Figure:
     if "omega" not in ds["done"].dims:
         raise ParameterError("the phase diagram needs an omega axis in the results")
     ds = _reduce(ds, ("noise", "omega"))
-    fig, (ax0, ax1, ax2) = _figure(axes, 3, (15.0, 4.6), gridspec_kw={"width_ratios": [1.25, 1.0, 1.1]})
+    if axes is None:
+        # the map on its own row, the zoom and <tau_D> below: a layout that fits a text column
+        fig = Figure(figsize=(9.0, 8.6), layout="constrained")
+        m = fig.subplot_mosaic([["a", "a"], ["b", "c"]], height_ratios=[1.0, 1.0])
+        ax0, ax1, ax2 = m["a"], m["b"], m["c"]
+    else:
+        fig, (ax0, ax1, ax2) = _figure(axes, 3, (9.0, 8.6))
     omega = np.asarray(ds["omega"].values, dtype=float)
     noises, reg = _by_noise(ds, "regime")
     reg = reg.astype(int)
@@ -438,11 +446,13 @@ def plot_stats(ds, axes=None) -> Figure:
     if "omega" not in ds["done"].dims:
         raise ParameterError("this figure needs an omega axis in the results")
     ds = _reduce(ds, ("noise", "omega"))
-    fig, axs = _figure(axes, 4, (14.0, 3.8), sharex=True)
+    fig, axs = _figure(axes, 4, (9.0, 6.6), grid=(2, 2), sharex=True)
     omega = np.asarray(ds["omega"].values, dtype=float)
     for ax, p in zip(axs, ("tau_A", "tau_B", "tau_C", "tau_D"), strict=True):
         noises, mean = _by_noise(ds, f"{p}_mean")
         _, std = _by_noise(ds, f"{p}_std")
+        finite = mean[np.isfinite(mean) & (mean > 0)]
+        logy = bool(finite.size and finite.max() > 10 * finite.min())  # log only where tau spans decades
         for i, d0 in enumerate(noises):
             ok = np.isfinite(mean[i])
             if ok.any():
@@ -451,7 +461,8 @@ def plot_stats(ds, axes=None) -> Figure:
                 ax.errorbar(
                     omega[ok] * 1e4,
                     mean[i][ok],
-                    yerr=np.nan_to_num(std[i][ok]),
+                    # on a log axis, mean ÷× the lognormal factor: mean - std can be below 0
+                    yerr=np.nan_to_num(log_error_bars(mean[i][ok], std[i][ok]) if logy else std[i][ok]),
                     marker="osD^v<>"[i % 7],
                     ms=max(3.0, 8.0 - 1.5 * i),
                     mfc="none",
@@ -460,13 +471,15 @@ def plot_stats(ds, axes=None) -> Figure:
                     capsize=2,
                     label=_noise_label(d0),
                 )
-        finite = mean[np.isfinite(mean) & (mean > 0)]
-        if finite.size and finite.max() > 10 * finite.min():  # log only where tau spans decades (near the end)
+        if logy:
             ax.set_yscale("log")
-        ax.set_xlabel(r"$\omega\ [10^{-4}]$")
+        spec = ax.get_subplotspec()
+        if spec is None or spec.is_last_row():
+            ax.set_xlabel(r"$\omega\ [10^{-4}]$")
+        if spec is None or spec.is_first_col():
+            ax.set_ylabel("time")
         ax.set_title(rf"$\langle \tau_{p[-1]} \rangle \pm$ std")
         ax.grid(alpha=0.3, which="both")
-    axs[0].set_ylabel("time")
     axs[0].legend(fontsize=8)
     n = ds["n_avalanches"].values
     fig.suptitle(

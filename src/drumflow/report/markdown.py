@@ -10,9 +10,20 @@ import math
 from typing import Any
 
 from .. import paper as _paper
+from ..analysis.statistics import LR_SIGNIFICANCE, p_value_text
+from ..plotting.slowdown import LAW_NAMES
 from .numbers import format_pm, format_uncertainty, format_value
 
-__all__ = ["make_report", "derived_numbers", "table_sources", "GLOSSARY"]
+__all__ = [
+    "make_report",
+    "derived_numbers",
+    "table_sources",
+    "aic_ranking",
+    "best_law",
+    "p_value_text",
+    "GLOSSARY",
+    "LAW_NAMES",
+]
 
 #: Every symbol and term ``report.md`` uses, defined in its "Symbols" section.
 GLOSSARY = {
@@ -41,13 +52,21 @@ GLOSSARY = {
     "p": "exponent of τ_D ~ (ω_+ − ω)^−p (the paper's Eq. 6)",
     "a, b": "coefficients of the logarithmic law τ_D = −a ln(ω_c − ω) + b",
     "canard": "an orbit that follows the repelling branch of the slow manifold sin θ = F(θ, v) before leaving it",
-    "canard law": "τ_D from the canard's own growth rate, with two fitted constants (`docs/theory/slowdown.md`)",
+    "canard law": "τ_D = s_x + T0 where Λ(s_x) = ln(1/δ) + C: the exit time s_x from the canard's own growth "
+    "Λ(s) = ∫ λ_n, with two fitted constants C and T0 (`docs/theory/slowdown.md`); not a logarithm: its "
+    "local coefficient 1/λ_n(s_x) drifts with δ",
+    "δ": "distance to the end of the intermittent regime, ω_c − ω",
+    "solver sensitivity": "the range of ω_− over the solver tolerances and Heun steps run at the same ramp rate: "
+    "differences smaller than it are not resolved",
     "AIC": "Akaike information criterion n ln(RSS/n) + 2k on the residuals in ln τ_D (n points, k parameters); smaller is better",
     "x": "flow exponent of v − v_r ~ (θ − θ_r)^x (the paper's Eq. 7)",
     "α (tail)": "exponent of the fitted power-law density N(τ_D) ~ τ_D^−α above x_min",
     "x_min": "start of the fitted tail",
     "KS": "Kolmogorov–Smirnov distance between the tail and its fit; it rejects at 5% above 1.358/√n_tail",
     "R": "normalised log-likelihood ratio (power law vs exponential, Vuong's test): R > 0 favours the power law",
+    "P": "p-value of a test: the probability of a statistic at least as extreme as the one measured if the null "
+    "hypothesis held (Vuong's test: both laws fit equally well; nested LR: the power law); below 1e-16 it is printed "
+    "as P < 1e-16",
     "nested LR": "2Δln L = 2(ln L_lognormal − ln L_power law), against χ² with 1 degree of freedom: "
     "the power law is the μ → −∞, σ → ∞ limit of the lognormal",
     "μ, σ": "parameters of the lognormal fitted to the tail",
@@ -120,14 +139,62 @@ def derived_numbers(r: dict) -> dict:
         near = min({x["rate"] for x in rows}, key=lambda q: abs(math.log(q / rate)))
         sel = [x for x in rows if x["rate"] == near]
         rt = [x["rtol"] for x in sel if x.get("rtol") is not None]
+        lo, hi = min(x["omega_minus"] for x in sel), max(x["omega_minus"] for x in sel)
         out["tolerance_omega_minus"] = {
             "rate": near,
-            "min": min(x["omega_minus"] for x in sel),
-            "max": max(x["omega_minus"] for x in sel),
+            "min": lo,
+            "max": hi,
+            "spread": hi - lo,
             "rtol_min": min(rt) if rt else None,
             "rtol_max": max(rt) if rt else None,
         }
     return out
+
+
+def aic_ranking(sl: dict) -> list[tuple[str, float]]:
+    """The laws fitted close to ``omega_c`` with their AIC, lowest (best) first.
+
+    The four of ``results.json`` → slowdown: ``aic_canard``, ``aic_logarithmic``,
+    ``aic_power_law_fitted``, ``aic_power_law_paper`` (a missing or non-finite one is left out).
+
+    Parameters
+    ----------
+    sl : dict
+        ``results.json`` → slowdown.
+
+    Returns
+    -------
+    list of tuple of (str, float)
+        ``(law, AIC)`` pairs, sorted by AIC; the first is the best law.
+
+    Examples
+    --------
+    >>> aic_ranking({"aic_canard": -805.0, "aic_logarithmic": -520.0, "aic_power_law_paper": -60.0})
+    [('canard', -805.0), ('logarithmic', -520.0), ('power_law_paper', -60.0)]
+    """
+    out = []
+    for law in LAW_NAMES:
+        a = sl.get(f"aic_{law}")
+        if isinstance(a, (int, float)) and math.isfinite(a):
+            out.append((law, float(a)))
+    return sorted(out, key=lambda q: q[1])
+
+
+def best_law(sl: dict) -> str | None:
+    """The law with the lowest AIC close to ``omega_c`` (:func:`aic_ranking`), or ``None`` if none was fitted.
+
+    Parameters
+    ----------
+    sl : dict
+        ``results.json`` → slowdown.
+
+    Returns
+    -------
+    str or None
+        A key of :data:`LAW_NAMES`.
+    """
+    rank = aic_ranking(sl)
+    return rank[0][0] if rank else None
 
 
 def table_sources(r: dict) -> dict:
@@ -170,8 +237,7 @@ def make_report(r: dict, sources: dict | None = None) -> str:
 
     (Skipped: needs the ``results.json`` that :func:`drumflow.report.reproduce` writes.)
     """
-    if "derived" not in r:
-        r = {**r, "derived": derived_numbers(r)}
+    r = {**r, "derived": derived_numbers(r)}  # recomputed: a results.json of an older version may lack some
     c, sd, sl, hy, s3, s4 = (
         r["constants"],
         r["steady"],
@@ -200,6 +266,8 @@ def make_report(r: dict, sources: dict | None = None) -> str:
     fig4b = f"ω = {_e(s4['omega'])}, D0 = {_e(s4['noise'])}"
     n_off = hy.get("n_offsets")
     aic_n = sl.get("aic_n", sl.get("n_selected"))
+    rank = aic_ranking(sl)
+    best = rank[0][0] if rank else None
 
     H = ("hysteresis",)
     S = ("hysteresis", "summary", i_row) if i_row is not None else None
@@ -239,7 +307,11 @@ def make_report(r: dict, sources: dict | None = None) -> str:
         note.append(
             f"rate → 0: {t((*H, 'limits', '0.0', 'plus', 'omega0'), 'w')} ± {t((*H, 'limits', '0.0', 'plus', 'omega0_err'), '.2g')}"
         )
-    note.append(f"mean minus paper {t((*H, 'paper', 'residual_plus'), '.2g')}")
+    res_txt = f"mean minus paper {t((*H, 'paper', 'residual_plus'), '.2g')}"
+    spread_plus = _spread_plus(hy, i_spread)
+    if spread_plus and pm.get("residual_plus") is not None:
+        res_txt += f", {'within' if abs(pm['residual_plus']) <= spread_plus else 'larger than'} the spread over offsets"
+    note.append(res_txt)
     lines.append(
         f"| ω_+ (D0 = 0) | {t(('paper', 'omega_plus'), '.2e')} (rate not given) | {plus_cell} | {'; '.join(note)} |"
     )
@@ -263,15 +335,26 @@ def make_report(r: dict, sources: dict | None = None) -> str:
             f"rate → 0: {t((*H, 'limits', '0.0', minus_key, 'omega0'), 'w')} ± "
             f"{t((*H, 'limits', '0.0', minus_key, 'omega0_err'), '.2g')}"
         )
-    note.append(f"mean minus paper {t((*H, 'paper', 'residual_minus'), '.2g')}")
+    if tol and tol.get("spread") and pm.get("residual_minus") is not None:
+        within = abs(pm["residual_minus"]) <= tol["spread"]
+        sens = ("derived", "tolerance_omega_minus", "spread")
+        note.append(
+            f"mean minus paper {t((*H, 'paper', 'residual_minus'), unc=sens)}: "
+            f"{'within' if within else 'outside'} the solver sensitivity (a range {t(sens, 'u')} wide): "
+            + ("agreement to that precision, a smaller difference is not resolved" if within else "no agreement")
+        )
+    else:
+        note.append(f"mean minus paper {t((*H, 'paper', 'residual_minus'), '.2g')}")
     lines.append(f"| ω_− (D0 = 0) | {t(('paper', 'omega_minus'), '.2e')} | {minus_cell} | {'; '.join(note)} |")
     t = _Row(r, "p in τ_D", sources)
     lines.append(
         f"| p in τ_D ~ (ω_+ − ω)^−p | {t(('paper', 'p'), 'g')} | {t(('slowdown', 'p_paper_omega_plus'), '.4g')} ± "
         f"{t(('slowdown', 'p_paper_omega_plus_stderr'), '.2g')} | the paper's law with its ω_+ = "
         f"{t(('slowdown', 'omega_plus_paper'), 'e')}, on {t(('derived', 'window_points'), 'd')} ω in "
-        f"[{t(('slowdown', 'omega', 0), 'e')}, {t(('slowdown', 'omega', -1), 'e')}]; close to the true end the best law (AIC, n = "
-        f"{t(('slowdown', 'aic_n'), 'd')} points) is **{sl['best_law']}**, τ_D = −a ln(ω_c − ω) + b with a = "
+        f"[{t(('slowdown', 'omega', 0), 'e')}, {t(('slowdown', 'omega', -1), 'e')}]; close to the true end (AIC, n = "
+        f"{t(('slowdown', 'aic_n'), 'd')} points: "
+        + ", ".join(f"{LAW_NAMES[k]} {t(('slowdown', f'aic_{k}'), '.0f')}" for k, _ in rank)
+        + f") the best law is the **{LAW_NAMES.get(best, 'n/a')}** law; the logarithm τ_D = −a ln(ω_c − ω) + b has a = "
         f"{t(('slowdown', 'log_coefficient'), '.4g')} ± {t(('slowdown', 'log_coefficient_stderr'), '.2g')} |"
     )
     t = _Row(r, "τ_D tail exponent", sources)
@@ -349,7 +432,7 @@ def make_report(r: dict, sources: dict | None = None) -> str:
         f"period grows towards the transition, continuous flow above ω_+, and a return to avalanches at ω_− < ω_+. "
         f"No rate reproduces both of the paper's values: the best match (rate {_g(rate, '.2g')}) gives, as the mean over "
         f"{n_off} start offsets, ω_+ = {_w(row and row['omega_plus'])} and ω_− = {_w(row and row['omega_minus'])} "
-        f"(minus the paper's: {_g(pm.get('residual_plus'), '.2g')}, {_g(pm.get('residual_minus'), '.2g')}); the run from "
+        f"(minus the paper's: {_residual_words(pm, hy, i_spread, r['derived'].get('tolerance_omega_minus'))}); the run from "
         f"offset 0 drawn in `fig1.png` and `fig1_loop.png` has ω_+ = {_w(hy.get('omega_plus_offset0'))} and ω_− = "
         f"{_w(hy.get('omega_minus_offset0'))}. The mean ω_+ {'is' if agrees_plus else 'is not'} within half the paper's "
         f"loop width of {w_plus}. At D0 = 0 every avalanche starts from the same state, so ω_+ is set by the first onset "
@@ -391,14 +474,16 @@ def make_report(r: dict, sources: dict | None = None) -> str:
         f"(paper {paper['p']}). The same law with ω_+ free, fitted on the paper's window (the *window power law*), gives "
         f"p = {_pm(sl.get('window_p_fitted'), sl.get('window_p_fitted_stderr'))} and ω_+ = {_w(sl['window_omega_plus_fitted'])}, "
         f"a fake end above the true one, ω_c = {wc_txt}. Close to ω_c (distances down to 1e-12 ω_c; the "
-        f"n = {aic_n} points with ω_c − ω ≤ {_g(sl.get('select_max_distance'), 'g')} ω_c) AIC prefers the **{sl['best_law']}** law "
-        f"(AIC, n = {aic_n}: paper's power law {sl['aic_power_law_paper']:.0f} (k = 2), near-end power law "
-        f"{sl['aic_power_law_fitted']:.0f} (k = 3), logarithmic {sl['aic_logarithmic']:.0f} (k = 2)); the *near-end power "
+        f"n = {aic_n} points with ω_c − ω ≤ {_g(sl.get('select_max_distance'), 'g')} ω_c) the laws rank by AIC "
+        f"(n = {aic_n}, smaller is better) as {_ranking_words(sl, rank)}: the best is the "
+        f"**{LAW_NAMES.get(best, 'n/a')}** law. The *near-end power "
         f"law*, the same law with its end ω_e fitted on those points, needs p = {_pm(sl.get('near_end_p'), sl.get('near_end_p_stderr'))}, "
-        "an exponent going to zero, which is the signature of a logarithm. The coefficient of the logarithm drifts slowly "
-        "because the orbit follows the repelling branch of the slow manifold (a canard) whose repulsion rate grows along it; "
-        f"a law built on that rate (the canard law, k = 2) fits better still (AIC {_g(sl.get('aic_canard'), '.0f')}, "
-        f"n = {aic_n}). τ_C does not diverge (→ {sl['tau_C_near_end']['nearest']:.4g}).",
+        "an exponent going to zero, which is the signature of a logarithm. A logarithm τ_D = −a ln(ω_c − ω) + b with one "
+        f"coefficient (a = {_pm(sl.get('log_coefficient'), sl.get('log_coefficient_stderr'))}) is only an approximation: "
+        "the coefficient drifts slowly, because the orbit follows the repelling branch of the slow manifold (a canard) "
+        "whose repulsion rate grows along it. The canard law is built on that rate (the exit time from the canard, "
+        f"with two fitted constants like the logarithm's) and follows the drift{_canard_words(rank)}. "
+        f"τ_C does not diverge (→ {sl['tau_C_near_end']['nearest']:.4g}).",
         "",
         _tail_paragraph(s4, fig4b, paper, one_plus),
         "",
@@ -445,6 +530,12 @@ def _lognormal_phrase(tail: dict, t: _Row | None = None) -> str:
             return t(("stats_fig4b", "tail", key), spec)
         return _g(tail.get(key), spec)
 
+    def pval(key: str) -> str:
+        v = tail.get(key)
+        if isinstance(v, (int, float)) and math.isfinite(v) and v >= 1e-16:
+            return f"P = {num(key, '.2g')}"
+        return p_value_text(v)  # "P < 1e-16": not a printed value of the p-value, so not recorded
+
     parts = []
     if tail.get("lognormal_powerlaw_pkg_failed"):
         parts.append(
@@ -457,9 +548,9 @@ def _lognormal_phrase(tail: dict, t: _Row | None = None) -> str:
         )
     elif tail.get("nested_p") is not None:
         parts.append(
-            f"nested LR against drumflow's lognormal fit: 2Δln L = {num('nested_lr', '.3g')}, p = {num('nested_p', '.2g')}"
+            f"nested LR against drumflow's lognormal fit: 2Δln L = {num('nested_lr', '.3g')}, {pval('nested_p')}"
         )
-    parts.append(f"R(exponential) = {num('R_exponential', '+.3g')} (p = {num('p_exponential', '.2g')})")
+    parts.append(f"R(exponential) = {num('R_exponential', '+.3g')} ({pval('p_exponential')})")
     return "; ".join(parts)
 
 
@@ -479,8 +570,8 @@ def _tail_paragraph(s4: dict, fig4b: str, paper: dict, one_plus: float) -> str:
         f"{_lognormal_phrase(tail)} (R > 0 favours the power law). The lognormal contains the power law as its "
         "μ → −∞, σ → ∞ limit, so the two are nested: the normalised (Vuong) ratio, which assumes non-nested models, is "
         "not a valid comparison, and a lognormal fit that runs to that limit is a power law, not evidence for or against "
-        f"one. Verdict at x_min: {tail.get('verdict', 'n/a')}. The scan over x_min ({table}; `results.json` → stats_fig4b → "
-        f"xmin_scan, panel (d) of `fig4b.png`) decides: {scan.get('verdict', 'n/a')}."
+        f"one. Verdict at x_min: {_xmin_verdict(tail)}. The scan over x_min ({table}; `results.json` → stats_fig4b → "
+        f"xmin_scan, panel (d) of `fig4b.png`) decides: {_scan_verdict(scan)}."
     )
 
 
@@ -499,32 +590,29 @@ def _spread_index(h: dict, rate: float) -> int | None:
 
 
 def _noise_paragraph(hy: dict) -> str:
-    """The loop width omega_+ - omega_- against the noise, in both forms, and what the noise does to it."""
+    """The loop width omega_+ - omega_- against the noise, in both forms (a table), and what the noise does to it."""
     rows = hy.get("summary") or []
     by_rate: dict[float, list[dict]] = {}
     for x in rows:
         by_rate.setdefault(x["rate"], []).append(x)
-    parts = []
+    table = []
     for rate, xs in sorted(by_rate.items()):
         if len(xs) < 2 or not any(x["noise"] == 0.0 for x in xs):
             continue
-        cells = []
         for x in sorted(xs, key=lambda q: q["noise"]):
             if x.get("width") is None or not x.get("n_plus"):
                 ev = "no transition within the ramp"
             else:
                 ev = _pm(x["width"], x.get("width_sem"), ".2e")
-                if x.get("n_plus", 0) < x.get("n", 0):
-                    ev += f" ({x['n_plus']} of {x['n']} ramps with a transition)"
             if x.get("width_frac") is None:
                 rb = "n/a"
             elif not x.get("frac_transition", True):
                 rb = "no transition resolved within the ramp"
             else:
                 rb = _pm(x["width_frac"], x.get("width_frac_sem"), ".2e")
-            cells.append(f"D0 = {_e(x['noise'])}: {ev} (from the time stuck: {rb})")
-        parts.append(f"rate {_e(rate)}: " + "; ".join(cells))
-    if not parts:
+            n_ramps = f"{x.get('n_plus', 0)} of {x.get('n', 0)}"
+            table.append(f"| {_e(rate)} | {_e(x['noise'])} | {ev} | {rb} | {n_ramps} |")
+    if not table:
         return "No rate was run both with and without noise, so the effect of noise on the loop is not measured here."
     ne = hy.get("noise_effect") or {}
     eff, k = ne.get("overall"), ne.get("n_compared", 0)
@@ -536,9 +624,17 @@ def _noise_paragraph(hy: dict) -> str:
         "reduces the hysteresis holds only in part",
         None: "no comparison of the noise-robust widths with and without noise is possible here",
     }[eff]
-    return (
+    head = [
         "Loop width ω_+ − ω_− (mean ± s.e.m. over ramps: start offsets at D0 = 0, seeds with noise), from the first "
-        "events and, in brackets, from the noise-robust ω_+^f − ω_−^f: " + " | ".join(parts) + ". "
+        "events and from the noise-robust ω_+^f − ω_−^f (the time stuck):",
+        "",
+        "| rate | D0 | ω_+ − ω_− (first events) | ω_+^f − ω_−^f (time stuck) | ramps with a transition |",
+        "|---|---|---|---|---|",
+        *table,
+        "",
+        "",
+    ]
+    return "\n".join(head) + (
         "With noise the event-based width can be negative: ω_+ (the first slip on the way up that does not stop) and "
         "ω_− (the first stop on the way down) are then single first-passage events of a flow that switches at random "
         "between sliding and sticking, each taken at the earliest switch on its branch; ω_− > ω_+ means the flow, "
@@ -548,6 +644,94 @@ def _noise_paragraph(hy: dict) -> str:
         "it equals the event-based one at D0 = 0 to within about rate × period, and its difference is the area of the "
         f"loop. Conclusion, computed from these numbers: {verdict}."
     )
+
+
+def _spread_plus(hy: dict, i_spread: int | None) -> float | None:
+    """The spread of omega_+ over the start offsets at the paper-matching rate."""
+    if i_spread is None:
+        return None
+    return (hy.get("spreads") or [])[i_spread].get("spread")
+
+
+def _residual_words(pm: dict, hy: dict, i_spread: int | None, tol: dict | None) -> str:
+    """omega_+- minus the paper's, each beside the scatter it must be judged against."""
+    rp, rm = pm.get("residual_plus"), pm.get("residual_minus")
+    sp = _spread_plus(hy, i_spread)
+    plus = f"ω_+ {_g(rp, '.2g')}"
+    if rp is not None and sp:
+        plus += f", {'within' if abs(rp) <= sp else 'larger than'} the spread over start offsets ({_g(sp, '.2g')})"
+    minus = f"ω_− {_g(rm, '.2g')}"
+    if rm is not None and tol and tol.get("spread"):
+        u = tol["spread"]
+        minus = f"ω_− {format_value(rm, u)}, " + (
+            f"within the solver sensitivity ({format_uncertainty(u)}): agreement to that precision"
+            if abs(rm) <= u
+            else f"outside the solver sensitivity ({format_uncertainty(u)}): no agreement"
+        )
+    return f"{plus}; {minus}"
+
+
+def _ranking_words(sl: dict, rank: list[tuple[str, float]]) -> str:
+    """``canard -805 (k = 2), logarithmic -520 (k = 2), ...``: the laws by AIC, best first, with their parameters."""
+    ks = {**(sl.get("aic_k") or {}), "canard": sl.get("aic_canard_k")}
+    return ", ".join(
+        f"{LAW_NAMES[law]} {a:.0f}" + (f" (k = {ks[law]})" if ks.get(law) is not None else "") for law, a in rank
+    )
+
+
+def _canard_words(rank: list[tuple[str, float]]) -> str:
+    if not any(law == "canard" for law, _ in rank):
+        return " (not fitted here)"
+    return ", and fits best of the four" if rank[0][0] == "canard" else ", but another law fits better here"
+
+
+def _xmin_verdict(tail: dict) -> str:
+    """The verdict of the tail fit at x_min, from its numbers, with p-values written P."""
+    head = (tail.get("verdict") or "n/a").split(":")[0]
+    thr = LR_SIGNIFICANCE
+    lp = tail.get("nested_p")
+    if tail.get("lognormal_at_boundary"):
+        ln = "the best lognormal is the power law itself (the nested limit): no likelihood-ratio test applies"
+    elif isinstance(lp, (int, float)) and math.isfinite(lp):
+        ln = (
+            "lognormal favoured over the power law" if lp < thr else "power law and lognormal not distinguished"
+        ) + f" (nested LR, {p_value_text(lp)})"
+    else:
+        ln = "no test against the lognormal"
+    R, pe = tail.get("R_exponential"), tail.get("p_exponential")
+    if not all(isinstance(q, (int, float)) and math.isfinite(q) for q in (R, pe)):
+        ex = "no test against the exponential"
+    else:
+        if pe >= thr:
+            words = "power law and exponential not distinguished"
+        elif R > 0:
+            words = "power law favoured over exponential"
+        else:
+            words = "exponential favoured over power law"
+        ex = f"{words} (R = {R:+.3g}, {p_value_text(pe)})"
+    return f"{head}: {ln}; {ex}"
+
+
+def _scan_verdict(scan: dict) -> str:
+    """The verdict of the x_min scan, from its lists (``results.json`` → stats_fig4b → xmin_scan)."""
+    a, xs = scan.get("alpha") or [], scan.get("xmin") or []
+    if not a:
+        return scan.get("verdict") or "no x_min scan"
+    head = (scan.get("verdict") or "n/a").split(":")[0]
+    m = len(a)
+    z = scan.get("alpha_drift_z") or 0.0
+    ks = sum(bool(q) for q in scan.get("ks_rejects") or [])
+    fav = sum(bool(q) for q in scan.get("lognormal_favoured") or [])
+    lim = sum(bool(q) for q in scan.get("lognormal_at_limit") or [])
+    parts = [
+        f"α runs from {min(a):.3g} to {max(a):.3g} over x_min = {xs[0]:.3g} … {xs[-1]:.3g}"
+        + (f" ({z:.0f} standard errors apart)" if z >= 3 else " (within 3 standard errors)"),
+        f"the KS test rejects the power law at {ks} of {m} thresholds",
+        f"the lognormal is favoured (nested LR, P < {LR_SIGNIFICANCE:g}) at {fav} of {m}",
+    ]
+    if lim:
+        parts.append(f"at {lim} of {m} the best lognormal is the power-law limit (no test)")
+    return f"{head}: " + "; ".join(parts)
 
 
 def _verdicts(r: dict, row: dict | None) -> tuple[list[str], list[str]]:
@@ -584,10 +768,12 @@ def _verdicts(r: dict, row: dict | None) -> tuple[list[str], list[str]]:
         f"p ≈ {paper['p']} on the paper's window with the paper's ω_+ ({pw:.3f} ± {se:.1g})",
         f"p ≈ {paper['p']} on the paper's window ({pw:.3f} ± {se:.1g})",
     )
+    best = best_law(sl)
     check(
-        sl["best_law"] != "logarithmic",
+        best in ("power_law_paper", "power_law_fitted"),
         "a power-law divergence of τ_D at the end of the intermittent regime",
-        f"a power-law divergence of τ_D at the true end ω_c: the data close to it prefer the {sl['best_law']} law (AIC, n = {sl.get('aic_n', sl.get('n_selected'))} points)",
+        f"a power-law divergence of τ_D at the true end ω_c: the data close to it prefer the "
+        f"{LAW_NAMES.get(best, 'n/a')} law (lowest AIC, n = {sl.get('aic_n', sl.get('n_selected'))} points)",
     )
     x, xe = sd["flow_exponent"], sd["flow_exponent_stderr"]
     check(

@@ -110,7 +110,14 @@ def make_figures(
 ) -> dict:
     """Compute and write the figures and ``results.json`` into ``out_dir``; returns the numbers."""
     from ..io import to_jsonable
-    from ..plotting.spatial import kymograph, omega_c_vs_cells, profiles, size_distributions
+    from ..plotting.spatial import (
+        avalanche_ends,
+        burst_count,
+        kymograph,
+        omega_c_vs_cells,
+        profiles,
+        size_distributions,
+    )
 
     say = log or (lambda s: None)
     out = Path(out_dir)
@@ -122,15 +129,21 @@ def make_figures(
 
     # ---------------------------------------------------------------- kymograph
     run = simulate_spatial(SpatialModel(cells=16), omega=3e-4, noise=1e-8, t_end=2500.0, seed=seed, sample_every=1.0)
+    # the title counts the bursts in view and the avalanches that end in view (the table's rows whose
+    # t_B + duration falls within the samples): bursts joined by creep are one avalanche
     _save(
         kymograph(
             run.profiles,
-            title=f"v(x, t): N = 16, omega = 3e-4, D0 = 1e-8; {run.n_avalanches} avalanches ended in view\n"
-            "(an avalanche ends when the whole surface is at rest: bursts joined by creep are one)",
+            title=r"v(x, t): N = 16, $\omega$ = 3e-4, $D_0$ = 1e-8 (bursts joined by creep are one avalanche)",
+            avalanches=run.avalanches,
         ),
         out / "kymograph.png",
         written,
     )
+    res["kymograph"] = {
+        "bursts": burst_count(run.profiles),
+        "avalanches_ended": int(avalanche_ends(run.avalanches, (0.0, float(run.profiles["t"][-1]))).size),
+    }
     say(f"kymograph ({time.perf_counter() - t0:.0f} s)")
 
     # ---------------------------------------------------------------- steady profiles
@@ -141,7 +154,7 @@ def make_figures(
         pred = steady_profile(sp8, w)
         th = r.theta_final
         flowing = bool(r.sliding_final.all())
-        lab = f"omega = {w:.2g}" + ("" if flowing else " (snapshot: walls stick-slip)")
+        lab = rf"$\omega$ = {w:.2g}" + ("" if flowing else " (snapshot: walls stick-slip)")
         curves.append({"x": sp8.positions(), "h": r.h_final, "x_if": sp8.interface_positions(), "theta": th,
                        "label": lab, "predicted": pred if flowing else None})  # fmt: skip
         prof[f"{w:g}"] = {
