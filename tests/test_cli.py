@@ -463,7 +463,7 @@ def test_a_run_cut_by_its_time_limit_says_so(capsys):
 
 
 def test_the_console_entry_exits_at_once_with_everything_written(tmp_path):
-    """``_entry`` skips the interpreter's teardown: the exit code, the output and the files must all be there."""
+    """``_entry`` (the console script): the exit code, the output and the files must all be there."""
     import subprocess
     import sys
 

@@ -95,26 +95,3 @@ def test_simulate_to_parquet_does_not_import_pandas(tmp_path):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert res.stdout.strip().splitlines()[-1] == "False", res.stdout
     assert out.exists()
-
-
-def test_numba_started_without_its_blas_probe_still_compiles_linear_algebra():
-    """``start_numba`` skips numba's scipy.linalg probe; BLAS-using code must still compile and agree."""
-    code = (
-        "import sys\n"
-        "import numpy as np\n"
-        "from drumflow.cli._common import start_numba\n"
-        "start_numba()\n"
-        "assert 'scipy.linalg' not in sys.modules and 'numba.np.arraymath' in sys.modules\n"
-        "import numba\n"
-        "@numba.njit\n"
-        "def f(a, b):\n"
-        "    return np.dot(a, b), np.convolve(a, b), np.linalg.solve(np.eye(2) * 2.0, a[:2])\n"
-        "a, b = np.arange(1.0, 4.0), np.array([0.5, -1.0, 2.0])\n"
-        "d, c, x = f(a, b)\n"
-        "assert d == np.dot(a, b) and np.allclose(c, np.convolve(a, b)) and np.allclose(x, a[:2] / 2)\n"
-        "import scipy.linalg\n"
-        "assert scipy.linalg.det(np.eye(3)) == 1.0\n"
-        "print('ok')\n"
-    )
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert res.returncode == 0 and res.stdout.strip() == "ok", res.stderr

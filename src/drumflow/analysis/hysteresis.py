@@ -1523,7 +1523,8 @@ class HysteresisResult:
         Per ``(rate, noise = 0)``: ``spread`` of ``omega_plus`` over offsets, ``bound = rate x max t_cycle``,
         ``rate_x_period = rate x period_low``, the threshold bracket.
     limits : dict
-        ``{noise: {"plus": LimitFit, "minus": LimitFit, "minus_sqrt": LimitFit}}``:
+        ``{noise: {"plus": LimitFit, "minus": LimitFit, "minus_sqrt": LimitFit}}`` (a fit that failed
+        is absent and its reason is under ``"plus_failed"`` etc.):
         ``omega_plus`` linear in the rate (rates ``<= 1e-9``), ``omega_minus`` with a
         fitted exponent and with ``q = 1/2`` (rates ``<= 1e-8``); a key is missing when
         there are too few finite values.
@@ -1752,7 +1753,11 @@ class HysteresisResult:
                 "noise_effect": self.noise_effect(),
                 "sweep": self.sweep,
                 "spreads": self.spreads,
-                "limits": {str(k): {b: f.to_dict() for b, f in v.items()} for k, v in self.limits.items()},
+                # a fit that failed is recorded as its reason (key "<name>_failed"), not left out in silence
+                "limits": {
+                    str(k): {b: f if isinstance(f, str) else f.to_dict() for b, f in v.items()}
+                    for k, v in self.limits.items()
+                },
                 "tolerance": self.tolerance,
                 "paper": self.paper.to_dict(),
                 "paper_omega_plus": paper.OMEGA_PLUS,
@@ -1856,15 +1861,15 @@ def analyse_hysteresis(model: DrumModel | None = None, quick: bool = False) -> H
         entry: dict = {}
         try:
             entry["plus"] = fit_rate_limit(small["rate"], small["omega_plus"], q=1.0)
-        except ParameterError:
-            pass
+        except ParameterError as exc:  # too few ramps with a transition: the fit is absent, and says why
+            entry["plus_failed"] = str(exc)
         # the slow passage through the Hopf point predicts q = 1/2 (up to a log factor): fit it
         # both with q fixed and free, and compare both limits with omega_hopf
         for key, q in (("minus", None), ("minus_sqrt", 0.5)):
             try:
                 entry[key] = fit_rate_limit(g["rate"], g["omega_minus"], q=q, max_rate=1e-8)
-            except ParameterError:
-                pass
+            except ParameterError as exc:
+                entry[f"{key}_failed"] = str(exc)
         limits[float(d)] = entry
     match = paper_match(model, sweep=sweep)
     fig1 = ramp_hysteresis(model, rate=match.rate if math.isfinite(match.rate) else 2e-9, omega_low=lo, omega_high=hi)

@@ -98,21 +98,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _entry() -> None:
-    code = main()
-    import threading
-
-    if threading.active_count() > 1:  # a thread still runs (a sweep's cluster, say): the normal way out
-        sys.exit(code)
-    # The process ends here, and every file is written and closed. The interpreter's own teardown
-    # would now free numba's and LLVM's objects one by one: 0.12 s after a kernel run, a fifth of
-    # the fixed cost of `drumflow simulate`. Run the exit handlers and flush, then leave at once.
-    import atexit
-    import os
-
-    atexit._run_exitfuncs()
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):  # a closed pipe (`drumflow ... | head`): nothing left to say
-            pass
-    os._exit(code)
+    """The ``drumflow`` console script: :func:`main`, and its exit code."""
+    sys.exit(main())

@@ -274,41 +274,6 @@ API_NAMES = frozenset(
 )  # fmt: skip
 
 
-class _RefuseImport:
-    """A ``sys.meta_path`` finder that makes importing one module fail (see :func:`start_numba`)."""
-
-    def __init__(self, name: str):
-        self.name = name
-
-    def find_spec(self, name, path=None, target=None):
-        if name == self.name:
-            raise ImportError(f"{name} is not imported while numba starts")
-        return None
-
-
-def start_numba() -> None:
-    """Import numba for a command that runs the kernels, without numba's BLAS probe.
-
-    When numba loads its first compiled function it imports ``numba.np.arraymath``, which
-    probes for BLAS by importing ``scipy.linalg`` (about 0.1 s, a tenth of the fixed cost of
-    ``drumflow simulate``). drumflow's kernels use no BLAS. The probe's only use is to pick
-    numba's ``np.convolve``/``np.correlate`` implementation; ``np.dot`` and ``np.linalg`` in
-    compiled code check for BLAS again when they are compiled, and ``scipy.linalg`` imports
-    normally afterwards. So the probe is answered "no" in the command line's own process,
-    for the time of that one import, and only if nothing has imported either module yet.
-    """
-    import sys
-
-    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
-        return
-    refuse = _RefuseImport("scipy.linalg")
-    sys.meta_path.insert(0, refuse)
-    try:
-        import numba.np.arraymath  # noqa: F401
-    finally:
-        sys.meta_path.remove(refuse)
-
-
 def option_names(command: click.Command) -> dict[str, str]:
     """``{API name: option as the user writes it}`` for the options of ``command`` that the API names."""
     out = {}

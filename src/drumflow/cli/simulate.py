@@ -22,7 +22,6 @@ from ._common import (
     overwrite_option,
     quiet_option,
     seed_option,
-    start_numba,
     warn,
     warn_drive,
     warn_noise,
@@ -143,7 +142,6 @@ def simulate_cmd(
     warn_drive(model, omega if rate is None else max(omega, omega_stop))
     given = {"dt": dt, "method": method, "rtol": rtol, "atol": atol, "chains": chains}
     extra = {k: given[k] for k in ONLY_IF_GIVEN if given[k] is not None}
-    start_numba()
     from ..simulate import simulate
 
     try:

@@ -191,10 +191,6 @@ def reproduce(
 
     (Skipped: runs every analysis, minutes even with ``quick``, and writes the folder.)
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-
     from ..analysis.creep import omega_creep
     from ..analysis.hysteresis import analyse_hysteresis
     from ..analysis.slowdown import analyse_slowdown
