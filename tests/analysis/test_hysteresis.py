@@ -332,3 +332,13 @@ def test_stuck_fraction_transitions_match_events_without_noise():
     bound = 1e-9 * 1300.0
     assert abs(r.omega_plus_frac - r.omega_plus) < bound
     assert abs(r.omega_minus_frac - r.omega_minus) < bound
+
+
+def test_the_cached_stuck_reference_cannot_be_changed_by_a_caller():
+    from drumflow.analysis import hysteresis as h
+
+    ref = h._stuck_reference(DrumModel(), 4.5e-4)
+    assert ref is not None
+    for a in ref:
+        with pytest.raises(ValueError):
+            a[0] = 0.0

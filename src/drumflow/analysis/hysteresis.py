@@ -640,7 +640,8 @@ def _stuck_reference(model: DrumModel, omega_low: float) -> tuple[np.ndarray, np
     """``(omega, g)``: the stuck fraction ``tau_A / period`` of the noise-free cycle at fixed ``omega``.
 
     On ``omega_low ... omega_c`` (the last point from the avalanche at the lower end of
-    the ``omega_c`` bracket). ``None`` if ``omega_low`` is not below ``omega_c``.
+    the ``omega_c`` bracket). ``None`` if ``omega_low`` is not below ``omega_c``. The arrays are
+    read-only (cached, shared by every caller).
     """
     from .slowdown import omega_c
 
@@ -657,7 +658,11 @@ def _stuck_reference(model: DrumModel, omega_low: float) -> tuple[np.ndarray, np
     a = crit.at_lo
     tau_a = (model.theta_m - a.theta_A) / crit.lo
     g.append(tau_a / (tau_a + a.slip_duration))
-    return ws, np.asarray(g, float)
+    g = np.asarray(g, float)
+    # the cache hands the same arrays to every caller: read-only, so that none can change them for the others
+    ws.setflags(write=False)
+    g.setflags(write=False)
+    return ws, g
 
 
 def stuck_fraction_transitions(
