@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 
+import click
 import pandas as pd
 import pytest
 
@@ -677,3 +678,37 @@ def test_spatial_figures_keep_an_earlier_set_without_overwrite(capsys, tmp_path)
     (tmp_path / "results.json").write_text("{}")
     code, _, err = run_cli(capsys, "spatial", "figures", "-o", str(tmp_path), "--quick")
     assert code == 2 and "--overwrite" in err and (tmp_path / "results.json").read_text() == "{}"
+
+
+def _choices(command: click.Command, name: str) -> list[str]:
+    (param,) = [p for p in command.params if p.name == name]
+    return list(param.type.choices)
+
+
+def test_cli_choices_are_the_registries():
+    """The command line's choices are copies (so that --help stays light): each must equal its registry."""
+    import importlib
+
+    from drumflow.cli import cli
+    from drumflow.friction import LAWS
+    from drumflow.spatial.model import LAYERS
+    from drumflow.sweep.measurements import MEASUREMENTS
+
+    sim_methods = importlib.import_module("drumflow.simulate").METHODS
+    sp_methods = importlib.import_module("drumflow.spatial.simulate").METHODS
+    spatial = cli.commands["spatial"]
+    assert _choices(cli.commands["simulate"], "method") == list(sim_methods)
+    # dopri5 is chosen by the noise (none), not by --method, in the spatial command
+    assert sorted(_choices(spatial.commands["simulate"], "method")) == sorted(m for m in sp_methods if m != "dopri5")
+    assert _choices(spatial.commands["simulate"], "layer") == list(LAYERS)
+    assert set(_choices(cli.commands["stats"], "method")) <= set(sim_methods)
+    sweep_run = [c for n, c in cli.commands["sweep"].commands.items() if n != "plot"]
+    measurement_choices = {
+        tuple(sorted(p.type.choices))
+        for c in [cli.commands["sweep"], *sweep_run]
+        for p in c.params
+        if isinstance(p.type, click.Choice) and p.name == "measure"
+    }
+    assert measurement_choices == {tuple(sorted(MEASUREMENTS))}
+    for c in (cli.commands["simulate"], cli.commands["stats"]):
+        assert _choices(c, "law") == list(LAWS)
