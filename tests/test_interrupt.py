@@ -225,3 +225,20 @@ def test_reproduce_commit_moves_everything_and_leaves_no_staging(tmp_path):
     files = rp._commit(staging, tmp_path, [staging / n for n in names])
     assert [p.name for p in files] == names
     assert {p.name: p.read_text() for p in tmp_path.iterdir()} == {n: n for n in names}
+
+
+def test_a_ctrl_c_as_the_run_ends_is_not_swallowed(monkeypatch):
+    """A Ctrl-C that lands after the run's last check (here: during its only kernel call) still stops the caller."""
+    real = StopRequest.__enter__
+
+    def enter_and_press(self):
+        out = real(self)
+        os.kill(os.getpid(), signal.SIGINT)  # handled at once, in this thread: the flag is set
+        time.sleep(0.01)
+        return out
+
+    monkeypatch.setattr(StopRequest, "__enter__", enter_and_press)
+    for kw in (dict(omega=3e-4, avalanches=1), dict(omega=3e-4, noise=1e-8, avalanches=2, seed=0)):
+        with pytest.raises(RunInterrupted) as info:
+            df.simulate(**kw)
+        assert info.value.result.metadata["interrupted"] is True

@@ -285,7 +285,8 @@ def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, 
     chain = np.repeat(np.arange(chains, dtype=np.int64), got)
     status = outs[:, FK.O_STATUS].astype(np.int64)
     regime = "continuous" if np.any(status == FK.STATUS_CONTINUOUS) else "intermittent"
-    interrupted = bool(np.any(status == FK.STATUS_STOPPED))
+    # a Ctrl-C that came as the chains ended still stops the caller
+    interrupted = bool(np.any(status == FK.STATUS_STOPPED)) or stop.requested
     meta = {
         "drumflow_version": __version__,
         "model": model.params(),

@@ -14,7 +14,8 @@ until it returns. So:
 
 While a :class:`StopRequest` is active in the main thread, the first Ctrl-C only sets the
 flag: the run ends at its next check and raises :class:`RunInterrupted` holding the
-completed part. A second Ctrl-C raises :class:`KeyboardInterrupt` at once.
+completed part (also when the run had just finished: a Ctrl-C is never swallowed). A second
+Ctrl-C raises :class:`KeyboardInterrupt` at once.
 """
 
 from __future__ import annotations

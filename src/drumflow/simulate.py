@@ -412,7 +412,8 @@ def _simulate_trajectories(
     finally:
         if bar is not None:
             bar.close()
-    interrupted = any(r[3] for r in results)
+    # a Ctrl-C that came after the last check (the run had just ended) still stops the caller
+    interrupted = any(r[3] for r in results) or stop.requested
 
     rows = np.concatenate([r[0] for r in results]) if results else np.empty((0, K.NROW))
     chain_col = np.concatenate([np.full(len(r[0]), i, dtype=np.int64) for i, r in enumerate(results)])

@@ -513,7 +513,7 @@ def simulate_spatial(
     finally:
         if bar is not None:
             bar.close()
-    interrupted = any(job.stopped for job in jobs)
+    interrupted = any(job.stopped for job in jobs) or stop.requested  # a late Ctrl-C still stops the caller
     first = jobs[0]
     y, slip, R = first.y, first.slip, first.R
     regimes = [_regime(K, job.status, job.R, stop_on_continuous, max_slip) for job in jobs]
