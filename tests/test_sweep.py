@@ -634,7 +634,7 @@ def test_cli_ctrl_c_then_killed_process_then_resume(main, tmp_path, capsys):
             stderr=subprocess.PIPE,
         )  # fmt: skip
         try:
-            deadline = time.monotonic() + 120
+            deadline = time.monotonic() + 300  # a first compile on a loaded machine can take minutes
             while time.monotonic() < deadline and n_saved() == before and proc.poll() is None:
                 time.sleep(0.02)
             os.killpg(proc.pid, sig)
