@@ -242,3 +242,17 @@ def test_a_ctrl_c_as_the_run_ends_is_not_swallowed(monkeypatch):
         with pytest.raises(RunInterrupted) as info:
             df.simulate(**kw)
         assert info.value.result.metadata["interrupted"] is True
+
+
+def test_an_ignored_sigint_stays_ignored():
+    """A process started with SIGINT ignored (a background job, nohup ... &) is not made to take it."""
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with StopRequest() as stop:
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            assert not stop.requested
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, old)

@@ -52,7 +52,8 @@ class StopRequest:
 
     Use it as a context manager around a run. In the main thread it replaces the SIGINT
     handler for the duration (and restores the previous one on exit); elsewhere (a run
-    started from a worker thread) it installs nothing and only :meth:`set` stops it.
+    started from a worker thread), or where SIGINT is ignored (a background job), it installs
+    nothing and only :meth:`set` stops it.
 
     Examples
     --------
@@ -84,7 +85,11 @@ class StopRequest:
         self.set()
 
     def __enter__(self) -> StopRequest:
-        if threading.current_thread() is threading.main_thread():
+        # a process started with SIGINT ignored (a background job) keeps ignoring it
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN
+        ):
             try:
                 self._previous = signal.signal(signal.SIGINT, self._handler)
                 self._installed = True
