@@ -14,7 +14,6 @@ is, and its step control: ``docs/theory/fast-path.md``.
 from __future__ import annotations
 
 import math
-import threading
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
@@ -22,7 +21,7 @@ import numpy as np
 from ._version import __version__
 from .avalanches import columns as table_columns
 from .defaults import DEFAULT_CHAINS, DEFAULT_MAX_SLIP, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
-from .interrupt import RunInterrupted, StopRequest
+from .interrupt import RunInterrupted, StopRequest, run_on_threads
 from .limits import check_noise_range, run_period
 from .model import DrumModel, ParameterError, check_count, check_finite
 from .run import Run, chain_seed, seed_repr, seed_sequence
@@ -251,35 +250,25 @@ def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, 
     outs = np.zeros((chains, FK.NOUT))
     p = model.kernel_params()
     bar = _bar(progress, avalanches)
-    failed: list[BaseException] = []
 
     def work() -> None:
         # numba's thread count is a property of the calling thread: set it in the worker
         numba.set_num_threads(threads)
-        try:
-            FK.run_fast(
-                p, float(omega), float(noise), Fc, states, rows, offsets, n_burn, float(theta0), outs, stop.flag
-            )  # fmt: skip
-        except BaseException as exc:  # handed to the main thread
-            failed.append(exc)
+        FK.run_fast(p, float(omega), float(noise), Fc, states, rows, offsets, n_burn, float(theta0), outs, stop.flag)
 
     def show() -> None:
         # the chains keep outs[:, O_NROWS] up to date; a torn read only misdraws the bar once
         if bar is not None:
             bar.update(int(outs[:, FK.O_NROWS].sum()) - bar.n)
 
-    # The kernel runs in a worker thread so that the main thread stays responsive: it moves the
+    # The kernel runs on a worker thread so that the main thread stays responsive: it moves the
     # bar and takes Ctrl-C, which the chains see through stop.flag within about a millisecond.
-    with StopRequest() as stop:
-        worker = threading.Thread(target=work, name="drumflow-fast", daemon=True)
-        worker.start()
-        try:
-            stop.wait(worker, show)
-        finally:
-            if bar is not None:
-                bar.close()
-    if failed:
-        raise failed[0]
+    try:
+        with StopRequest() as stop:
+            run_on_threads([work], 1, stop, show)
+    finally:
+        if bar is not None:
+            bar.close()
     got = outs[:, FK.O_NROWS].astype(np.int64)
     keep = np.concatenate([np.arange(offsets[i], offsets[i] + got[i]) for i in range(chains)])
     chain = np.repeat(np.arange(chains, dtype=np.int64), got)

@@ -10,7 +10,7 @@ until it returns. So:
   every call;
 * the parallel kernels (the fast path, chains on threads) run in worker threads and poll a
   shared flag (:attr:`StopRequest.flag`, one int64 that a compiled kernel can read), while
-  the main thread waits in short, interruptible slices (:meth:`StopRequest.wait`).
+  the main thread waits in short, interruptible slices (:func:`run_on_threads`).
 
 While a :class:`StopRequest` is active in the main thread, the first Ctrl-C only sets the
 flag: the run ends at its next check and raises :class:`RunInterrupted` holding the
@@ -101,18 +101,6 @@ class StopRequest:
         if self._installed:
             signal.signal(signal.SIGINT, self._previous)
             self._installed = False
-
-    def wait(self, thread: threading.Thread, poll=None, every: float = 0.1) -> None:
-        """Wait for ``thread`` to end, calling ``poll()`` every ``every`` seconds.
-
-        The wait is cut into short slices so that the main thread runs Python code often:
-        the SIGINT handler runs (and sets the flag that the worker polls) and ``poll`` can
-        move a progress bar.
-        """
-        while thread.is_alive():
-            thread.join(every)
-            if poll is not None:
-                poll()
 
 
 def run_on_threads(tasks, threads: int, stop: StopRequest, poll=None, every: float = 0.1) -> list:

@@ -36,6 +36,7 @@ __all__ = [
     "run_period",
     "check_noise_range",
     "check_fixed_step",
+    "check_fixed_run",
     "check_creep",
     "drive_warning",
     "DriveWarning",
@@ -165,6 +166,23 @@ def check_fixed_step(model: DrumModel, omega_max: float, dt: float, span: float,
         )
 
 
+def check_fixed_run(
+    model: DrumModel, omega_max: float, dt: float, *, t_span: float | None = None, avalanches: int | None = None
+) -> None:
+    """:func:`check_fixed_step` for a run of ``t_span`` time units, or else of ``avalanches`` cycles
+    (:func:`run_period` at ``omega_max`` each).
+
+    Examples
+    --------
+    >>> check_fixed_run(DrumModel(), 3e-4, 0.05, avalanches=400)
+    """
+    if t_span is not None:
+        span, what = t_span, f"a span of {t_span:g}"
+    else:
+        span, what = avalanches * run_period(model, omega_max), f"{avalanches} avalanches at omega = {omega_max:g}"
+    check_fixed_step(model, omega_max, dt, span, what)
+
+
 def check_creep(model: DrumModel, omega: float) -> None:
     """Refuse a noise-free count of avalanches at a drive where the pile only creeps.
 
@@ -242,7 +260,7 @@ def check_point(
     Raises
     ------
     ParameterError
-        As :func:`check_noise_range`, :func:`check_creep` and :func:`check_fixed_step`.
+        As :func:`check_noise_range`, :func:`check_creep` and :func:`check_fixed_run`.
 
     Examples
     --------
@@ -255,4 +273,4 @@ def check_point(
     if noise == 0 and omega < model.omega_flow:
         check_creep(model, omega)
     if dt is not None and noise > 0:
-        check_fixed_step(model, omega, dt, avalanches * run_period(model, omega), f"{avalanches} avalanches")
+        check_fixed_run(model, omega, dt, avalanches=avalanches)

@@ -43,7 +43,7 @@ from .defaults import (
 )
 from .fast import FastSteps, check_threads, simulate_fast
 from .interrupt import RunInterrupted, StopRequest, run_on_threads
-from .limits import DriveWarning, check_creep, check_fixed_step, check_noise_range, drive_warning, run_period
+from .limits import DriveWarning, check_creep, check_fixed_run, check_noise_range, drive_warning, run_period
 from .model import NOISE_RATIO_LIMIT, DrumModel, NoiseWarning, ParameterError, check_count, check_finite
 from .protocol import Protocol, constant
 from .run import Regime, Run, chain_seed, seed_repr, seed_sequence
@@ -355,12 +355,8 @@ def _simulate_trajectories(
                 f"dt = {dt:g} is too large: stochastic Heun is stable only for dt <= {limit:.4g} "
                 "(2 / the fastest rate of the model)"
             )
-        w_max = float(np.max(proto.omegas))
-        if t_end is not None:
-            span, what = t_end - t0, f"t_end = {t_end:g}"
-        else:
-            span, what = avalanches * run_period(model, w_max), f"{avalanches} avalanches at omega = {w_max:g}"
-        check_fixed_step(model, w_max, dt, span, what)
+        span = t_end - t0 if t_end is not None else None
+        check_fixed_run(model, float(np.max(proto.omegas)), dt, t_span=span, avalanches=avalanches)
     else:
         rtol = check_finite("rtol", DEFAULT_RTOL if rtol is None else rtol, positive=True)
         atol = check_finite("atol", DEFAULT_ATOL if atol is None else atol, positive=True)

@@ -134,24 +134,25 @@ def overwriting() -> bool:
     return True if ctx is None else bool(ctx.meta.get(_OVERWRITE_KEY, False))
 
 
-def check_output_path(path, *, table: bool = True):
+def check_output_path(path, *, table: bool = True, existing_ok: bool = False):
     """:func:`drumflow.io.check_output_path` (fail before computing anything), and refuse to
-    replace an existing file unless the command was given ``--overwrite``."""
+    replace an existing file unless the command was given ``--overwrite`` (or ``existing_ok``:
+    at the write itself, after the check before computing)."""
     from ..io import check_output_path as check
 
     p = check(path, table=table)
-    if p.exists() and not overwriting():
+    if p.exists() and not (existing_ok or overwriting()):
         raise OptionError(f"output file {str(path)!r} exists: give --overwrite to replace it, or another path")
     return p
 
 
-def check_figure_path(path):
+def check_figure_path(path, *, existing_ok: bool = False):
     """Fail early (before computing) for a figure path that cannot be written or has another suffix."""
     from pathlib import Path
 
     from ..io import FIGURE_FORMATS
 
-    p = check_output_path(path, table=False)
+    p = check_output_path(path, table=False, existing_ok=existing_ok)
     if Path(p).suffix.lower() not in FIGURE_FORMATS:
         raise OptionError(f"figure file {str(path)!r}: use a .png, .pdf or .svg suffix")
     return p
@@ -160,15 +161,9 @@ def check_figure_path(path):
 def save_figure(fig, path) -> None:
     """Save a figure atomically (:func:`drumflow.io.save_figure`, format from the suffix), failing
     with one line if the path is bad."""
-    from pathlib import Path
-
-    from ..io import FIGURE_FORMATS
-    from ..io import check_output_path as check
     from ..io import save_figure as save
 
-    check(path, table=False)  # existence was checked before computing (check_figure_path)
-    if Path(path).suffix.lower() not in FIGURE_FORMATS:
-        raise OptionError(f"figure file {str(path)!r}: use a .png, .pdf or .svg suffix")
+    check_figure_path(path, existing_ok=True)  # whether it may be replaced was decided before computing
     save(fig, path, dpi=150)
 
 

@@ -25,7 +25,7 @@ from ..defaults import (
     SPATIAL_RK4_DT,
 )
 from ..interrupt import RunInterrupted, StopRequest, run_on_threads
-from ..limits import check_creep, check_fixed_step, run_period
+from ..limits import check_creep, check_fixed_run, run_period
 from ..model import ParameterError, check_count, check_finite
 from ..protocol import Protocol, constant
 from ..run import chain_seed, seed_repr, seed_sequence
@@ -389,12 +389,7 @@ def simulate_spatial(
                 f"dt <= {limit:.4g} ({STABILITY_BOUND[method]:.4g} / (fastest friction rate + 4 kappa + 4 coupling v_max))"
             )
         # the work and the stiffness of fast continuous flow, as for the 0-D model (drumflow.limits)
-        w_max = float(np.max(proto.omegas))
-        if t_end is not None:
-            span, what = t_end, f"t_end = {t_end:g}"
-        else:
-            span, what = avalanches * run_period(model, w_max), f"{avalanches} avalanches at omega = {w_max:g}"
-        check_fixed_step(model, w_max, dt, span, what)
+        check_fixed_run(model, float(np.max(proto.omegas)), dt, t_span=t_end, avalanches=avalanches)
     else:
         if dt is not None:
             raise ParameterError("dt is the step of the noisy solver; a noise-free run uses rtol and atol")
