@@ -64,7 +64,7 @@ import baseline  # noqa: E402
 
 import drumflow as df  # noqa: E402
 from drumflow.fast import FastSteps, simulate_fast  # noqa: E402
-from drumflow.simulate import simulate  # noqa: E402
+from drumflow.simulation import simulate  # noqa: E402
 
 
 def simulate_fixed_chains(**kw):

@@ -232,7 +232,7 @@ def test_law_exponential_reaches_the_model(capsys):
     assert code == 2 and "nonsense" in err and len(err.strip().splitlines()) == 1
 
 
-HEAVY = ("numba", "pandas", "pyarrow", "matplotlib", "xarray", "dask", "scipy", "tqdm", "drumflow.simulate")
+HEAVY = ("numba", "pandas", "pyarrow", "matplotlib", "xarray", "dask", "scipy", "tqdm", "drumflow.simulation")
 
 
 @pytest.mark.parametrize(
@@ -254,8 +254,8 @@ def test_startup_imports_nothing_heavy(code):
 
 def test_lazy_package_keeps_simulate_the_function():
     code = (
-        "import drumflow, drumflow.simulate, drumflow.fast; import sys\n"
-        "assert callable(drumflow.simulate) and drumflow.simulate is sys.modules['drumflow.simulate'].simulate\n"
+        "import drumflow, drumflow.simulation, drumflow.fast; import sys\n"
+        "assert callable(drumflow.simulate) and drumflow.simulate is sys.modules['drumflow.simulation'].simulate\n"
         "assert set(drumflow.__all__) <= set(dir(drumflow)) and 'paper' in drumflow.__all__\n"
         "from drumflow import *; assert callable(simulate) and paper.P == 0.34; print('ok')"
     )
@@ -271,7 +271,7 @@ def test_simulate_sends_only_the_options_given(capsys, monkeypatch):
         seen.append((model, kw))
         raise df.ParameterError("rtol is not used by method 'heun'; chains = 3 needs method 'fast'")
 
-    monkeypatch.setattr(sys.modules["drumflow.simulate"], "simulate", fake)
+    monkeypatch.setattr(sys.modules["drumflow.simulation"], "simulate", fake)
     code, out, err = run_cli(capsys, "simulate", "--omega", "3e-4", "-n", "3", "--law", "exponential")
     model, kw = seen[-1]
     assert code == 2 and out == "" and model.law == "exponential"
@@ -443,7 +443,7 @@ def test_noise_check_runs_before_anything_is_computed(capsys, monkeypatch):
     def fake(*a, **k):
         raise df.ParameterError("stopped here")
 
-    monkeypatch.setattr(importlib.import_module("drumflow.simulate"), "simulate", fake)
+    monkeypatch.setattr(importlib.import_module("drumflow.simulation"), "simulate", fake)
     # 1e-3 swamps the cycle but keeps the angle in range (a noise past the vertical is refused outright)
     code, _, err = run_cli(capsys, "simulate", "--omega", "3e-4", "--noise", "1e-3", "-n", "3")
     lines = err.strip().splitlines()
@@ -694,7 +694,7 @@ def test_cli_choices_are_the_registries():
     from drumflow.spatial.model import LAYERS
     from drumflow.sweep.measurements import MEASUREMENTS
 
-    sim_methods = importlib.import_module("drumflow.simulate").METHODS
+    sim_methods = importlib.import_module("drumflow.simulation").METHODS
     sp_methods = importlib.import_module("drumflow.spatial.simulate").METHODS
     spatial = cli.commands["spatial"]
     assert _choices(cli.commands["simulate"], "method") == list(sim_methods)

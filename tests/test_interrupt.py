@@ -16,7 +16,7 @@ import drumflow as df
 from drumflow.interrupt import RunInterrupted, StopRequest
 
 # the module (``drumflow.simulate`` the attribute is the function)
-sim_module = importlib.import_module("drumflow.simulate")
+sim_module = importlib.import_module("drumflow.simulation")
 
 #: the longest a run may take to stop after SIGINT (generous: the test machine is shared)
 RESPONSE_S = 3.0

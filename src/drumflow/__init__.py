@@ -16,15 +16,15 @@ paper
 
 The names are loaded on first use (PEP 562): ``import drumflow`` imports nothing
 heavy, ``drumflow.DrumModel()`` imports numpy only, and the compiled kernels
-(numba) load with the first ``drumflow.simulate``.
+(numba) load with the first ``drumflow.simulate``. The function lives in the module
+:mod:`drumflow.simulation` (named apart from it, as scipy's ``ivp`` module serves
+``solve_ivp``), so importing that module never rebinds ``drumflow.simulate``.
 """
 
 from __future__ import annotations
 
 import importlib
 import importlib.util
-import sys
-import types
 
 from ._version import __version__
 
@@ -55,8 +55,8 @@ _LAZY = {
     "piecewise": "protocol",
     "ramp": "protocol",
     "up_down": "protocol",
-    "Run": "simulate",
-    "simulate": "simulate",
+    "Run": "run",
+    "simulate": "simulation",
 }
 
 
@@ -73,24 +73,3 @@ def __getattr__(name: str):
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
-
-
-class _Package(types.ModuleType):
-    """Keeps ``drumflow.simulate`` the function.
-
-    Importing the submodule ``drumflow.simulate`` (which any module that needs the
-    kernels does) makes the import system bind it as an attribute of the package;
-    the eager ``from .simulate import simulate`` used to rebind the function over
-    it, and this does the same for the lazy package.
-    """
-
-    def __setattr__(self, name: str, value) -> None:
-        if name in _LAZY and isinstance(value, types.ModuleType):
-            if not hasattr(value, name):  # a partly initialised module: load the name later
-                self.__dict__.pop(name, None)
-                return
-            value = getattr(value, name)
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package

@@ -112,7 +112,7 @@ class _Bar:
 def test_progress_pauses_leave_the_run_unchanged(monkeypatch, kwargs):
     import importlib
 
-    S = importlib.import_module("drumflow.simulate")  # the module (the package exports the function)
+    S = importlib.import_module("drumflow.simulation")  # the module (the package exports the function)
     SS = importlib.import_module("drumflow.spatial.simulate")
 
     sp = SpatialModel(cells=6)

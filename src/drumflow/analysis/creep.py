@@ -225,7 +225,7 @@ def _avalanches(model: DrumModel, omega: float, rtol: float) -> bool:
     first slip decides. The run is long enough for one avalanche to end (``~ 1/rho``) and for
     a dozen micro-slips.
     """
-    from ..simulate import simulate
+    from ..simulation import simulate
 
     a, _ = _onset_coefficients(model)
     # 1/sqrt(a rho alpha) = 1/(b v0) is the normal form's time unit

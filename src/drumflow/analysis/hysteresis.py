@@ -25,7 +25,7 @@ from .. import paper
 from ..io import to_jsonable as _json
 from ..model import DrumModel, ParameterError, check_count, check_finite
 from ..protocol import Protocol, up_down
-from ..simulate import DEFAULT_DT, DEFAULT_RTOL, simulate
+from ..simulation import DEFAULT_DT, DEFAULT_RTOL, simulate
 from ._checks import check_model as _check_model
 
 __all__ = [
@@ -528,13 +528,13 @@ def ramp_hysteresis(
         Time ``>= 0`` spent at ``omega_low`` before the ramp: sets where in the
         avalanche cycle the ramp starts.
     dt : float, optional
-        Step of the stochastic scheme (default :data:`drumflow.simulate.DEFAULT_DT`).
+        Step of the stochastic scheme (default :data:`drumflow.defaults.DEFAULT_DT`).
     rtol : float, optional
         Tolerance of the adaptive solver (``atol = rtol / 100``; default 1e-10).
     sample_every : float, optional
         Sampling interval of ``v, theta, omega`` (default ``t_end / 4e4`` clipped to ``[0.5, 10]``).
     method : {"auto", "dopri5", "heun"}
-        Passed to :func:`drumflow.simulate.simulate` (``"heun"`` with ``D0 = 0`` is
+        Passed to :func:`drumflow.simulate` (``"heun"`` with ``D0 = 0`` is
         the stochastic scheme without noise, to compare integrators).
     loop_window : float, optional
         Averaging window of the loop (default: two avalanche periods at

@@ -32,7 +32,7 @@ from ..numerics.fits import aic as _aic
 from ..numerics.fits import bootstrap_std as _bootstrap
 from ..numerics.fits import least_squares_cov as _lsq
 from ..numerics.roots import RTOL, XTOL, bisect_predicate, roots_on_grid
-from ..simulate import simulate
+from ..simulation import simulate
 from ._checks import check_model as _check_model
 
 __all__ = [

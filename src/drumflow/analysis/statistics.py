@@ -1053,7 +1053,7 @@ def deterministic_phases(model: DrumModel | None = None, omega: float = DEFAULT_
     >>> round(ph["tau_A"], 2), round(ph["tau_D"], 2)
     (489.36, 20.9)
     """
-    from ..simulate import simulate
+    from ..simulation import simulate
 
     run = simulate(DrumModel() if model is None else model, omega=omega, avalanches=3)
     if run.regime != "intermittent" or len(run.avalanches) < 3:
@@ -1255,7 +1255,7 @@ def analyse_statistics(
     >>> r.n_avalanches, round(r.phases["tau_B"].mean)
     (100, 32)
     """
-    from ..simulate import simulate
+    from ..simulation import simulate
 
     model = DrumModel() if model is None else model
     if not isinstance(model, DrumModel):

@@ -30,7 +30,7 @@ from ..numerics.jets import derivative_tensors, sincos
 from ..numerics.roots import RTOL as _RTOL
 from ..numerics.roots import XTOL as _XTOL
 from ..numerics.roots import bisect_predicate, roots_on_grid
-from ..simulate import DEFAULT_MAX_SLIP, simulate
+from ..simulation import DEFAULT_MAX_SLIP, simulate
 from ._checks import check_model as _check_model
 from ._checks import check_omegas as _check_omegas
 

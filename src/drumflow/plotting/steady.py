@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from .. import paper
 from ..analysis.steady import SteadyResult
 from ..model import DrumModel, ParameterError, check_finite
-from ..simulate import simulate
+from ..simulation import simulate
 from ._figure import free_region, place_legend, sci_tex
 
 __all__ = ["plot_flow_curve", "plot_bifurcation", "plot_friction_loop"]

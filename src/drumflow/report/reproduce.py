@@ -301,7 +301,7 @@ def reproduce(
         checkpoint()
 
         t = st.start(names[6])
-        from ..simulate import simulate
+        from ..simulation import simulate
 
         det = simulate(model, omega=paper.FIG3_OMEGA, avalanches=2).avalanches.iloc[1]
         results["fig2"] = {

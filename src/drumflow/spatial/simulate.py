@@ -490,7 +490,7 @@ def simulate_spatial(
         for job in jobs:
             job.Cc[K.C_JV] = Cc[K.C_JV]
     kernel = {"dopri5": K.run_det, "heun": K.run_sde, "rk4": K.run_sde_rk4, "adaptive": K.run_sde_adaptive}[method]
-    from ..simulate import _progress
+    from ..simulation import _progress
 
     bar = _progress(progress, avalanches, 0.0, tstop)
     tracker = None if bar is None else _Progress(bar, jobs, by_time=avalanches is None)

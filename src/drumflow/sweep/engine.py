@@ -180,7 +180,7 @@ def _warm_kernels() -> None:
     load them instead of each compiling its own copy at the same time. For remote
     workers, point ``NUMBA_CACHE_DIR`` at a shared folder (see the README).
     """
-    from ..simulate import simulate
+    from ..simulation import simulate
 
     simulate(omega=3e-4, avalanches=1)
     simulate(omega=3e-4, avalanches=1, noise=1e-9, seed=0, method="heun")

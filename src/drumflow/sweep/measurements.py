@@ -57,7 +57,7 @@ from .. import paper
 from ..avalanches import PHASES
 from ..friction import DEFAULT_LAW, LAWS
 from ..model import DrumModel, ParameterError, check_count, check_finite
-from ..simulate import DEFAULT_DT, simulate
+from ..simulation import DEFAULT_DT, simulate
 from .grid import MODEL_DIMS
 
 __all__ = ["Measurement", "MEASUREMENTS", "REGIME_CODES", "SPATIAL_REGIME_CODES", "get_measurement", "model_of"]
