@@ -114,7 +114,7 @@ def test_steady_branch_and_hopf_point_of_the_exponential_law():
         assert F_exp(EXP, th, v) == pytest.approx(math.sin(th), abs=1e-12)
         assert EXP.rho * v * math.tan(th) == pytest.approx(w, rel=1e-10)
     h = steady.hopf_point(EXP)
-    jac = steady.jacobian(EXP, h.theta_hopf, h.v_hopf)
+    jac = steady.slip_jacobian(EXP, h.v_hopf, h.theta_hopf)
     assert abs(np.trace(jac)) < 1e-12 and np.linalg.det(jac) > 0
     assert F_exp(EXP, h.theta_hopf, h.v_hopf) == pytest.approx(math.sin(h.theta_hopf), abs=1e-12)
     assert math.isfinite(h.lyapunov_coefficient) and h.hopf_kind in ("subcritical", "supercritical")

@@ -18,7 +18,7 @@ from scipy.optimize import approx_fprime, root
 from drumflow import DrumModel, _equations, simulate
 from drumflow.analysis import slowdown as sd
 from drumflow.analysis.statistics import phase_statistics
-from drumflow.analysis.steady import flow_exponent, hopf_point, jacobian, steady_branch, vector_field
+from drumflow.analysis.steady import flow_exponent, hopf_point, slip_jacobian, steady_branch, vector_field
 from drumflow.numerics.hopf import hopf_basis
 
 LAWS = ("paper", "exponential")
@@ -110,7 +110,7 @@ def test_analytic_jacobian_against_finite_differences(law, rng):
             generic = np.array(_equations.generic.jacobian(v, s, c, p)).reshape(2, 2)
             np.testing.assert_allclose(compiled, Jfd, rtol=1e-7, atol=1e-9)
             np.testing.assert_allclose(generic, compiled, rtol=1e-14, atol=1e-16)
-            np.testing.assert_allclose(jacobian(model, th, v), compiled, rtol=1e-14, atol=1e-16)
+            np.testing.assert_allclose(slip_jacobian(model, v, th), compiled, rtol=1e-14, atol=1e-16)
             # scipy's forward differences, row by row, as a second reference
             for i in range(2):
                 row = approx_fprime(x, lambda y, i=i, f=f: f(y)[i], 1e-8)

@@ -6,6 +6,7 @@ backward integrations, not the stick-slip kernel), and synthetic data with known
 laws and noise.
 """
 
+import dataclasses
 import json
 import math
 
@@ -91,6 +92,28 @@ def test_omega_c_bracketed_by_independent_runs(crit):
     # the paper's "below rho v_r tan(theta_r) avalanches surely stop" fails: the end is below it
     assert crit.hi < m.omega_r and not crit.omega_r_stops
     assert df.simulate(m, omega=m.omega_r, **kw).regime == "continuous"
+
+
+def test_cached_omega_c_cannot_be_changed_by_a_caller(crit):
+    """omega_c hands out the cached object itself: every part of it must be immutable."""
+
+    def immutable(x) -> bool:
+        if dataclasses.is_dataclass(x):
+            return type(x).__dataclass_params__.frozen and all(
+                immutable(getattr(x, f.name)) for f in dataclasses.fields(x)
+            )
+        if isinstance(x, tuple):
+            return all(immutable(v) for v in x)
+        return isinstance(x, (bool, int, float, str))
+
+    assert immutable(crit)
+    before = crit.to_dict()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        crit.lo = 0.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        crit.at_lo.tau_D = 0.0
+    again = sd.omega_c()
+    assert again is crit and again.to_dict() == before
 
 
 def test_omega_c_agrees_with_canard_connection(crit):
@@ -195,7 +218,7 @@ def test_analyse_quick_contract(quick):
     assert lo < d["omega_c"] < hi
     assert len(d["omega"]) == len(d["tau_D"]) == paper.WINDOW_POINTS
     assert len(d["distance"]) == len(d["tau_D_near"])
-    assert d["best_law"] == min(sd.LAWS, key=lambda k: d["aic"][k])
+    assert d["best_law"] == min(sd.FIT_LAWS, key=lambda k: d["aic"][k])
     assert all(x < hi for x in d["omega"])
 
 
@@ -207,6 +230,18 @@ def test_plot_slowdown(quick, tmp_path):
     fig.savefig(tmp_path / "fig4a.png", dpi=50)
     again = plot_slowdown(quick, fig=fig)
     assert again is fig and len(fig.axes) == 4
+
+
+def test_laws_is_a_deprecated_alias_of_fit_laws():
+    assert sd.FIT_LAWS == ("power_law_paper", "power_law_fitted", "logarithmic")
+    assert "LAWS" not in sd.__all__ and "FIT_LAWS" in sd.__all__
+    with pytest.warns(DeprecationWarning, match="FIT_LAWS"):
+        assert sd.LAWS is sd.FIT_LAWS
+    with pytest.warns(DeprecationWarning, match="FIT_LAWS"):
+        from drumflow.analysis.slowdown import LAWS
+    assert LAWS is sd.FIT_LAWS
+    with pytest.raises(AttributeError):
+        sd.NO_SUCH_NAME  # noqa: B018
 
 
 # --------------------------------------------------------------------------- bad input

@@ -18,6 +18,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
 from drumflow import DrumModel, ParameterError, simulate
+from drumflow.analysis import steady
 from drumflow.analysis.steady import (
     SteadyResult,
     analyse_steady,
@@ -27,6 +28,7 @@ from drumflow.analysis.steady import (
     flow_exponent,
     hopf_point,
     jacobian,
+    slip_jacobian,
     steady_branch,
     unstable_cycle,
     vector_field,
@@ -113,13 +115,29 @@ def test_jacobian_and_eigenvalues_against_finite_differences():
     # and off the branch, at arbitrary points
     for th, v in [(0.5, 0.1), (0.7, 0.9), (1.2, 1.3)]:
         Jfd = _fd_jacobian(_field(MODEL, 3e-4), np.array([v, th]))
-        np.testing.assert_allclose(jacobian(MODEL, th, v), Jfd, rtol=1e-7, atol=1e-11)
+        np.testing.assert_allclose(slip_jacobian(MODEL, v, th), Jfd, rtol=1e-7, atol=1e-11)
+
+
+def test_jacobian_is_a_deprecated_alias_of_slip_jacobian():
+    # jacobian(model, theta, v) stays for one release: it warns, naming slip_jacobian, and returns the same matrix
+    th = np.array([0.5, 0.66, 0.7, 1.2])
+    v = np.array([0.1, 0.7, 0.5, 1.3])
+    with pytest.warns(DeprecationWarning, match=r"slip_jacobian\(model, v, theta\)") as rec:
+        J = jacobian(MODEL, th, v)
+    assert rec[0].filename == __file__  # the warning points at the caller
+    assert np.array_equal(J, slip_jacobian(MODEL, v, th))
+    assert {"jacobian", "slip_jacobian"} <= set(steady.__all__)
+    with pytest.warns(DeprecationWarning, match="slip_jacobian"):
+        J0 = jacobian(MODEL, 0.7, 0.5)
+    assert J0.shape == (2, 2) and np.array_equal(J0, slip_jacobian(MODEL, 0.5, 0.7))
+    # broadcasting follows the arguments whichever their order
+    assert slip_jacobian(MODEL, v[:, None], th[None, :]).shape == (4, 4, 2, 2)
 
 
 def test_derivative_tensors_against_finite_differences():
     th, v, w = 0.66, 0.7, 5e-4
     J, H, T = derivative_tensors(vector_field(MODEL, w), (v, th))
-    np.testing.assert_allclose(J, jacobian(MODEL, th, v), rtol=1e-13, atol=1e-16)
+    np.testing.assert_allclose(J, slip_jacobian(MODEL, v, th), rtol=1e-13, atol=1e-16)
     # second derivatives: central differences of the analytic Jacobian
     h = 1e-5
     Hfd = np.zeros((2, 2, 2))
@@ -129,7 +147,7 @@ def test_derivative_tensors_against_finite_differences():
         e[k] = h
 
         def jac(x):
-            return jacobian(MODEL, x[1], x[0])
+            return slip_jacobian(MODEL, x[0], x[1])
 
         x0 = np.array([v, th])
         Hfd[:, :, k] = (jac(x0 + e) - jac(x0 - e)) / (2 * h)
@@ -259,7 +277,7 @@ def test_drum_lyapunov_coefficient_against_the_return_map(hopf):
     assert hopf.hopf_kind == "subcritical" and hopf.lyapunov_coefficient > 0
     x0 = np.array([hopf.v_hopf, hopf.theta_hopf])
     f = vector_field(MODEL, hopf.omega_hopf)
-    J = jacobian(MODEL, hopf.theta_hopf, hopf.v_hopf)
+    J = slip_jacobian(MODEL, hopf.v_hopf, hopf.theta_hopf)
     _, q, p = hopf_basis(J)
 
     def section(t, x):

@@ -142,7 +142,7 @@ def simulate_cmd(
     warn_drive(model, omega if rate is None else max(omega, omega_stop))
     given = {"dt": dt, "method": method, "rtol": rtol, "atol": atol, "chains": chains}
     extra = {k: given[k] for k in ONLY_IF_GIVEN if given[k] is not None}
-    from ..simulate import simulate
+    from ..simulation import simulate
 
     try:
         run = simulate(
