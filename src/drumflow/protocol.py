@@ -14,7 +14,7 @@ import numpy as np
 
 from .model import ParameterError, check_finite
 
-__all__ = ["Protocol", "constant", "ramp", "up_down", "piecewise"]
+__all__ = ["Protocol", "constant", "ramp", "up_down", "piecewise", "check_ramp"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,3 +272,44 @@ def up_down(omega_low: float, omega_high: float, rate: float, t0: float = 0.0, c
         omegas += [hi, lo]
         t += 2 * half
     return Protocol(np.array(times), np.array(omegas))
+
+
+def check_ramp(rate: float, noise: float, omega_low: float, omega_high: float, offset: float) -> tuple:
+    """Check the settings of an up-down ramp experiment (:func:`up_down` from rest, with noise).
+
+    Parameters
+    ----------
+    rate : float
+        ``|d omega / dt| > 0``.
+    noise : float
+        The noise intensity ``D0 >= 0``.
+    omega_low, omega_high : float
+        The turning points, ``0 <= omega_low < omega_high``.
+    offset : float
+        Time ``omega_low`` is held before the ramp starts, ``>= 0``.
+
+    Returns
+    -------
+    tuple
+        ``(rate, noise, omega_low, omega_high, offset)`` as floats.
+
+    Raises
+    ------
+    ParameterError
+        If a value is not finite or negative, ``rate <= 0`` or ``omega_high <= omega_low``
+        (checked in that order: ``rate``, ``noise``, ``omega_low``, ``omega_high``, their order,
+        ``offset``).
+
+    Examples
+    --------
+    >>> check_ramp(1e-6, 0, 1e-4, 2e-3, 0)
+    (1e-06, 0.0, 0.0001, 0.002, 0.0)
+    """
+    rate = check_finite("rate", rate, positive=True)
+    noise = check_finite("noise", noise, nonneg=True)
+    lo = check_finite("omega_low", omega_low, nonneg=True)
+    hi = check_finite("omega_high", omega_high, nonneg=True)
+    if not hi > lo:
+        raise ParameterError(f"omega_high = {hi:g} must be > omega_low = {lo:g}")
+    offset = check_finite("offset", offset, nonneg=True)
+    return rate, noise, lo, hi, offset

@@ -28,7 +28,7 @@ W, D0 = 3e-4, 1e-8
 
 def _direct_sde(sp: SpatialModel, avalanches: int, seed: int, method: str = "rk4") -> np.ndarray:
     """The rows of one trajectory from rest at theta_r, straight from a compiled fixed-step kernel."""
-    from drumflow.spatial import _kernel as K
+    from drumflow.spatial import _kernels as K
 
     n = sp.cells
     y = np.zeros(2 * n)
@@ -267,7 +267,7 @@ def test_rk4_matches_the_heun_scheme_at_eight_cells():
 
 def _advance(sp, y, slip, R, kernel, dt, t_span, d0=1e-40):
     """Run ``kernel`` from the kernel state ``y, slip, R`` (in place) for ``t_span``; the angles at the end."""
-    from drumflow.spatial import _kernel as K
+    from drumflow.spatial import _kernels as K
 
     n = sp.cells
     R[K.R_N_ROWS] = 0
@@ -293,7 +293,7 @@ def test_rk4_at_four_times_the_step_is_closer_to_the_exact_path_than_heun():
     # which cuts its steps at every event. Measured: rk4 at 0.2 is 12-18x closer than heun at 0.05 here
     # (2.5x at N = 64 for a first version with linear events), and without rk_events' return of the
     # backward flux after a stop it is farther than heun (8.8e-5 against 7.7e-5 here): this test then fails
-    from drumflow.spatial import _kernel as K
+    from drumflow.spatial import _kernels as K
 
     sp = SpatialModel(cells=32)
     y = np.zeros(2 * sp.cells)

@@ -3,7 +3,7 @@
 ``N`` columns of heights ``h_i`` along the drum's diameter (length ``L = 2 / rho`` in the
 paper's units), spacing ``l = L / (N - 1)``; ``N - 1`` interfaces with local angles
 ``h_j - h_{j+1} = l sin(theta_j)`` and velocities ``v_j >= 0``. ``docs/spatial.md`` derives
-the equations; :mod:`drumflow.spatial._kernel` integrates them.
+the equations; :mod:`drumflow.spatial._kernels` integrates them.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Run the spatial drum: ``simulate_spatial(SpatialModel(cells=N), omega=..., noise=..., avalanches=K)``.
 
 Python validates, packs the state and the protocol, calls a compiled kernel of
-:mod:`drumflow.spatial._kernel` in chunks (growing the sample buffer when it fills) and
+:mod:`drumflow.spatial._kernels` in chunks (growing the sample buffer when it fills) and
 wraps the rows (a pandas table) and the profiles (an xarray Dataset) in a :class:`SpatialRun`.
 """
 
@@ -296,12 +296,12 @@ def simulate_spatial(
         Default: ``"dopri5"`` without noise, :func:`default_method` with (``"rk4"`` up to ``N = 82``,
         then ``"heun"``). ``"rk4"``: the classical Runge-Kutta
         method on the noise's piecewise-linear path at the fixed step ``dt``
-        (:func:`drumflow.spatial._kernel.run_sde_rk4`; fourth order in the drift, events on the
+        (:func:`drumflow.spatial._kernels.run_sde_rk4`; fourth order in the drift, events on the
         step's cubic interpolant). ``"heun"``: stochastic Heun at the fixed step ``dt``, the
         reference of the checks. ``"adaptive"``: the Heun step, its length set by an error estimate
         (``rtol``, ``atol``; defaults :data:`ADAPTIVE_RTOL`, :data:`ADAPTIVE_ATOL`), at most ``dt``
         (default :data:`ADAPTIVE_DT_MAX`) and at most the stability limit at the current state,
-        on one Brownian path (:func:`drumflow.spatial._kernel.run_sde_adaptive`).
+        on one Brownian path (:func:`drumflow.spatial._kernels.run_sde_adaptive`).
     chains : int
         Independent trajectories from rest (noisy runs), ``avalanches`` shared among them
         (the first chains take the remainder); ``t_end`` applies to each. Chain 0 draws from
@@ -324,7 +324,7 @@ def simulate_spatial(
         chains, the final state and ``episode_start`` are chain 0's, and ``regime`` is
         ``"continuous"`` (``"vertical"``) if any chain ended so.
     """
-    from . import _kernel as K
+    from . import _kernels as K
 
     spatial = SpatialModel() if spatial is None else spatial
     if not isinstance(spatial, SpatialModel):
@@ -630,7 +630,7 @@ class _Chain:
     """
 
     def __init__(self, *, n, h0, sample_every, tstop, avalanches, burn, seed, Cc, width) -> None:
-        from . import _kernel as K
+        from . import _kernels as K
 
         self.y = np.zeros(2 * n)
         self.y[:n] = h0
@@ -686,7 +686,7 @@ class _Chain:
 
     def table_rows(self) -> np.ndarray:
         """The rows after the burn-in (the burnt-in avalanches are the relaxation from the initial flat surface)."""
-        from . import _kernel as K
+        from . import _kernels as K
 
         rows = np.concatenate(self.row_chunks) if self.row_chunks else np.empty((0, K.NROW))
         return rows[self.burn :]

@@ -230,11 +230,11 @@ def spatial_ramp(
     """
     import pandas as pd
 
-    from ..analysis.hysteresis import _check_ramp, read_transitions
-    from ..protocol import up_down
+    from ..analysis.hysteresis import read_transitions
+    from ..protocol import check_ramp, up_down
 
     spatial = _check_spatial(spatial)
-    rate, noise, lo, hi, offset = _check_ramp(rate, noise, omega_low, omega_high, offset)
+    rate, noise, lo, hi, offset = check_ramp(rate, noise, omega_low, omega_high, offset)
     proto = up_down(lo, hi, rate, t0=offset)
     t_turn = offset + (hi - lo) / rate
     t_end = proto.t_end
@@ -822,11 +822,10 @@ def rest_fraction_along_ramp(
     """
     import pandas as pd
 
-    from ..analysis.hysteresis import _check_ramp
-    from ..protocol import up_down
+    from ..protocol import check_ramp, up_down
 
     spatial = _check_spatial(spatial)
-    rate, _, lo, hi, offset = _check_ramp(rate, 0.0, omega_low, omega_high, offset)
+    rate, _, lo, hi, offset = check_ramp(rate, 0.0, omega_low, omega_high, offset)
     window = check_finite("window", window, positive=True)
     rtol = check_finite("rtol", rtol, positive=True)
     if not 1e-14 <= rtol <= 1e-6:

@@ -33,10 +33,8 @@ from .stuck import stuck_fraction_transitions
 from .sweeps import ramp_sweep, tolerance_sensitivity
 from .transitions import Transitions, read_transitions
 
-# private names that files outside the package import from here: _check_ramp
-# (drumflow.spatial.transition), _stop_times (drumflow.plotting.hysteresis), _hopf and
+# private names that files outside the package import from here: _stop_times (drumflow.plotting.hysteresis), _hopf and
 # _stuck_reference (tests/analysis/test_hysteresis.py)
-from .ramp import _check_ramp as _check_ramp  # isort: skip
 from .references import _hopf as _hopf  # isort: skip
 from .stuck import _stuck_reference as _stuck_reference  # isort: skip
 from .transitions import _stop_times as _stop_times  # isort: skip

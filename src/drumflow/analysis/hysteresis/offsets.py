@@ -15,8 +15,9 @@ import numpy as np
 from ... import paper
 from ...io import to_jsonable as _json
 from ...model import DrumModel, ParameterError, check_count
+from ...protocol import check_ramp
 from .._checks import check_model as _check_model
-from .ramp import _check_ramp, ramp_hysteresis
+from .ramp import ramp_hysteresis
 from .references import avalanche_period
 
 
@@ -124,7 +125,7 @@ def offset_spread(
     """
     model = _check_model(model)
     n_offsets = check_count("n_offsets", n_offsets, 1)
-    _check_ramp(rate, noise, omega_low, omega_high, 0.0)
+    check_ramp(rate, noise, omega_low, omega_high, 0.0)
     period = avalanche_period(model, omega_low)
     if not math.isfinite(period):
         raise ParameterError(f"omega_low = {omega_low:g} is in the continuous regime: no avalanche period")

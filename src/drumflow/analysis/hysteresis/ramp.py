@@ -19,23 +19,12 @@ import pandas as pd
 from ... import paper
 from ...io import to_jsonable as _json
 from ...model import DrumModel, ParameterError, check_finite
-from ...protocol import up_down
+from ...protocol import check_ramp, up_down
 from ...simulation import DEFAULT_DT, DEFAULT_RTOL, simulate
 from .._checks import check_model as _check_model
 from .references import avalanche_period
 from .stuck import stuck_fraction_transitions
 from .transitions import Transitions, read_transitions
-
-
-def _check_ramp(rate: float, noise: float, omega_low: float, omega_high: float, offset: float) -> tuple:
-    rate = check_finite("rate", rate, positive=True)
-    noise = check_finite("noise", noise, nonneg=True)
-    lo = check_finite("omega_low", omega_low, nonneg=True)
-    hi = check_finite("omega_high", omega_high, nonneg=True)
-    if not hi > lo:
-        raise ParameterError(f"omega_high = {hi:g} must be > omega_low = {lo:g}")
-    offset = check_finite("offset", offset, nonneg=True)
-    return rate, noise, lo, hi, offset
 
 
 @dataclass(frozen=True, eq=False)
@@ -275,7 +264,7 @@ def ramp_hysteresis(
     True
     """
     model = _check_model(model)
-    rate, noise, lo, hi, offset = _check_ramp(rate, noise, omega_low, omega_high, offset)
+    rate, noise, lo, hi, offset = check_ramp(rate, noise, omega_low, omega_high, offset)
     if method not in ("auto", "dopri5", "heun"):
         raise ParameterError(f"method = {method!r} must be one of auto, dopri5, heun")
     proto = up_down(lo, hi, rate, t0=offset)

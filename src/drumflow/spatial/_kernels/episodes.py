@@ -1,0 +1,145 @@
+"""The episode logic: interfaces' onsets, peaks and stops read into avalanche rows and micro-slips.
+
+An episode opens when an interface starts sliding while all were at rest and ends when the
+last one sticks; :func:`limits` says when a kernel must return to Python.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .layout import (
+    C_MAXSLIP,
+    C_NTARGET,
+    C_TPAUSE,
+    C_TSTOP,
+    PH_BC,
+    PH_CD,
+    PH_DA,
+    R_INAV,
+    R_J_B,
+    R_JB_DONE,
+    R_M_B,
+    R_N_AV,
+    R_N_MICRO,
+    R_N_MOV,
+    R_N_ROWS,
+    R_N_SAMP,
+    R_OM_B,
+    R_PH,
+    R_T_AL,
+    R_T_B,
+    R_T_C,
+    R_T_D,
+    R_T_LASTA,
+    R_TH_B,
+    R_V_PEAK,
+    STATUS_CONTINUOUS,
+    STATUS_PAUSE,
+    STATUS_ROWS_FULL,
+    STATUS_SAMPLES_FULL,
+    STATUS_TARGET,
+    STATUS_TSTOP,
+    _jit,
+)
+
+
+@_jit
+def ep_onset(R, ever, j, t, th_chord, w, mass):
+    """Interface ``j`` starts sliding at ``t``; it opens an avalanche if all were at rest."""
+    if R[R_INAV] == 0.0:
+        R[R_INAV] = 1.0
+        R[R_T_B] = t
+        R[R_J_B] = j
+        R[R_TH_B] = th_chord
+        R[R_OM_B] = w
+        R[R_T_C] = np.nan
+        R[R_T_D] = np.nan
+        R[R_T_AL] = np.nan
+        R[R_PH] = PH_BC
+        R[R_JB_DONE] = 0.0
+        R[R_V_PEAK] = 0.0
+        R[R_M_B] = mass
+        ever[:] = 0
+    ever[j] = 1
+    R[R_N_MOV] += 1.0
+
+
+@_jit
+def ep_peak(R, j, t_c, v_c, thr):
+    """A maximum ``v_c`` of interface ``j`` at ``t_c``: C when it is the onset interface's first reaching ``thr``."""
+    R[R_V_PEAK] = max(R[R_V_PEAK], v_c)
+    if j == int(R[R_J_B]) and R[R_JB_DONE] == 0.0 and R[R_PH] == PH_BC and v_c >= thr:
+        R[R_T_C] = t_c
+        R[R_PH] = PH_CD
+
+
+@_jit
+def ep_stop(R, ever, j, t, th_chord, mass, rows, thr, floor):
+    """Interface ``j`` sticks at ``t``; when it was the last one sliding the episode ends.
+
+    An episode whose peak velocity (all interfaces) reached ``thr`` is an avalanche and
+    becomes a row; the others are micro-slips, counted when their peak reaches ``floor``.
+    """
+    R[R_N_MOV] -= 1.0
+    if j == int(R[R_J_B]) and R[R_JB_DONE] == 0.0:
+        R[R_JB_DONE] = 1.0
+        if R[R_PH] == PH_DA:
+            R[R_T_AL] = t
+    if R[R_N_MOV] > 0.0:
+        return
+    if R[R_V_PEAK] >= thr:
+        i = int(R[R_N_ROWS])
+        if i < rows.shape[0]:
+            first = -1
+            last = -1
+            cnt = 0
+            for k in range(ever.size):
+                if ever[k]:
+                    if first < 0:
+                        first = k
+                    last = k
+                    cnt += 1
+            rows[i, 0] = R[R_T_B]
+            rows[i, 1] = R[R_T_B] - R[R_T_LASTA]
+            rows[i, 2] = R[R_T_C] - R[R_T_B]
+            if R[R_PH] == PH_DA:
+                rows[i, 3] = R[R_T_D] - R[R_T_C]
+                rows[i, 4] = R[R_T_AL] - R[R_T_D]
+            else:
+                rows[i, 3] = np.nan
+                rows[i, 4] = np.nan
+            rows[i, 5] = R[R_TH_B]
+            rows[i, 6] = th_chord
+            rows[i, 7] = R[R_V_PEAK]
+            rows[i, 8] = R[R_OM_B]
+            rows[i, 9] = t - R[R_T_B]
+            rows[i, 10] = R[R_J_B]
+            rows[i, 11] = first
+            rows[i, 12] = last
+            rows[i, 13] = cnt
+            rows[i, 14] = mass - R[R_M_B]
+            R[R_N_ROWS] = i + 1
+        R[R_N_AV] += 1.0
+        R[R_T_LASTA] = t
+    elif R[R_V_PEAK] >= floor:
+        R[R_N_MICRO] += 1.0
+    R[R_INAV] = 0.0
+
+
+@_jit
+def limits(R, Cc, t, rows, samples_cap, sampling):
+    """Status code if the run must return to Python now, else -1."""
+    if R[R_N_AV] >= Cc[C_NTARGET]:
+        return STATUS_TARGET
+    if t >= Cc[C_TSTOP]:
+        return STATUS_TSTOP
+    if R[R_INAV] != 0.0 and t - R[R_T_B] > Cc[C_MAXSLIP]:
+        return STATUS_CONTINUOUS
+    if R[R_N_ROWS] >= rows.shape[0]:
+        return STATUS_ROWS_FULL
+    if sampling and R[R_N_SAMP] >= samples_cap:
+        return STATUS_SAMPLES_FULL
+    if t >= Cc[C_TPAUSE]:
+        return STATUS_PAUSE
+    return -1

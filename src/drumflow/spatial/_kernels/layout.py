@@ -1,0 +1,43 @@
+"""The layouts the spatial kernels share with their caller (:mod:`drumflow.spatial.simulate`).
+
+A kernel's whole state between calls lives in the caller's arrays, so a run can be cut into
+several calls and resumed: the run record ``R`` (``NREC`` floats, entries ``R_*``), the
+controls ``Cc`` (``NCTRL`` floats, entries ``C_*``), the rows of the avalanche table
+(``NROW`` columns, ``ROW_COLUMNS``) and, for the adaptive kernel, the stack of future
+Brownian increments (``BRIDGE_DEPTH`` deep). A kernel returns one of the ``STATUS_*`` codes;
+``PH_*`` are the phases of the onset interface. ``_jit`` is the compile options of every
+kernel of the package.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+
+# ---------------------------------------------------------------- run record (float vector R)
+(R_INAV, R_T_B, R_J_B, R_TH_B, R_OM_B, R_T_C, R_T_D, R_T_AL, R_PH, R_JB_DONE, R_V_PEAK, R_M_B,
+ R_T_LASTA, R_N_MICRO, R_N_AV, R_N_ROWS, R_N_MOV, R_T, R_H, R_NEXT_SAMPLE, R_N_SAMP, R_N_STEPS, R_TOP,
+ R_N_REJ, R_N_CAPPED) = range(25)  # fmt: skip
+NREC = 25
+
+# ---------------------------------------------------------------- controls (float vector Cc)
+(C_RTOL, C_ATOL, C_HMAX, C_TSTOP, C_MAXSLIP, C_THR, C_FLOOR, C_SAMPLE, C_NTARGET, C_DT, C_D0, C_TPAUSE,
+ C_L, C_LAM, C_KAPPA, C_LTOT, C_HMIN, C_JV, C_VSCALE, C_HPEAK) = range(20)  # fmt: skip
+NCTRL = 20
+#: Depth of the adaptive kernel's stack of future Brownian increments (a rejected step's
+#: increment is kept and split by Brownian bridges; each rejection at least halves the step).
+BRIDGE_DEPTH = 64
+
+ROW_COLUMNS = (
+    "t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B",
+    "duration", "j_B", "j_first", "j_last", "n_slipped", "size",
+)  # fmt: skip
+NROW = len(ROW_COLUMNS)
+
+STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_ROWS_FULL, STATUS_SAMPLES_FULL, STATUS_PAUSE, STATUS_VERTICAL = (
+    range(7)
+)
+# phases of the onset interface
+PH_BC, PH_CD, PH_DA = 1, 2, 3
+
+#: The compile options of every kernel of the package.
+_jit = nb.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
