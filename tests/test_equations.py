@@ -12,6 +12,7 @@ import math
 import sys
 from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 
@@ -20,6 +21,12 @@ from drumflow import _equations as EQ
 from drumflow import _fastkernel as FK
 from drumflow import _kernels as K
 from drumflow.analysis import slowdown, steady
+
+# The equations as a compiled kernel evaluates them (they are registered with numba and
+# compiled where a kernel calls them); the module's functions themselves run in Python.
+compiled_drift = numba.njit(lambda v, s, c, w, p: EQ.slip_drift(v, s, c, w, p))
+compiled_jacobian = numba.njit(lambda v, s, c, p: EQ.jacobian(v, s, c, p))
+compiled_friction = numba.njit(lambda v, c, p: EQ.friction(v, c, p))
 
 LAWS = ("paper", "exponential")
 
@@ -72,8 +79,8 @@ def test_every_drift_agrees_with_the_reference(rng, baseline_drift):
         d = rng.uniform(-0.01, 0.01)  # the fast path's shifted angle
         s0, c0 = math.sin(th - d), math.cos(th - d)
         got = {
-            "compiled": EQ.slip_drift(v, s, c, w, p),
-            "generic": EQ.generic.slip_drift(v, s, c, w, p),
+            "compiled": compiled_drift(v, s, c, w, p),
+            "python": EQ.slip_drift(v, s, c, w, p),
             "kernels.rhs": K.rhs(0.0, v, th, False, p, pt, np.full(1, w)),
             "kernels.drift_w": K.drift_w(v, th, False, w, p),
             "fast.slip_rhs": FK.slip_rhs(v, th, w, p)[:2],
@@ -88,7 +95,7 @@ def test_every_drift_agrees_with_the_reference(rng, baseline_drift):
             assert a == pytest.approx(ref[0], rel=1e-13, abs=1e-14), (name, m, v, th)
             assert b == pytest.approx(ref[1], rel=1e-13, abs=1e-16), (name, m, v, th)
         assert float(m.friction(th, v)) == pytest.approx(math.sin(th) - ref[0], rel=1e-13, abs=1e-14)
-        assert EQ.friction(v, c, p) == pytest.approx(math.sin(th) - ref[0], rel=1e-13, abs=1e-14)
+        assert compiled_friction(v, c, p) == pytest.approx(math.sin(th) - ref[0], rel=1e-13, abs=1e-14)
         assert K.event_fn(2, v, th, p) == pytest.approx(ref[0], rel=1e-13, abs=1e-14)
 
 
@@ -98,8 +105,8 @@ def test_every_jacobian_agrees_with_finite_differences(rng):
         ref = reference_jacobian(v, th, w, m)
         s, c = math.sin(th), math.cos(th)
         got = {
-            "compiled": EQ.jacobian(v, s, c, p),
-            "generic": EQ.generic.jacobian(v, s, c, p),
+            "compiled": compiled_jacobian(v, s, c, p),
+            "python": EQ.jacobian(v, s, c, p),
             "fast.slip_rhs": FK.slip_rhs(v, th, w, p)[2:6],
             "slowdown._field": slowdown._field(m, w)[1](v, th),
         }
@@ -121,17 +128,22 @@ def test_fold_is_the_minimum_of_the_friction(rng):
         assert K.event_fn(3, v, th, p) == pytest.approx(v - vr, rel=1e-13, abs=1e-15)
 
 
-def test_generic_equations_run_on_arrays_and_are_the_compiled_code(rng):
+def test_the_equations_run_on_arrays_and_compiled_to_the_same_bits(rng):
     m = df.DrumModel(law="exponential")
     p = m.kernel_params()
     v = rng.uniform(0, 2, 50)
     th = rng.uniform(0.3, 1.2, 50)
-    fv, ft = EQ.generic.slip_drift(v, np.sin(th), np.cos(th), 3e-4, p)
+    fv, ft = EQ.slip_drift(v, np.sin(th), np.cos(th), 3e-4, p)
     for i in range(v.size):
-        a, b = EQ.slip_drift(v[i], math.sin(th[i]), math.cos(th[i]), 3e-4, p)
+        a, b = compiled_drift(v[i], math.sin(th[i]), math.cos(th[i]), 3e-4, p)
         assert fv[i] == pytest.approx(a, rel=1e-15, abs=1e-16) and ft[i] == pytest.approx(b, rel=1e-15)
-    # one source text: the Python twins run the compiled functions' own code
-    assert EQ.generic.slip_drift.__code__ is EQ.slip_drift.py_func.__code__
+    # one text, two ways of running it: with + - * / only (the paper's law), Python and the
+    # compiled code agree to the bit (the exponential law's exp may differ in the last bit)
+    q = df.DrumModel().kernel_params()
+    for i in range(v.size):
+        args = (v[i], math.sin(th[i]), math.cos(th[i]), 3e-4, q)
+        assert EQ.slip_drift(*args) == compiled_drift(*args)
+    # the laws are drumflow.friction's own functions, not copies
     from drumflow import friction
 
-    assert EQ.generic.dry is friction.dry is EQ.dry.py_func
+    assert EQ.dry is friction.dry and EQ.dry_derivatives is friction.dry_derivatives

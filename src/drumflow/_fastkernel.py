@@ -19,9 +19,6 @@ import math
 
 import numba as nb
 import numpy as np
-from llvmlite import ir
-from numba.core import types
-from numba.extending import intrinsic
 
 from . import _dopri as DP
 from . import _kernels as K
@@ -204,46 +201,22 @@ def sample_ig(state, mu, lam, n):
 
 
 # ---------------------------------------------------------------- a cheap power for the step-size controller
-@intrinsic
-def _f2i(typingctx, x):
-    """The bits of a float64 as an int64."""
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(64))
-
-    return types.int64(types.float64), codegen
-
-
-@intrinsic
-def _i2f(typingctx, x):
-    """The float64 with the bits of an int64."""
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.DoubleType())
-
-    return types.float64(types.int64), codegen
-
-
-_MANT = (1 << 52) - 1
-_ONE_BITS = 1023 << 52
-
-
 @_jit
 def _fast_pow(x, e):
     """``x**e`` for ``1e-300 < x < 1e300`` and ``|e| <= 1``, to 0.1 % (a step-size factor, not a result).
 
-    ``log2 x`` from the exponent bits and a cubic in the mantissa, ``2**y`` from a
-    cubic in the fraction and the exponent bits: a few integer and floating-point
-    operations instead of the library ``pow`` on the critical path of every step.
+    With ``x = (1 + u) 2^n`` (:func:`math.frexp`), ``log2 x = n + log2(1 + u)`` by a cubic in
+    ``u``; then ``2**y = 2^floor(y) 2^f`` with ``2^f`` a cubic in the fraction ``f``
+    (:func:`math.ldexp`). A few multiplications instead of the library ``pow`` on the
+    critical path of every step; ``tests/test_fast.py`` checks the accuracy.
     """
-    i = _f2i(x)
-    ex = (i >> 52) - 1023
-    u = _i2f((i & _MANT) | _ONE_BITS) - 1.0  # mantissa - 1, in [0, 1)
-    y = e * (ex + u * (1.4208645 + u * (-0.5772507 + u * 0.1563862)))  # log2(1 + u) to 1e-3
+    m, ex = math.frexp(x)  # x = m 2^ex, m in [0.5, 1)
+    u = 2.0 * m - 1.0  # x = (1 + u) 2^(ex - 1), u in [0, 1), exact
+    y = e * (ex - 1 + u * (1.4208645 + u * (-0.5772507 + u * 0.1563862)))  # log2(1 + u) to 1e-3
     n = math.floor(y)
     f = y - n
     q = 1.0 + f * (0.6959285 + f * (0.2249463 + f * 0.0791252))  # 2**f in [1, 2), to 1.5e-4
-    return _i2f(_f2i(q) + int(n) * (1 << 52))
+    return math.ldexp(q, int(n))
 
 
 @_jit

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import pandas as pd
 import pytest
@@ -42,6 +43,10 @@ def _field(model, omega):
         return np.array([dv, omega - model.rho * v * math.tan(th)])
 
     return f
+
+
+#: The Jacobian as a compiled kernel evaluates it (the equations are registered with numba).
+_compiled_jacobian = numba.njit(lambda v, s, c, p: _equations.jacobian(v, s, c, p))
 
 
 def _central_jacobian(f, x, h=1e-6):
@@ -106,8 +111,8 @@ def test_analytic_jacobian_against_finite_differences(law, rng):
             Jfd = _central_jacobian(f, x)
             s, c = math.sin(th), math.cos(th)
             # the compiled equations, their Python twin and the analyses' (..., 2, 2) array
-            compiled = np.array(_equations.jacobian(v, s, c, p)).reshape(2, 2)
-            generic = np.array(_equations.generic.jacobian(v, s, c, p)).reshape(2, 2)
+            compiled = np.array(_compiled_jacobian(v, s, c, p)).reshape(2, 2)
+            generic = np.array(_equations.jacobian(v, s, c, p)).reshape(2, 2)
             np.testing.assert_allclose(compiled, Jfd, rtol=1e-7, atol=1e-9)
             np.testing.assert_allclose(generic, compiled, rtol=1e-14, atol=1e-16)
             np.testing.assert_allclose(slip_jacobian(model, v, th), compiled, rtol=1e-14, atol=1e-16)
@@ -125,7 +130,7 @@ def test_vector_field_and_fold_gap_match_the_formulas(law, rng):
         np.testing.assert_allclose(vector_field(model, omega)([v, th]), _field(model, omega)([v, th]), rtol=1e-13)
         # fold gap: zero at the minimiser of F(theta, .)
         vr = float(model.v_r_of(th))
-        assert _equations.generic.fold_gap(vr, math.cos(th), model.kernel_params()) == pytest.approx(0.0, abs=1e-15)
+        assert _equations.fold_gap(vr, math.cos(th), model.kernel_params()) == pytest.approx(0.0, abs=1e-15)
         h = 1e-5
         F = [_friction(law, model.alpha, model.alpha1, model.beta, th, vr + d) for d in (-h, 0.0, h)]
         assert (F[2] - F[0]) / (2 * h) == pytest.approx(0.0, abs=1e-8)

@@ -25,7 +25,7 @@ def _field(model: DrumModel, omega: float):
     :func:`scipy.integrate.solve_ivp`, ``jac(v, theta)`` the four entries (arrays allowed).
     """
     p = model.kernel_params()
-    drift, jacobian = _eq.generic.slip_drift, _eq.generic.jacobian
+    drift, jacobian = _eq.slip_drift, _eq.jacobian
 
     def f(t: float, y: np.ndarray) -> np.ndarray:
         v, th = y[0], y[1]
@@ -40,7 +40,7 @@ def _field(model: DrumModel, omega: float):
 def _fold_gap_event(model: DrumModel, direction: int):
     """The event ``v - v_r(theta) = 0`` (:func:`drumflow._equations.fold_gap`) for ``solve_ivp``."""
     p = model.kernel_params()
-    gap = _eq.generic.fold_gap
+    gap = _eq.fold_gap
 
     def ev(t: float, y: np.ndarray) -> float:
         return float(gap(y[0], math.cos(y[1]), p))
@@ -56,7 +56,7 @@ def _on_repelling_branch(model: DrumModel, v: float) -> float:
     p = model.kernel_params()
 
     def g(th: float) -> float:
-        return float(_eq.generic.accel(v, math.sin(th), math.cos(th), p))
+        return float(_eq.accel(v, math.sin(th), math.cos(th), p))
 
     return brentq(g, model.theta_r, model.theta_m, xtol=XTOL, rtol=RTOL)
 
@@ -73,7 +73,7 @@ def _steady_eigenvalues(model: DrumModel, omega: float) -> tuple[float, float, f
     p = model.kernel_params()
 
     def g(th: float) -> float:
-        return float(_eq.generic.accel(omega / (model.rho * math.tan(th)), math.sin(th), math.cos(th), p))
+        return float(_eq.accel(omega / (model.rho * math.tan(th)), math.sin(th), math.cos(th), p))
 
     grid = np.linspace(max(1e-3, model.theta_r - 0.2), model.theta_m, 4001)
     with np.errstate(under="ignore"):  # the exponential law underflows to 0 at large v: harmless

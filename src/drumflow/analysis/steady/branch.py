@@ -166,7 +166,7 @@ def steady_branch(model: DrumModel | None, omegas: Any, *, grid: int = 4096) -> 
         vv = om / (model.rho * np.tan(th))
         # near theta = 0 the drive needs huge v: the exponential law underflows to 0 there, as it should
         with np.errstate(under="ignore"):
-            hv = _eq.generic.accel(vv, s, c, p)
+            hv = _eq.accel(vv, s, c, p)
             roots = roots_on_grid(_eq5(model, float(om)), th, hv)
         for r in roots:
             rows.append((float(om), r, float(om) / (model.rho * math.tan(r))))

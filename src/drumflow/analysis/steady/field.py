@@ -44,7 +44,7 @@ def vector_field(model: DrumModel, omega: float) -> Callable[[Sequence], list]:
     [0.056722, -0.000121]
     """
     p = model.kernel_params()
-    drift = _eq.generic.slip_drift
+    drift = _eq.slip_drift
 
     def f(x: Sequence) -> list:
         v, th = x
@@ -82,7 +82,7 @@ def slip_jacobian(model: DrumModel, v, theta) -> np.ndarray:
     theta = np.asarray(theta, dtype=float)
     v = np.asarray(v, dtype=float)
     with np.errstate(under="ignore"):  # the exponential law underflows to 0 far out: harmless
-        jvv, jvt, jtv, jtt = _eq.generic.jacobian(v, np.sin(theta), np.cos(theta), model.kernel_params())
+        jvv, jvt, jtv, jtt = _eq.jacobian(v, np.sin(theta), np.cos(theta), model.kernel_params())
     J = np.empty((*np.broadcast(theta, v).shape, 2, 2))
     J[..., 0, 0] = jvv
     J[..., 0, 1] = jvt
@@ -138,4 +138,4 @@ def jacobian(model: DrumModel, theta, v) -> np.ndarray:
 
 def _slip_accel(p, theta: float, v: float) -> float:
     """``sin(theta) - F(theta, v)`` for floats."""
-    return float(_eq.generic.accel(v, math.sin(theta), math.cos(theta), p))
+    return float(_eq.accel(v, math.sin(theta), math.cos(theta), p))
