@@ -1,8 +1,9 @@
 """The ``drumflow`` command line. It parses, calls the public API and prints: no science here.
 
 One module per command (``constants``, ``simulate``, ``steady``, ``slowdown``, ``ramp``,
-``stats``, ``reproduce``) or group (``sweep``); :mod:`._common` holds the shared options,
-printing and the translation of error messages into option names.
+``stats``, ``reproduce``) or group (``sweep``, ``spatial``); :mod:`._common` holds the shared
+options, printing and the translation of error messages into option names. An analysis's
+command is registered in :data:`drumflow.registry.ANALYSES`, the tools' in :data:`TOOLS`.
 
 Start-up is kept short: the command modules import click and numpy only, and each
 command imports the libraries it needs (numba, scipy, pandas, matplotlib, dask) when
@@ -17,44 +18,51 @@ import sys
 
 import click
 
+from .. import registry
 from .._version import __version__
 from ..model import ParameterError
-from . import constants as _constants
-from . import ramp as _ramp
-from . import reproduce as _reproduce
-from . import simulate as _simulate
-from . import slowdown as _slowdown
-from . import spatial as _spatial
-from . import stats as _stats
-from . import steady as _steady
-from . import sweep as _sweep
 
-__all__ = ["cli", "main"]
+__all__ = ["cli", "main", "make_cli", "TOOLS"]
+
+#: The commands that are not an analysis: running the model, everything at once, sweeps.
+#: The analyses' commands come from :data:`drumflow.registry.ANALYSES`.
+TOOLS: tuple[str, ...] = (
+    "drumflow.cli.simulate:simulate_cmd",
+    "drumflow.cli.reproduce:reproduce",
+    "drumflow.cli.sweep:sweep",
+)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
-@click.version_option(__version__, prog_name="drumflow")
-def cli() -> None:
-    """Granular avalanches in a rotating drum: the mean-field stick-slip model of
-    Benza, Nori & Pla, simulated exactly, analysed and set beside the paper.
+def make_cli(analyses: tuple[registry.Analysis, ...] | None = None) -> click.Group:
+    """The ``drumflow`` command group: :data:`TOOLS` and every registered analysis's command.
 
-    Start with `drumflow constants`, `drumflow simulate --omega 3e-4 --avalanches 5`,
-    or run everything: `drumflow reproduce`.
+    Parameters
+    ----------
+    analyses : tuple of drumflow.registry.Analysis, optional
+        The analyses whose commands to add (default :data:`drumflow.registry.ANALYSES`).
+
+    Returns
+    -------
+    click.Group
+        The group; :data:`cli` is the one built from the registry at import.
     """
 
+    @click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+    @click.version_option(__version__, prog_name="drumflow")
+    def cli() -> None:
+        """Granular avalanches in a rotating drum: the mean-field stick-slip model of
+        Benza, Nori & Pla, simulated exactly, analysed and set beside the paper.
 
-for _command in (
-    _constants.constants,
-    _simulate.simulate_cmd,
-    _steady.steady,
-    _ramp.ramp_cmd,
-    _slowdown.slowdown,
-    _stats.stats,
-    _reproduce.reproduce,
-    _sweep.sweep,
-    _spatial.spatial,
-):
-    cli.add_command(_command)
+        Start with `drumflow constants`, `drumflow simulate --omega 3e-4 --avalanches 5`,
+        or run everything: `drumflow reproduce`.
+        """
+
+    for path in (*TOOLS, *registry.commands(analyses)):
+        cli.add_command(registry.resolve(path))
+    return cli
+
+
+cli = make_cli()
 
 
 def main(argv: list[str] | None = None) -> int:
