@@ -1,10 +1,13 @@
 """What a user's first calls cost, measured side by side in one run.
 
 * **The default noisy command**: the whole-process wall time of
-  ``drumflow simulate --omega 3e-4 --noise 1e-8 -n 100000 --seed 1 --out t.parquet`` (its
+  ``drumflow simulate --omega 3e-4 --noise 1e-8 -n 1000000 --seed 1 --out t.parquet`` (its
   defaults: the fast path), as avalanches per second, against the rate of the
   straightforward compiled loop of ``benchmarks/baseline.py`` measured in this process.
-  Target: at least 30 times the baseline.
+  Target: at least 60 times the baseline. With ``--ref SRC`` (the ``src`` folder of an
+  earlier checkout) the same command of that checkout runs in alternating rounds with this
+  one (both as ``python -m drumflow``), and the ratio of their rates is printed: the
+  throughput must not fall.
 * **The Heun kernel**: ``simulate(..., method="heun")`` against the baseline, the same
   scheme with the same seed (the tables are bit-identical, checked here too). Target: at
   least 0.8 times the baseline.
@@ -15,8 +18,9 @@
   a run-time value, so both use the same compiled code), and with an empty cache (the
   one-off compile cost).
 
-    python benchmarks/bench_engine.py                  # about two minutes on 2 cores
+    python benchmarks/bench_engine.py                  # about three minutes on 2 cores
     python benchmarks/bench_engine.py --out engine.json
+    python benchmarks/bench_engine.py --ref /path/to/old/checkout/src --no-compile
 """
 
 from __future__ import annotations
@@ -72,36 +76,57 @@ def heun_rate(n: int, repeat: int) -> tuple[float, bool]:
     return rate, same
 
 
+def _command(n: int, out: Path, src: str | None) -> tuple[list[str], dict]:
+    """The timed command line and its environment (``src``: run that checkout's package instead)."""
+    args = ["simulate", "--omega", str(W), "--noise", str(D0), "-n", str(n), "--seed", "1", "--out", str(out)]
+    env = dict(os.environ)
+    if src is None:
+        return [*_cli(), *args], env
+    env["PYTHONPATH"] = str(Path(src).resolve())
+    return [sys.executable, "-m", "drumflow", *args], env
+
+
+def _timed(argv: list[str], env: dict, out: Path) -> tuple[float, str]:
+    out.unlink(missing_ok=True)
+    t0 = time.perf_counter()
+    r = subprocess.run(argv, capture_output=True, text=True, env=env)
+    dt = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} failed: {r.stderr[-500:]}")
+    return dt, r.stdout
+
+
 def command_rate(n: int, repeat: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "t.parquet"
-        argv = [
-            *_cli(),
-            "simulate",
-            "--omega",
-            str(W),
-            "--noise",
-            str(D0),
-            "-n",
-            str(n),
-            "--seed",
-            "1",
-            "--out",
-            str(out),
-        ]
+        argv, env = _command(n, out, None)
         times = []
         for i in range(repeat + 1):  # the first run warms the file and compiled-code caches
-            out.unlink(missing_ok=True)
-            t0 = time.perf_counter()
-            r = subprocess.run(argv, capture_output=True, text=True)
-            dt = time.perf_counter() - t0
-            if r.returncode != 0:
-                raise SystemExit(f"{' '.join(argv)} failed: {r.stderr[-500:]}")
+            dt, stdout = _timed(argv, env, out)
             if i:
                 times.append(dt)
         rows = len(__import__("pandas").read_parquet(out))
-        header = r.stdout.splitlines()[:3]
+        header = stdout.splitlines()[:3]
     return {"command": " ".join(argv[1:]), "best_s": min(times), "times_s": times, "rows": rows, "header": header}
+
+
+def against_ref(n: int, repeat: int, ref: str) -> dict:
+    """The command of this checkout and of ``ref`` in alternating rounds, both as ``python -m drumflow``."""
+    here = str(Path(__file__).resolve().parents[1] / "src")
+    times: dict[str, list[float]] = {"this": [], "ref": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "t.parquet"
+        for i in range(repeat + 1):
+            for key, src in (("this", here), ("ref", ref)):
+                dt, _ = _timed(*_command(n, out, src), out)
+                if i:  # the first round warms the caches of both
+                    times[key].append(dt)
+    return {
+        "ref": ref,
+        "times_s": times,
+        "best_s": {k: min(v) for k, v in times.items()},
+        "this_over_ref_throughput": min(times["ref"]) / min(times["this"]),
+    }
 
 
 _FIRST_CALLS = """
@@ -139,10 +164,11 @@ def compile_cache() -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("-n", type=int, default=100_000, help="avalanches of the timed command [100000]")
+    ap.add_argument("-n", type=int, default=1_000_000, help="avalanches of the timed command [1000000]")
     ap.add_argument("--baseline-n", type=int, default=2000, help="avalanches per baseline / Heun round [2000]")
     ap.add_argument("--repeat", type=int, default=3, help="rounds; the best is kept [3]")
     ap.add_argument("--no-compile", action="store_true", help="skip the empty-cache compile measurement")
+    ap.add_argument("--ref", help="src folder of an earlier checkout: compare the command's throughput with it")
     ap.add_argument("--out", type=Path, help="also write the JSON here")
     a = ap.parse_args(argv)
 
@@ -162,6 +188,8 @@ def main(argv: list[str] | None = None) -> int:
         "startup_best_s": {k: v["best_s"] for k, v in start.items()},
         "cpus": os.cpu_count(),
     }
+    if a.ref:
+        res["against_ref"] = against_ref(a.n, a.repeat, a.ref)
     if not a.no_compile:
         res["first_calls_s"] = compile_cache()
 
@@ -169,7 +197,11 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"drumflow simulate -n {a.n} --out t.parquet: {cmd_rate:10.0f} avalanches/s (whole process, {cmd['best_s']:.2f} s)"
     )
-    print(f"   ratio to the baseline: {cmd_rate / base:.1f}x (target >= 30x)")
+    print(f"   ratio to the baseline: {cmd_rate / base:.1f}x (target >= 60x)")
+    if a.ref:
+        r = res["against_ref"]
+        print(f"   against {a.ref}: best {r['best_s']['this']:.2f} s here, {r['best_s']['ref']:.2f} s there: "
+              f"throughput ratio {r['this_over_ref_throughput']:.3f} (target >= 1, within the rounds' scatter)")  # fmt: skip
     print(f"simulate(method='heun') kernel: {heun:10.0f} avalanches/s, {heun / base:.2f}x the baseline (target >= 0.8x);"
           f" bit-identical tables: {same}")  # fmt: skip
     for k, v in res["startup_best_s"].items():
