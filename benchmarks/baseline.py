@@ -28,10 +28,23 @@ import numba as nb
 import numpy as np
 
 from drumflow._equations import accel, fold_gap, slip_drift
-from drumflow.avalanches import KERNEL_COLUMNS
+from drumflow.schema import (
+    NROW,
+    ROW_OMEGA_B,
+    ROW_T_B,
+    ROW_TAU_A,
+    ROW_TAU_B,
+    ROW_TAU_C,
+    ROW_TAU_D,
+    ROW_THETA_A,
+    ROW_THETA_B,
+    ROW_V_PEAK,
+    TABLE,
+)
 
-#: The columns of the table :func:`heun_avalanches` returns.
-COLUMNS = KERNEL_COLUMNS
+#: The columns of the table :func:`heun_avalanches` returns: the kernel columns of
+#: :data:`drumflow.schema.TABLE`, at their offsets ``ROW_*``.
+COLUMNS = TABLE.kernel_names
 
 
 @nb.njit(cache=True)
@@ -44,10 +57,10 @@ def heun_avalanches(p, omega, d0, dt, n_avalanches, theta0, rng, thr=0.1):
     """Run one trajectory from rest at ``theta0`` until ``n_avalanches`` avalanches have stopped.
 
     ``p`` holds the parameters (``DrumModel.kernel_params()``). Returns the
-    ``(n_avalanches, 9)`` table (columns :data:`COLUMNS`) and the number of steps.
+    ``(n_avalanches, NROW)`` table (columns :data:`COLUMNS`) and the number of steps.
     """
     thm = p.theta_m
-    rows = np.full((n_avalanches, 9), np.nan)
+    rows = np.full((n_avalanches, NROW), np.nan)
     sq = math.sqrt(d0 * dt)
     t = 0.0
     v = 0.0
@@ -116,17 +129,17 @@ def heun_avalanches(p, omega, d0, dt, n_avalanches, theta0, rng, thr=0.1):
                 phase = 3
         if stop:  # A: the stop; an avalanche if it reached C, else a micro-slip (part of loading)
             t_a = t + s_end * dt
-            if phase >= 2:
-                rows[n, 0] = t_b
-                rows[n, 1] = t_b - t_lasta
-                rows[n, 2] = t_c - t_b
+            if phase >= 2:  # a row of drumflow.schema.TABLE, as write_row of drumflow._kernels writes it
+                rows[n, ROW_T_B] = t_b
+                rows[n, ROW_TAU_A] = t_b - t_lasta
+                rows[n, ROW_TAU_B] = t_c - t_b
                 if phase == 3:
-                    rows[n, 3] = t_d - t_c
-                    rows[n, 4] = t_a - t_d
-                rows[n, 5] = th_b
-                rows[n, 6] = the
-                rows[n, 7] = v_peak
-                rows[n, 8] = omega
+                    rows[n, ROW_TAU_C] = t_d - t_c
+                    rows[n, ROW_TAU_D] = t_a - t_d
+                rows[n, ROW_THETA_B] = th_b
+                rows[n, ROW_THETA_A] = the
+                rows[n, ROW_V_PEAK] = v_peak
+                rows[n, ROW_OMEGA_B] = omega
                 n += 1
                 t_lasta = t_a
             stuck = True

@@ -25,7 +25,18 @@ import numpy as np
 
 from . import _dopri as DP
 from ._equations import accel, fold_gap, slip_drift
-from .avalanches import KERNEL_COLUMNS
+from .schema import (
+    ROW_OMEGA_B,
+    ROW_T_B,
+    ROW_TAU_A,
+    ROW_TAU_B,
+    ROW_TAU_C,
+    ROW_TAU_D,
+    ROW_THETA_A,
+    ROW_THETA_B,
+    ROW_V_PEAK,
+    TABLE,
+)
 
 # ---------------------------------------------------------------- the episode record (first NEP entries of S)
 E_PHASE, E_T_B, E_TH_B, E_OM_B, E_T_C, E_T_D, E_V_PEAK = range(7)
@@ -45,8 +56,9 @@ C_STEP_PAUSE = 12
 NCTRL = 13
 
 # ---------------------------------------------------------------- outputs
-ROW_COLUMNS = KERNEL_COLUMNS
-NROW = len(ROW_COLUMNS)
+# the avalanche rows: the kernel columns of drumflow.schema.TABLE, written by write_row at the offsets ROW_*
+ROW_COLUMNS = TABLE.kernel_names
+NROW = TABLE.nrow
 SAMPLE_COLUMNS = ("t", "v", "theta", "omega")
 
 STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_ROWS_FULL, STATUS_SAMPLES_FULL, STATUS_PAUSE = range(6)
@@ -148,20 +160,24 @@ def ep_fold(E, t_d):
 
 @_jit
 def write_row(rows, i, E, t_a, th_a):
-    """Row ``i`` of the avalanche table (columns :data:`ROW_COLUMNS`) for the episode ending at ``t_a``."""
-    rows[i, 0] = E[E_T_B]
-    rows[i, 1] = E[E_T_B] - E[E_T_LASTA]  # NaN for the first avalanche (no previous stop)
-    rows[i, 2] = E[E_T_C] - E[E_T_B]
+    """Row ``i`` of the avalanche table (columns :data:`ROW_COLUMNS`) for the episode ending at ``t_a``.
+
+    The one row writer of the 0-D kernels (dopri5, Heun and the fast path): a column of
+    :data:`drumflow.schema.TABLE` is written here, at its offset ``ROW_*``.
+    """
+    rows[i, ROW_T_B] = E[E_T_B]
+    rows[i, ROW_TAU_A] = E[E_T_B] - E[E_T_LASTA]  # NaN for the first avalanche (no previous stop)
+    rows[i, ROW_TAU_B] = E[E_T_C] - E[E_T_B]
     if E[E_PHASE] == PH_DA:
-        rows[i, 3] = E[E_T_D] - E[E_T_C]
-        rows[i, 4] = t_a - E[E_T_D]
+        rows[i, ROW_TAU_C] = E[E_T_D] - E[E_T_C]
+        rows[i, ROW_TAU_D] = t_a - E[E_T_D]
     else:  # stopped without crossing the fold: no D, the split C/D/A is undefined
-        rows[i, 3] = np.nan
-        rows[i, 4] = np.nan
-    rows[i, 5] = E[E_TH_B]
-    rows[i, 6] = th_a
-    rows[i, 7] = E[E_V_PEAK]
-    rows[i, 8] = E[E_OM_B]
+        rows[i, ROW_TAU_C] = np.nan
+        rows[i, ROW_TAU_D] = np.nan
+    rows[i, ROW_THETA_B] = E[E_TH_B]
+    rows[i, ROW_THETA_A] = th_a
+    rows[i, ROW_V_PEAK] = E[E_V_PEAK]
+    rows[i, ROW_OMEGA_B] = E[E_OM_B]
 
 
 @_jit

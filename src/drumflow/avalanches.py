@@ -1,28 +1,11 @@
 """The avalanche table: one row per avalanche, its four phase durations.
 
-Columns:
-
-``t_B``
-    time of the stick-to-slip transition that starts the avalanche (B);
-``tau_A``
-    loading time, B minus the previous stop (``NaN`` for the first avalanche,
-    whose loading did not start from a stop);
-``tau_B``
-    C - B, the sudden rise to the first maximum of ``v``;
-``tau_C``
-    D - C, the slow decrease along the rising branch of ``F`` down to the
-    first downward crossing of the fold ``v = v_r(theta)``;
-``tau_D``
-    A - D, the final decrease to the stop;
-``theta_B``, ``theta_A``
-    angle at onset and at the avalanche's own stop;
-``v_peak``
-    the largest ``v`` of the avalanche;
-``omega_B``
-    ``omega`` at B (useful under ramps);
-``chain``
-    the independent trajectory the avalanche belongs to (0 for a single trajectory).
-    Rows are ordered by chain, then by time; ``t_B`` is the time within the chain.
+Its columns, with their dtypes, units and meanings, are defined once in :mod:`drumflow.schema`
+(:data:`drumflow.schema.TABLE`); :data:`COLUMNS` and :data:`KERNEL_COLUMNS` are its names.
+``tau_A`` is B minus the previous stop, ``NaN`` for the first avalanche, whose loading did not
+start from a stop; ``tau_C`` and ``tau_D`` are ``NaN`` for a slip that stopped without crossing
+the fold. Rows are ordered by ``chain`` (the independent trajectory, 0 for a single one), then
+by time; ``t_B`` is the time within the chain.
 
 The definitions of the phases, micro-slips and the first row are in ``docs/model.md``.
 """
@@ -34,20 +17,24 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .schema import TABLE
+
 if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["COLUMNS", "KERNEL_COLUMNS", "PHASES", "columns", "to_frame", "summary"]
 
-#: The columns the compiled kernels write, in their order.
-KERNEL_COLUMNS: tuple[str, ...] = ("t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B")
-#: The columns of the avalanche table (see the module's docstring).
-COLUMNS: tuple[str, ...] = KERNEL_COLUMNS + ("chain",)
+#: The columns the compiled kernels write, in their order (:data:`drumflow.schema.TABLE`).
+KERNEL_COLUMNS: tuple[str, ...] = TABLE.kernel_names
+#: The columns of the avalanche table (:data:`drumflow.schema.TABLE`).
+COLUMNS: tuple[str, ...] = TABLE.names
+#: The four phase durations. A choice by meaning, not by kind (another duration column would
+#: not be a phase); ``tests/test_schema.py`` checks that they are columns of the table.
 PHASES: tuple[str, ...] = ("tau_A", "tau_B", "tau_C", "tau_D")
 
 
 def columns(rows: np.ndarray, chain=None) -> dict[str, np.ndarray]:
-    """An ``(n, 9)`` array of kernel rows as the avalanche table's columns, without pandas.
+    """An ``(n, NROW)`` array of kernel rows as the avalanche table's columns, without pandas.
 
     The command line writes and summarises a run from these arrays, so that a run that
     only writes a Parquet file never imports pandas (a sixth of the process's fixed cost).
@@ -55,14 +42,16 @@ def columns(rows: np.ndarray, chain=None) -> dict[str, np.ndarray]:
     Parameters
     ----------
     rows : array_like of float
-        Kernel rows, reshaped to ``(n, 9)`` (columns :data:`KERNEL_COLUMNS`).
+        Kernel rows, reshaped to ``(n, NROW)`` (columns :data:`KERNEL_COLUMNS`;
+        ``NROW = len(KERNEL_COLUMNS)``).
     chain : array_like of int, optional
         Each row's chain (length ``n``); all rows are chain 0 when it is omitted.
 
     Returns
     -------
     dict of str to numpy.ndarray
-        ``{column: values}`` in the order of :data:`COLUMNS` (float64, and int64 for ``chain``).
+        ``{column: values}`` in the order of :data:`COLUMNS`, each of its dtype in
+        :data:`drumflow.schema.TABLE` (float64, and int64 for ``chain``).
 
     Examples
     --------
@@ -71,19 +60,18 @@ def columns(rows: np.ndarray, chain=None) -> dict[str, np.ndarray]:
     >>> list(cols) == list(COLUMNS), cols["tau_A"].tolist(), cols["chain"].tolist()
     (True, [1.0, 10.0], [0, 0])
     """
-    rows = np.asarray(rows, dtype=np.float64).reshape(-1, len(KERNEL_COLUMNS))
-    out = {name: np.ascontiguousarray(rows[:, i]) for i, name in enumerate(KERNEL_COLUMNS)}
-    out["chain"] = np.zeros(len(rows), dtype=np.int64) if chain is None else np.asarray(chain, dtype=np.int64)
-    return out
+    rows = np.asarray(rows, dtype=np.float64).reshape(-1, TABLE.nrow)
+    return TABLE.arrays(rows, chain=np.zeros(len(rows), dtype=np.int64) if chain is None else chain)
 
 
 def to_frame(rows: np.ndarray, chain=None) -> pd.DataFrame:
-    """Wrap an ``(n, 9)`` array of kernel rows as the avalanche table.
+    """Wrap an ``(n, NROW)`` array of kernel rows as the avalanche table.
 
     Parameters
     ----------
     rows : array_like of float
-        Kernel rows, reshaped to ``(n, 9)`` (columns :data:`KERNEL_COLUMNS`).
+        Kernel rows, reshaped to ``(n, NROW)`` (columns :data:`KERNEL_COLUMNS`;
+        ``NROW = len(KERNEL_COLUMNS)``).
     chain : array_like of int, optional
         Each row's chain (length ``n``); all rows are chain 0 when it is omitted.
 

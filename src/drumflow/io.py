@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .model import ParameterError
+from .schema import ALL_COLUMNS, ANGLE_UNITS, DRIVE_UNITS, LENGTH_UNITS, TABLE, TIME_UNITS, VELOCITY_UNITS
 
 if TYPE_CHECKING:  # pandas is imported where a table is read or written, not on import
     import pandas as pd
@@ -506,36 +507,17 @@ _AVALANCHE_MARKS = ("t_B", "tau_D")
 
 # ----------------------------------------------------------------------------- units and the table's values
 
-#: Units of the model's quantities (``docs/model.md``): time in ``sqrt(d/g)``, the flowing layer's
-#: velocity in ``sqrt(d g)``, lengths and heights in ``d``, angles in radians; ``"1"`` for
-#: dimensionless numbers (counts, fractions, flags, friction coefficients).
-TIME_UNITS = "sqrt(d/g)"
-VELOCITY_UNITS = "sqrt(d g)"
-ANGLE_UNITS = "rad"
-DRIVE_UNITS = "rad/sqrt(d/g)"
-LENGTH_UNITS = "d"
+#: ``{column: (kind, units, long_name)}`` of the avalanche table (:data:`drumflow.avalanches.COLUMNS`),
+#: from its definition in :data:`drumflow.schema.TABLE`; ``kind`` names the rule of
+#: :func:`check_table_values` (``_KIND_RULES`` below). The units (``TIME_UNITS``, ...) are defined
+#: in :mod:`drumflow.schema` too.
+COLUMN_SPECS: dict[str, tuple[str, str, str]] = TABLE.specs
 
-#: ``{column: (kind, units, long_name)}`` of the avalanche table (:data:`drumflow.avalanches.COLUMNS`).
-#: ``kind`` is what :func:`check_table_values` accepts: ``time`` (finite), ``duration`` (``>= 0``, or
-#: missing where the phase did not occur), ``angle`` (in ``(0, pi/2)``), ``velocity`` and ``drive``
-#: (finite, ``>= 0``), ``index`` (an integer ``>= 0``).
-COLUMN_SPECS: dict[str, tuple[str, str, str]] = {
-    "t_B": ("time", TIME_UNITS, "time of the stick-to-slip transition B that starts the avalanche (within its chain)"),
-    "tau_A": ("duration", TIME_UNITS, "loading time: B minus the previous stop"),
-    "tau_B": ("duration", TIME_UNITS, "C - B: rise to the first maximum of v"),
-    "tau_C": ("duration", TIME_UNITS, "D - C: slow decrease down to the fold v = v_r(theta)"),
-    "tau_D": ("duration", TIME_UNITS, "A - D: final decrease to the stop"),
-    "theta_B": ("angle", ANGLE_UNITS, "surface angle at the onset B"),
-    "theta_A": ("angle", ANGLE_UNITS, "surface angle at the avalanche's stop A"),
-    "v_peak": ("velocity", VELOCITY_UNITS, "largest velocity v of the avalanche"),
-    "omega_B": ("drive", DRIVE_UNITS, "drive omega at B"),
-    "chain": ("index", "1", "independent trajectory of the avalanche"),
-}
-
-#: Units of the other quantities the package writes (samples, spatial profiles and tables, sweep
-#: results); :func:`units_of` reads this mapping and :data:`COLUMN_SPECS`.
+#: Units of the quantities the package writes: the columns of every avalanche table (0-D and
+#: spatial, from :mod:`drumflow.schema`), then the other quantities (samples, spatial profiles,
+#: sweep results); :func:`units_of` reads this mapping.
 UNITS: dict[str, str] = {
-    **{name: spec[1] for name, spec in COLUMN_SPECS.items()},
+    **{col.name: col.units for col in ALL_COLUMNS},
     # trajectory samples and spatial profiles
     "t": TIME_UNITS,
     "v": VELOCITY_UNITS,
@@ -545,9 +527,7 @@ UNITS: dict[str, str] = {
     "x": LENGTH_UNITS,
     "x_if": LENGTH_UNITS,
     "mass": LENGTH_UNITS,
-    # the spatial table, the sweep results
-    "duration": TIME_UNITS,
-    "size": LENGTH_UNITS,
+    # the sweep results
     "extent": "1",
     "t_simulated": TIME_UNITS,
     "bin": TIME_UNITS,
@@ -604,13 +584,17 @@ def units_of(name: str) -> str | None:
     return None
 
 
+#: The rule of each ``kind`` of column (:attr:`drumflow.schema.Column.kind`), as the message says it;
+#: :func:`_bad_values` applies it. ``tests/test_schema.py`` checks that every column's kind is here.
 _KIND_RULES = {
     "time": "a time must be finite",
     "duration": "a duration must be >= 0 (or empty, where the phase did not occur)",
     "angle": "an angle must lie in (0, pi/2) (radians)",
     "velocity": "a velocity must be finite and >= 0",
     "drive": "the drive must be finite and >= 0",
-    "index": "a chain must be an integer >= 0",
+    "index": "an index (chain, interface) must be an integer >= 0",
+    "count": "a count must be an integer >= 0",
+    "mass": "a mass must be finite",
 }
 
 
@@ -623,18 +607,19 @@ def _bad_values(kind: str, x: np.ndarray) -> np.ndarray:
             return ~((x > 0) & (x < np.pi / 2))
         if kind in ("velocity", "drive"):
             return ~(np.isfinite(x) & (x >= 0))
-        if kind == "index":
+        if kind in ("index", "count"):
             return ~(np.isfinite(x) & (x >= 0) & (x == np.round(x)))
-        return ~np.isfinite(x)
+        return ~np.isfinite(x)  # time, mass
 
 
 def check_table_values(table: pd.DataFrame, where: str = "the table") -> None:
     """Refuse an avalanche table whose columns hold text, or values no avalanche can have.
 
-    Each column of :data:`drumflow.avalanches.COLUMNS` that the table has must be numeric and
-    obey its rule in :data:`COLUMN_SPECS`: durations ``>= 0`` or missing, angles in
-    ``(0, pi/2)``, ``v_peak`` and ``omega_B`` finite and ``>= 0``, ``t_B`` finite, ``chain`` an
-    integer ``>= 0``. Other columns are not checked.
+    Each column of an avalanche table (:data:`drumflow.schema.ALL_COLUMNS`: the 0-D table's and
+    the spatial table's) that the table has must be numeric and obey the rule of its kind:
+    durations ``>= 0`` or missing, angles in ``(0, pi/2)``, ``v_peak`` and ``omega_B`` finite and
+    ``>= 0``, ``t_B`` and ``size`` finite, ``chain`` and the spatial interface indices and counts
+    integers ``>= 0``. Other columns are not checked.
 
     Parameters
     ----------
@@ -656,12 +641,10 @@ def check_table_values(table: pd.DataFrame, where: str = "the table") -> None:
     ...
     drumflow.model.ParameterError: input file 'a.csv': column 'tau_D' has -3 in row 2: a duration must be >= 0 (or empty, where the phase did not occur)
     """
-    from .avalanches import COLUMNS
-
-    for name in COLUMNS:
+    for spec in ALL_COLUMNS:
+        name, kind = spec.name, spec.kind
         if name not in table.columns:
             continue
-        kind = COLUMN_SPECS[name][0]
         col = table[name]
         if col.dtype.kind not in "iuf":
             import pandas as pd
@@ -840,9 +823,9 @@ def read_table(path: str | os.PathLike, *, warn=None) -> tuple[pd.DataFrame, dic
     than its sidecar records, or other columns) is refused. A table without metadata (a CSV
     without its sidecar, a Parquet file without the ``drumflow`` key) is read with empty
     metadata, after one line to ``warn`` (default: a :class:`UserWarning`). The columns of
-    :data:`drumflow.avalanches.COLUMNS` are checked (:func:`check_table_values`): numbers,
-    and values an avalanche can have. An avalanche table written before the ``chain``
-    column existed gets ``chain = 0``.
+    the avalanche tables (:data:`drumflow.schema.ALL_COLUMNS`) are checked
+    (:func:`check_table_values`): numbers, and values an avalanche can have. An avalanche
+    table written before the ``chain`` column existed gets ``chain = 0``.
 
     Parameters
     ----------

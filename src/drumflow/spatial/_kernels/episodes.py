@@ -8,6 +8,23 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...schema import (
+    ROW_DURATION,
+    ROW_J_B,
+    ROW_J_FIRST,
+    ROW_J_LAST,
+    ROW_N_SLIPPED,
+    ROW_OMEGA_B,
+    ROW_SIZE,
+    ROW_T_B,
+    ROW_TAU_A,
+    ROW_TAU_B,
+    ROW_TAU_C,
+    ROW_TAU_D,
+    ROW_THETA_A,
+    ROW_THETA_B,
+    ROW_V_PEAK,
+)
 from .layout import (
     C_MAXSLIP,
     C_NTARGET,
@@ -100,25 +117,27 @@ def ep_stop(R, ever, j, t, th_chord, mass, rows, thr, floor):
                         first = k
                     last = k
                     cnt += 1
-            rows[i, 0] = R[R_T_B]
-            rows[i, 1] = R[R_T_B] - R[R_T_LASTA]
-            rows[i, 2] = R[R_T_C] - R[R_T_B]
+            # the one row writer of the spatial kernels: a column of drumflow.schema.SPATIAL_TABLE
+            # is written here, at its offset ROW_*
+            rows[i, ROW_T_B] = R[R_T_B]
+            rows[i, ROW_TAU_A] = R[R_T_B] - R[R_T_LASTA]
+            rows[i, ROW_TAU_B] = R[R_T_C] - R[R_T_B]
             if R[R_PH] == PH_DA:
-                rows[i, 3] = R[R_T_D] - R[R_T_C]
-                rows[i, 4] = R[R_T_AL] - R[R_T_D]
+                rows[i, ROW_TAU_C] = R[R_T_D] - R[R_T_C]
+                rows[i, ROW_TAU_D] = R[R_T_AL] - R[R_T_D]
             else:
-                rows[i, 3] = np.nan
-                rows[i, 4] = np.nan
-            rows[i, 5] = R[R_TH_B]
-            rows[i, 6] = th_chord
-            rows[i, 7] = R[R_V_PEAK]
-            rows[i, 8] = R[R_OM_B]
-            rows[i, 9] = t - R[R_T_B]
-            rows[i, 10] = R[R_J_B]
-            rows[i, 11] = first
-            rows[i, 12] = last
-            rows[i, 13] = cnt
-            rows[i, 14] = mass - R[R_M_B]
+                rows[i, ROW_TAU_C] = np.nan
+                rows[i, ROW_TAU_D] = np.nan
+            rows[i, ROW_THETA_B] = R[R_TH_B]
+            rows[i, ROW_THETA_A] = th_chord
+            rows[i, ROW_V_PEAK] = R[R_V_PEAK]
+            rows[i, ROW_OMEGA_B] = R[R_OM_B]
+            rows[i, ROW_DURATION] = t - R[R_T_B]
+            rows[i, ROW_J_B] = R[R_J_B]
+            rows[i, ROW_J_FIRST] = first
+            rows[i, ROW_J_LAST] = last
+            rows[i, ROW_N_SLIPPED] = cnt
+            rows[i, ROW_SIZE] = mass - R[R_M_B]
             R[R_N_ROWS] = i + 1
         R[R_N_AV] += 1.0
         R[R_T_LASTA] = t

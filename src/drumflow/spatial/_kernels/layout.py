@@ -3,15 +3,17 @@
 A kernel's whole state between calls lives in the caller's arrays, so a run can be cut into
 several calls and resumed: the run record ``R`` (``NREC`` floats, entries ``R_*``), the
 controls ``Cc`` (``NCTRL`` floats, entries ``C_*``), the rows of the avalanche table
-(``NROW`` columns, ``ROW_COLUMNS``) and, for the adaptive kernel, the stack of future
-Brownian increments (``BRIDGE_DEPTH`` deep). A kernel returns one of the ``STATUS_*`` codes;
-``PH_*`` are the phases of the onset interface. ``_jit`` is the compile options of every
-kernel of the package.
+(``NROW`` columns, ``ROW_COLUMNS``: the kernel columns of :data:`drumflow.schema.SPATIAL_TABLE`)
+and, for the adaptive kernel, the stack of future Brownian increments (``BRIDGE_DEPTH`` deep).
+A kernel returns one of the ``STATUS_*`` codes; ``PH_*`` are the phases of the onset
+interface. ``_jit`` is the compile options of every kernel of the package.
 """
 
 from __future__ import annotations
 
 import numba as nb
+
+from ...schema import SPATIAL_TABLE
 
 # ---------------------------------------------------------------- run record (float vector R)
 (R_INAV, R_T_B, R_J_B, R_TH_B, R_OM_B, R_T_C, R_T_D, R_T_AL, R_PH, R_JB_DONE, R_V_PEAK, R_M_B,
@@ -27,11 +29,10 @@ NCTRL = 20
 #: increment is kept and split by Brownian bridges; each rejection at least halves the step).
 BRIDGE_DEPTH = 64
 
-ROW_COLUMNS = (
-    "t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B",
-    "duration", "j_B", "j_first", "j_last", "n_slipped", "size",
-)  # fmt: skip
-NROW = len(ROW_COLUMNS)
+# the avalanche rows: the kernel columns of drumflow.schema.SPATIAL_TABLE, written by
+# episodes.ep_stop at the offsets ROW_* of drumflow.schema
+ROW_COLUMNS = SPATIAL_TABLE.kernel_names
+NROW = SPATIAL_TABLE.nrow
 
 STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_ROWS_FULL, STATUS_SAMPLES_FULL, STATUS_PAUSE, STATUS_VERTICAL = (
     range(7)
