@@ -23,6 +23,7 @@ import numpy as np
 from . import _dopri as DP
 from . import _kernels as K
 from ._equations import accel, fold_gap, jacobian, slip_drift
+from ._status import STATUS_CONTINUOUS, STATUS_STOPPED, STATUS_TARGET, STATUS_TSTOP
 
 # numpy error model: a division by zero gives inf (guarded where it matters), no Python exception check per division
 _jit = nb.njit(cache=True, fastmath={"contract"}, nogil=True, error_model="numpy")
@@ -62,7 +63,7 @@ _SAFETY = DP.SAFETY
 O_STATUS, O_T, O_V, O_TH, O_NMICRO, O_NSTEPS, O_NDRAWS, O_NROWS, O_NAV = range(9)
 O_STEPS_BC, O_STEPS_CD, O_STEPS_DA, O_NREJ, O_REJ_BC, O_REJ_CD, O_STEPS_EXP = range(9, 16)  # cost diagnostics
 NOUT = 16
-STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_STOPPED = 0, 1, 2, 3
+# the status codes it returns: drumflow._status (one set for every kernel of the package)
 #: A slip step checks the stop request every this many steps (a power of two; about a millisecond)
 _POLL = 4096
 

@@ -25,6 +25,14 @@ import numpy as np
 
 from . import _dopri as DP
 from ._equations import accel, fold_gap, slip_drift
+from ._status import (  # re-exported: the callers read K.STATUS_*
+    STATUS_CONTINUOUS,
+    STATUS_PAUSE,
+    STATUS_ROWS_FULL,
+    STATUS_SAMPLES_FULL,
+    STATUS_TARGET,
+    STATUS_TSTOP,
+)
 from .schema import (
     ROW_OMEGA_B,
     ROW_T_B,
@@ -61,7 +69,7 @@ ROW_COLUMNS = TABLE.kernel_names
 NROW = TABLE.nrow
 SAMPLE_COLUMNS = ("t", "v", "theta", "omega")
 
-STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_ROWS_FULL, STATUS_SAMPLES_FULL, STATUS_PAUSE = range(6)
+# the status codes a kernel returns: drumflow._status (one set for every kernel of the package)
 
 # phases of a slip episode
 PH_STICK, PH_BC, PH_CD, PH_DA = 0, 1, 2, 3

@@ -13,6 +13,15 @@ from __future__ import annotations
 
 import numba as nb
 
+from ..._status import (  # noqa: F401 (re-exported: the kernels and spatial/simulate read them from here)
+    STATUS_CONTINUOUS,
+    STATUS_PAUSE,
+    STATUS_ROWS_FULL,
+    STATUS_SAMPLES_FULL,
+    STATUS_TARGET,
+    STATUS_TSTOP,
+    STATUS_VERTICAL,
+)
 from ...schema import SPATIAL_TABLE
 
 # ---------------------------------------------------------------- run record (float vector R)
@@ -34,9 +43,7 @@ BRIDGE_DEPTH = 64
 ROW_COLUMNS = SPATIAL_TABLE.kernel_names
 NROW = SPATIAL_TABLE.nrow
 
-STATUS_TARGET, STATUS_TSTOP, STATUS_CONTINUOUS, STATUS_ROWS_FULL, STATUS_SAMPLES_FULL, STATUS_PAUSE, STATUS_VERTICAL = (
-    range(7)
-)
+# the status codes a kernel returns: drumflow._status (one set for every kernel of the package)
 # phases of the onset interface
 PH_BC, PH_CD, PH_DA = 1, 2, 3
 
