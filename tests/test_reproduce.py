@@ -1,12 +1,14 @@
-"""``drumflow reproduce --quick``: every file, valid figures, the report's table, and the analysis commands' JSON keys."""
+"""``drumflow reproduce --quick``: every file, valid figures, the report's table, and the analysis commands' JSON (keys and values)."""
 
 import json
 import re
 
 import matplotlib.image as mpimg
+import numpy as np
 import pytest
 
 from drumflow.cli import main
+from drumflow.model import DrumModel
 from drumflow.reproduce import make_report, reproduce
 
 FIGS = ["fig1", "fig2", "fig3", "fig4a", "fig4b", "fig1_loop", "hysteresis_rate", "bifurcation", "flow_curve"]
@@ -181,17 +183,67 @@ def test_unwritable_out(capsys, tmp_path):
     ],
 )
 def test_analysis_json_keys(capsys, args, keys):
+    """Each analysis command's JSON has its keys, and their values hold what the model says of them."""
     code = main([*args, "--json"])
     out = capsys.readouterr().out
     assert code == 0
     d = json.loads(out)
     assert keys <= set(d)
-    if args[0] == "slowdown":
-        assert d["best_law"] in {"power_law_paper", "power_law_fitted", "logarithmic"}
-        assert 0 < d["omega_creep"] < d["omega_c"]
-    if args[0] == "stats":
-        assert {"mean", "std", "median", "p99"} <= set(d["tau_C"])
-        assert {"alpha", "xmin", "R_lognormal", "p_lognormal", "R_exponential", "p_exponential"} <= set(d["tail"])
+    _JSON_VALUES[args[0]](d)
+
+
+def _steady_values(d: dict) -> None:
+    # the Hopf point and every branch point are steady states of Eq. 5: v = omega / (rho tan theta)
+    # and sin(theta) = F(theta, v), with F from the model
+    m = DrumModel()
+    w = np.array([d["omega_hopf"], *d["branch_omega"]])
+    th = np.array([d["theta_hopf"], *d["branch_theta"]])
+    v = np.array([d["v_hopf"], *d["branch_v"]])
+    np.testing.assert_allclose(v, w / (m.rho * np.tan(th)), rtol=1e-9)
+    np.testing.assert_allclose(np.sin(th), [m.friction(a, b) for a, b in zip(th, v, strict=True)], atol=1e-10)
+    # the subcritical Hopf point lies below the end of stick-slip, itself below the paper's omega_r
+    assert d["omega_r"] == pytest.approx(m.omega_r, rel=1e-15)
+    assert d["omega_hopf"] < d["omega_cycle_end"] < m.omega_r
+    assert d["coexistence_width"] == pytest.approx(d["omega_cycle_end"] - d["omega_hopf"], rel=1e-12)
+    assert d["flow_exponent"] == pytest.approx(0.5, abs=0.01)  # v* ~ omega^(1/2) in fast flow
+
+
+def _slowdown_values(d: dict) -> None:
+    from drumflow.analysis.slowdown import omega_c
+
+    assert d["best_law"] in {"power_law_paper", "power_law_fitted", "logarithmic"}
+    assert 0 < d["omega_creep"] < d["omega_c"]
+    assert d["omega_c"] == pytest.approx(omega_c().omega_c, rel=1e-12)  # the one omega_c
+
+
+def _ramp_values(d: dict) -> None:
+    # a linear ramp up from omega_low and back down from omega_high: omega(t) in closed form
+    lo, hi, rate = d["omega_low"], d["omega_high"], d["rate"]
+    assert d["t_turn"] == pytest.approx((hi - lo) / rate, rel=1e-12)
+    assert d["omega_plus"] == pytest.approx(lo + rate * d["t_plus"], rel=1e-12)
+    assert d["omega_minus"] == pytest.approx(hi - rate * (d["t_minus"] - d["t_turn"]), rel=1e-12)
+    # hysteresis without noise: the flow starts on the way up above where it stops on the way down
+    assert lo < d["omega_minus"] < d["omega_plus"] < hi and d["t_plus"] < d["t_turn"] < d["t_minus"]
+    assert d["noise"] == 0.0 and d["became_continuous"] and d["stopped"]
+
+
+def _stats_values(d: dict) -> None:
+    m, w = DrumModel(), d["omega"]
+    det = d["deterministic"]
+    # the noise-free loading is exactly (theta_m - theta_A) / omega; the paper's, from theta_r
+    assert det["tau_A"] == pytest.approx((m.theta_m - det["theta_A"]) / w, rel=1e-9)
+    assert d["tau_A_check"]["paper"] == pytest.approx((m.theta_m - m.theta_r) / w, rel=1e-12)
+    assert d["tau_A"]["n"] == d["n_avalanches"] - 1  # the first loading did not start from a stop
+    for name in ("tau_A", "tau_B", "tau_C", "tau_D"):
+        s = d[name]
+        assert s["min"] <= s["median"] <= s["p99"] <= s["max"] and s["std"] > 0
+        # weak noise: the mean stays within a few standard errors of the noise-free cycle
+        assert abs(s["mean"] - det[name]) < 5 * s["sem"] + 1e-3 * det[name]
+    assert d["tail"]["alpha"] > 1 and d["tau_D"]["min"] <= d["tail"]["xmin"] <= d["tau_D"]["max"]
+    assert 0 <= d["tail"]["p_lognormal"] <= 1 and 0 <= d["tail"]["p_exponential"] <= 1
+
+
+_JSON_VALUES = {"steady": _steady_values, "slowdown": _slowdown_values, "ramp": _ramp_values, "stats": _stats_values}
 
 
 def test_stats_from_file(capsys, tmp_path):
@@ -232,13 +284,14 @@ def _table_rows(text: str) -> dict:
 
 def test_every_table_number_equals_its_source(quick_run):
     """Parse report.md's table; each number is the value at its results.json path, to its printed digits."""
-    from drumflow.report.markdown import table_sources
+    from drumflow.report.markdown import TABLE_ORDER, table_sources
 
     r = json.loads((quick_run.out_dir / "results.json").read_text())
     text = (quick_run.out_dir / "report.md").read_text()
     rows = _table_rows(text)
     sources = table_sources(r)
     assert len(sources) == len(rows) == 13
+    assert list(sources) == list(TABLE_ORDER)  # every row of the layout is a stage's, in the layout's order
     for label, items in sources.items():
         (key,) = [k for k in rows if k.startswith(label)]
         cell = rows[key]

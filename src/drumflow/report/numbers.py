@@ -14,13 +14,31 @@ adds the uncertainty. ``report.md`` and the command-line output use them, e.g.
 '0.3492'
 >>> format_value(float("nan"), 1.0)
 'n/a'
+
+Where no uncertainty is at hand, :func:`format_or_na` prints a value to a fixed format,
+:func:`format_omega` an angular velocity, :func:`format_plain_pm` a value and its standard
+error, and :func:`format_setting` one of the paper's settings in the paper's short style:
+
+>>> format_or_na(None), format_omega(4.741226596490586e-4), format_plain_pm(0.3412, 0.0051)
+('n/a', '4.74123e-04', '0.3412 ± 0.0051')
+>>> format_setting(4.76e-4), format_setting(1e-8)
+('4.76e-4', '1e-8')
 """
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["last_digit", "format_value", "format_pm", "format_uncertainty"]
+__all__ = [
+    "last_digit",
+    "format_value",
+    "format_pm",
+    "format_uncertainty",
+    "format_or_na",
+    "format_omega",
+    "format_plain_pm",
+    "format_setting",
+]
 
 
 def _finite(x) -> bool:
@@ -89,3 +107,27 @@ def format_pm(x, uncertainty, *, style: str = "e") -> str:
         k = last_digit(uncertainty)
         return f"{format_value(x, uncertainty, style='f')} ± {round(abs(uncertainty), -k):.{max(0, -k)}f}"
     return f"{format_value(x, uncertainty, style=style)} ± {format_uncertainty(uncertainty)}"
+
+
+def format_or_na(x, spec: str = ".4g") -> str:
+    """``format(x, spec)``, or ``"n/a"`` for a value that is missing (``None``) or not finite."""
+    return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
+def format_omega(x) -> str:
+    """An angular velocity, in the ``4.7412e-04`` style of the paper's values."""
+    return format_or_na(x, ".5e")
+
+
+def format_plain_pm(x, e, spec: str = ".4g") -> str:
+    """``"x ± e"``, ``x`` to ``spec`` and its standard error ``e`` to 2 significant digits (``x`` alone if ``e`` is ``None``)."""
+    return f"{format_or_na(x, spec)} ± {format_or_na(e, '.2g')}" if e is not None else format_or_na(x, spec)
+
+
+def format_setting(x: float) -> str:
+    """A setting of the paper in its own short style: ``4.76e-4``, ``3e-4``, ``1e-8``."""
+    if x == 0 or not math.isfinite(x):
+        return f"{x:g}"
+    x = float(f"{x:.6g}")
+    k = math.floor(math.log10(abs(x)))
+    return f"{x / 10.0**k:.6g}e{k}"

@@ -1,7 +1,9 @@
 """``drumflow reproduce``: every analysis on the paper's parameters, its figures, ``results.json`` and ``report.md``.
 
-Stages: constants, the continuous-flow branch, critical slowing down, hysteresis under
-ramps, noisy statistics for Fig. 3 and Fig. 4(b), figures and the report (:mod:`.markdown`).
+The stages are those of the registry (:func:`drumflow.registry.stages`: constants, the
+continuous-flow branch, critical slowing down, hysteresis under ramps, noisy statistics for
+Fig. 3 and Fig. 4(b)), each a module of :mod:`drumflow.report.stages`, run in that order;
+then the figures of every stage and the report (:mod:`.markdown`).
 Everything is written to a staging folder inside the output folder, ``.drumflow-partial/``,
 whose ``results.json`` is saved after each stage (an interruption loses nothing computed);
 only a complete run is moved into the output folder. So the output folder always holds one
@@ -21,30 +23,13 @@ from .. import paper
 from .._version import __version__
 from ..io import to_jsonable, write_json_atomic
 from ..model import DrumModel, ParameterError
-from .markdown import derived_numbers, make_report
+from . import stages
+from .markdown import derived_numbers, discussion_order, make_report
 
 __all__ = ["reproduce", "ReproduceResult"]
 
-#: Deprecated aliases in the analyses' dictionaries, kept there for the command line but left
-#: out of ``results.json``, where every name says which number it is.
-_SLOWDOWN_ALIASES = (
-    "p_fitted",
-    "p_fitted_stderr",
-    "omega_plus_fitted",
-    "omega_plus_fitted_stderr",
-    "omega_plus_fitted_minus_omega_c",
-    "p_fitted_data",
-)
-_HYSTERESIS_ALIASES = ("omega_plus", "omega_minus")
-
-
-def _drop(d: dict, keys) -> dict:
-    return {k: v for k, v in d.items() if k not in keys}
-
-
-#: How the figures name the marked omega_+ and omega_-: the report's table gives the mean over
-#: start offsets, the figures mark the run from start offset 0.
-OFFSET0_NOTE = " (run from offset 0)"
+#: The last stage, after the registry's: every stage's figures, then ``report.md``.
+FIGURES_TITLE = "figures and report"
 
 
 @dataclass
@@ -164,12 +149,17 @@ def reproduce(
 ) -> ReproduceResult:
     """Run every analysis on the paper's parameters and write figures, ``results.json`` and ``report.md``.
 
+    The stages are the registry's (:func:`drumflow.registry.stages`), run in its order, each
+    followed by a checkpoint of ``results.json`` in the staging folder; then the figures of
+    every stage, in the order the report discusses them, ``results.json`` and ``report.md``.
+
     Parameters
     ----------
     out_dir : path
         Output folder (created if needed).
     quick : bool
-        Smaller sizes (for tests): 2,000 noisy avalanches per figure instead of 100,000, coarser scans.
+        Smaller sizes (for tests): 2,000 noisy avalanches per figure instead of 100,000
+        (:mod:`drumflow.report.stages.fig3`), coarser scans; each stage module says what it makes smaller.
     progress : bool
         Stage lines / progress bars on stderr.
     seed : int
@@ -183,6 +173,14 @@ def reproduce(
     ReproduceResult
         The results and the files written.
 
+    Raises
+    ------
+    ParameterError
+        ``out_dir`` cannot be created or written, or holds a complete run and ``overwrite`` is not given.
+    TypeError
+        A registered stage does not follow the protocol of :mod:`drumflow.report.stages`
+        (checked before anything runs, and after each stage for the keys it stored).
+
     Examples
     --------
     >>> res = reproduce("drumflow-results", quick=True)  # doctest: +SKIP
@@ -191,16 +189,7 @@ def reproduce(
 
     (Skipped: runs every analysis, minutes even with ``quick``, and writes the folder.)
     """
-    from ..analysis.creep import omega_creep
-    from ..analysis.hysteresis import analyse_hysteresis
-    from ..analysis.slowdown import analyse_slowdown
-    from ..analysis.statistics import analyse_statistics
-    from ..analysis.steady import analyse_steady
-    from ..plotting import hysteresis as ph
-    from ..plotting import slowdown as psd
-    from ..plotting import statistics as pst
-    from ..plotting import steady as pss
-
+    modules = stages.load()  # a broken registration is refused before the folder is touched
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -225,7 +214,6 @@ def reproduce(
 
     model = DrumModel()
     files: list[Path] = []
-    n_stats = 2_000 if quick else 100_000  # noisy avalanches per figure (the fast path)
     results: dict = {
         "drumflow_version": __version__,
         "options": {
@@ -238,88 +226,30 @@ def reproduce(
         "paper": dict(paper.REPORTED),
         "timings_s": {},
     }
-    names = [
-        "constants",
-        "steady branch",
-        "slowing down",
-        "hysteresis",
-        "statistics (Fig. 3)",
-        "statistics (Fig. 4b)",
-        "figures and report",
-    ]
-    st = _Stages(names, progress)
+    ctx = stages.Context(model=model, quick=quick, seed=seed, progress=progress, results=results)
+    st = _Stages([m.TITLE for m in modules] + [FIGURES_TITLE], progress)
 
     def checkpoint() -> None:
         write_json_atomic(staging / "results.json", results)
 
     try:
-        t = st.start(names[0])
-        results["constants"] = model.constants()
-        results["timings_s"][names[0]] = st.done(names[0], t)
+        for m in modules:
+            t = st.start(m.TITLE)
+            before = set(results)
+            m.run(ctx)
+            stored = [k for k in results if k not in before]
+            if sorted(stored) != sorted(m.KEYS):
+                raise TypeError(
+                    f"stage module {m.__name__} stored {stored} in results.json, not its KEYS {list(m.KEYS)}"
+                )
+            results["timings_s"][m.TITLE] = st.done(m.TITLE, t)
+            checkpoint()
 
-        t = st.start(names[1])
-        steady = analyse_steady(model, quick=quick)
-        results["steady"] = steady.to_dict()
-        results["timings_s"][names[1]] = st.done(names[1], t)
-        checkpoint()
-
-        t = st.start(names[2])
-        slow = analyse_slowdown(model, quick=quick)
-        results["slowdown"] = _drop(slow.to_dict(), _SLOWDOWN_ALIASES)
-        results["slowdown"].update(omega_creep(model).to_dict())  # the other end of the intermittent regime
-        results["timings_s"][names[2]] = st.done(names[2], t)
-        checkpoint()
-
-        t = st.start(names[3])
-        hyst = analyse_hysteresis(model, quick=quick)
-        results["hysteresis"] = _drop(hyst.to_dict(), _HYSTERESIS_ALIASES)
-        results["timings_s"][names[3]] = st.done(names[3], t)
-        checkpoint()
-
-        t = st.start(names[4])
-        s3 = analyse_statistics(
-            model, omega=paper.FIG3_OMEGA, noise=paper.STATS_NOISE, avalanches=n_stats, seed=seed, progress=progress
-        )
-        results["stats_fig3"] = s3.to_dict()
-        results["timings_s"][names[4]] = st.done(names[4], t)
-        checkpoint()
-
-        t = st.start(names[5])
-        p_measured = results["slowdown"].get("p_paper_omega_plus") or paper.P
-        s4 = analyse_statistics(
-            model,
-            omega=paper.FIG4B_OMEGA,
-            noise=paper.STATS_NOISE,
-            avalanches=n_stats,
-            seed=seed + 1,
-            p=paper.P,
-            progress=progress,
-        )
-        results["stats_fig4b"] = s4.to_dict()
-        results["stats_fig4b"]["one_plus_one_over_p_measured"] = 1.0 + 1.0 / p_measured
-        results["timings_s"][names[5]] = st.done(names[5], t)
-        checkpoint()
-
-        t = st.start(names[6])
-        from ..simulation import simulate
-
-        det = simulate(model, omega=paper.FIG3_OMEGA, avalanches=2).avalanches.iloc[1]
-        results["fig2"] = {
-            "omega": paper.FIG3_OMEGA,
-            **{k: float(det[k]) for k in ("tau_A", "tau_B", "tau_C", "tau_D", "theta_A", "v_peak")},
-        }
-        # the figures mark the run from start offset 0; the report's table gives the mean over offsets
-        _save(ph.plot_fig1(hyst.fig1, mark_note=OFFSET0_NOTE), staging, "fig1", files)
-        _save(ph.plot_loop(hyst.fig1, mark_note=OFFSET0_NOTE), staging, "fig1_loop", files)
-        _save(ph.plot_rate_dependence(hyst), staging, "hysteresis_rate", files)
-        _save(pss.plot_friction_loop(model, omega=paper.FIG3_OMEGA), staging, "fig2", files)
-        _save(pss.plot_bifurcation(steady), staging, "bifurcation", files)
-        _save(pss.plot_flow_curve(steady), staging, "flow_curve", files)
-        _save(pst.plot_fig3(s3, deterministic=s3.deterministic), staging, "fig3", files)
-        # Fig. 4 as its two panels, each a figure of its own (one set of files, each readable)
-        _save(psd.plot_slowdown(slow), staging, "fig4a", files)
-        _save(pst.plot_fig4b(s4), staging, "fig4b", files)
-        results["timings_s"][names[6]] = time.perf_counter() - t
+        t = st.start(FIGURES_TITLE)
+        for m in discussion_order(modules, results):
+            for stem, fig in m.figures(ctx).items():
+                _save(fig, staging, stem, files)
+        results["timings_s"][FIGURES_TITLE] = time.perf_counter() - t
         results["timings_s"]["total"] = sum(v for k, v in results["timings_s"].items() if k != "total")
         results["figures"] = [p.name for p in files]
         results["derived"] = derived_numbers(results)
@@ -329,7 +259,7 @@ def reproduce(
         (staging / "report.md").write_text(report)
         files.append(staging / "report.md")
         files = _commit(staging, out, files)
-        st.done(names[6], t)
+        st.done(FIGURES_TITLE, t)
     finally:
         st.close()
     return ReproduceResult(out_dir=out, results=to_jsonable(results), files=files)
