@@ -242,6 +242,8 @@ HEAVY = ("numba", "pandas", "pyarrow", "matplotlib", "xarray", "dask", "scipy", 
         "with contextlib.redirect_stdout(io.StringIO()): main(['--help'])",
         "import contextlib, io; from drumflow.cli import main\n"
         "with contextlib.redirect_stdout(io.StringIO()): main(['constants', '--json'])",
+        "import contextlib, io; from drumflow.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()): main(['sweep', '--help'])",
         "import drumflow; drumflow.DrumModel(); drumflow.constant(3e-4); drumflow.paper.P",
     ],
 )
@@ -689,6 +691,7 @@ def test_cli_choices_are_the_registries():
     """The command line's choices are copies (so that --help stays light): each must equal its registry."""
     import importlib
 
+    from drumflow import registry
     from drumflow.cli import cli
     from drumflow.friction import LAWS
     from drumflow.spatial.model import LAYERS
@@ -704,11 +707,14 @@ def test_cli_choices_are_the_registries():
     assert set(_choices(cli.commands["stats"], "method")) <= set(sim_methods)
     sweep_run = [c for n, c in cli.commands["sweep"].commands.items() if n != "plot"]
     measurement_choices = {
-        tuple(sorted(p.type.choices))
+        tuple(p.type.choices)
         for c in [cli.commands["sweep"], *sweep_run]
         for p in c.params
         if isinstance(p.type, click.Choice) and p.name == "measure"
     }
-    assert measurement_choices == {tuple(sorted(MEASUREMENTS))}
+    # the choices are the registry's names, which are the names of the measurements its modules define
+    assert measurement_choices == {registry.measurement_names()}
+    assert sorted(registry.measurement_names()) == sorted(MEASUREMENTS)
+    assert all(MEASUREMENTS[n].name == n for n in MEASUREMENTS)
     for c in (cli.commands["simulate"], cli.commands["stats"]):
         assert _choices(c, "law") == list(LAWS)

@@ -14,7 +14,7 @@ from pathlib import Path
 import click
 from click.core import ParameterSource
 
-from .. import paper
+from .. import paper, registry
 from ..friction import LAWS
 from ..io import to_jsonable
 from ..model import ParameterError
@@ -62,7 +62,7 @@ def run_options(f):
         click.option(
             "--measure",
             "-m",
-            type=click.Choice(["stats", "regime", "ramp", "slowdown", "spatial"]),
+            type=click.Choice(list(registry.measurement_names())),  # names only: --help imports no measurement
             default="stats",
             show_default=True,
             help="stats: avalanche table summary and histograms; regime: intermittent/continuous/bistable "

@@ -10,7 +10,7 @@
 ``plot_slowdown``
     ``omega_c`` against the swept parameter.
 ``plot_sweep``
-    Whichever of these fits the measurement.
+    The figure the results' measurement names (its ``plot``).
 
 Each takes an :class:`xarray.Dataset` and optional axes and returns the Figure.
 """
@@ -28,6 +28,7 @@ from matplotlib.patches import Patch
 
 from .. import paper
 from ..model import ParameterError
+from ..registry import resolve
 from ._figure import log_error_bars, loop_closes_note, notes_below_legend
 
 __all__ = ["plot_phase_diagram", "plot_hysteresis", "plot_stats", "plot_slowdown", "plot_sweep"]
@@ -535,7 +536,7 @@ def plot_slowdown(ds, ax: Axes | None = None) -> Figure:
 
 
 def plot_sweep(ds) -> Figure:
-    """The figure for the results' measurement (``regime``, ``ramp``, ``stats`` or ``slowdown``).
+    """The figure of the results' measurement: its ``plot`` (:class:`drumflow.sweep.Measurement`).
 
     Parameters
     ----------
@@ -545,14 +546,14 @@ def plot_sweep(ds) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
-        The measurement's figure: :func:`plot_phase_diagram`, :func:`plot_hysteresis`,
-        :func:`plot_stats`, :func:`plot_slowdown` or, for a ``spatial`` sweep,
-        :func:`drumflow.plotting.spatial.plot_spatial_sweep`.
+        The measurement's figure, e.g. :func:`plot_phase_diagram` (``regime``),
+        :func:`plot_hysteresis` (``ramp``), :func:`plot_stats` (``stats``), :func:`plot_slowdown`
+        (``slowdown``), :func:`drumflow.plotting.spatial.plot_spatial_sweep` (``spatial``).
 
     Raises
     ------
     ParameterError
-        If ``ds`` is not the results of a sweep.
+        If ``ds`` is not the results of a registered measurement's sweep.
 
     Examples
     --------
@@ -563,12 +564,11 @@ def plot_sweep(ds) -> Figure:
 
     (Skipped: the results come from a sweep on a Dask cluster, :func:`drumflow.sweep.run_sweep`.)
     """
-    m = ds.attrs.get("measurement")
-    funcs = {"regime": plot_phase_diagram, "ramp": plot_hysteresis, "stats": plot_stats, "slowdown": plot_slowdown}
-    if m == "spatial":
-        from .spatial import plot_spatial_sweep
+    from ..sweep.measurements import get_measurement  # imported late: plotting needs no sweep engine
 
-        return plot_spatial_sweep(ds)
-    if m not in funcs:
-        raise ParameterError(f"not a drumflow sweep result (measurement {m!r})")
-    return funcs[m](ds)
+    m = ds.attrs.get("measurement")
+    try:
+        spec = get_measurement(m)
+    except ParameterError:
+        raise ParameterError(f"not a drumflow sweep result (measurement {m!r})") from None
+    return resolve(spec.plot)(ds)

@@ -10,7 +10,8 @@ Modules
 grid
     Axis syntax (``start:stop:count[:log]``, lists), grid points, chunk seeds.
 measurements
-    ``stats``, ``regime``, ``ramp``, ``slowdown``: one chunk's work and the merge.
+    One module per measurement (``stats``, ``regime``, ``ramp``, ``slowdown``, ``spatial``, as
+    registered in :mod:`drumflow.registry`): one chunk's work, the merge, the variables, the figure.
 config
     :class:`SweepConfig` (everything that fixes the numbers) and :func:`make_config`.
 store

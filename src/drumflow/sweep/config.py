@@ -37,7 +37,8 @@ class SweepConfig:
     Parameters
     ----------
     measurement : str
-        ``stats``, ``regime``, ``ramp`` or ``slowdown`` (see :mod:`drumflow.sweep.measurements`).
+        A registered measurement's name (:func:`drumflow.registry.measurement_names`; see
+        :mod:`drumflow.sweep.measurements`).
     grid : Grid
         The grid points.
     seed : int
@@ -212,7 +213,7 @@ def make_config(
     Parameters
     ----------
     measurement : str
-        ``stats``, ``regime``, ``ramp`` or ``slowdown``.
+        A registered measurement's name (:func:`drumflow.registry.measurement_names`).
     axes : mapping
         ``{dimension: axis}``, the axis a string (:func:`drumflow.sweep.grid.parse_axis`
         syntax) or a sequence of numbers; dimensions from :data:`drumflow.sweep.grid.DIMS`
@@ -269,8 +270,9 @@ def make_config(
     chunk_size = check_count("chunk_size", spec.chunk_size if chunk_size is None else chunk_size, 1, 10**9)
     chunks = check_count("chunks", spec.chunks if chunks is None else chunks, 1, MAX_CHUNKS)
     opts = spec.check_options(options)
-    if measurement in _RUN_POINTS:
-        _check_points(grid, opts, chunk_size, spatial=measurement == "spatial")
+    if spec.check_point is not None:  # every point, before any point runs: a bad one is refused at once
+        for index in grid.indices():
+            spec.check_point(grid.coords(index), opts, chunk_size)
     return SweepConfig(
         measurement=measurement,
         grid=grid,
@@ -280,32 +282,6 @@ def make_config(
         options=tuple(sorted(opts.items())),
         notes=tuple(sorted((notes or {}).items())),
     )
-
-
-#: The measurements whose tasks are runs of a count of avalanches at each point's omega and noise.
-_RUN_POINTS = ("stats", "regime", "spatial")
-
-
-def _check_points(grid, opts: dict, chunk_size: int, *, spatial: bool) -> None:
-    """Every point of the grid through :func:`drumflow.limits.check_point`, before any point runs."""
-    import numpy as np
-
-    from ..limits import check_point
-    from .measurements import model_of
-
-    for index in np.ndindex(*grid.shape):
-        coords = grid.coords(index)
-        omega, noise = coords.get("omega"), coords.get("noise") or 0.0
-        if omega is None:
-            continue
-        # the 0-D model of the point (for the spatial drum: its friction law and rates)
-        model = model_of(coords, opts)
-        fixed = opts.get("dt") if (spatial or opts.get("method") != "fast") else None
-        try:
-            check_point(model, float(omega), float(noise), chunk_size, dt=fixed, angle_range=not spatial)
-        except ParameterError as exc:
-            where = ", ".join(f"{k} = {v:g}" for k, v in coords.items() if v is not None)
-            raise ParameterError(f"at the grid point {where}: {exc}") from None
 
 
 def coexistence_window(model=None, *, tol: float = 1e-11) -> tuple[float, float]:

@@ -236,15 +236,12 @@ def assemble(config: SweepConfig, points: Mapping[tuple[int, ...], Mapping[str, 
     extra = spec.coords(opts)
     sizes = {dim: len(vals) for _, (dim, vals, _) in extra.items()}
     data_vars = {}
-    for name, (edims, attrs) in spec.variables(opts).items():
-        shape = grid.shape + tuple(sizes[d] for d in edims)
-        if name == "regime":
-            arr = np.full(shape, -1, dtype=np.int8)
-        else:
-            arr = np.full(shape, np.nan)
+    for name, var in spec.variables(opts).items():
+        shape = grid.shape + tuple(sizes[d] for d in var.dims)
+        arr = np.full(shape, var.fill, dtype=var.dtype)  # the fill stays where a point is not computed
         for idx, vals in points.items():
-            arr[idx] = np.asarray(vals[name], dtype=float) if arr.dtype.kind == "f" else int(vals[name])
-        data_vars[name] = (grid.dims + tuple(edims), arr, _with_units(name, attrs))
+            arr[idx] = np.asarray(vals[name], dtype=arr.dtype)
+        data_vars[name] = (grid.dims + tuple(var.dims), arr, _with_units(name, var.attrs))
     done = np.zeros(grid.shape, dtype=np.int8)
     for idx in points:
         done[idx] = 1
