@@ -134,7 +134,7 @@ def toy(monkeypatch):
     module.MEASUREMENT = MEASUREMENT
     module.plot_loading = plot_loading
     monkeypatch.setitem(sys.modules, TOY_MODULE, module)
-    analysis = Analysis("toy", "The loading time of each grid point.", measurements=(TOY_MODULE,))
+    analysis = Analysis("toy", measurements=(TOY_MODULE,))  # the loading time at each grid point
     monkeypatch.setattr(registry, "ANALYSES", (*registry.ANALYSES, analysis))
     return module
 
@@ -208,7 +208,7 @@ def test_module_must_define_its_measurement_under_its_name(toy, monkeypatch):
     wrong = types.ModuleType("toy_plugin.wrong")
     wrong.MEASUREMENT = MEASUREMENT
     monkeypatch.setitem(sys.modules, "toy_plugin.wrong", wrong)
-    extra = Analysis("wrong", "A misnamed measurement.", measurements=("toy_plugin.wrong",))
+    extra = Analysis("wrong", measurements=("toy_plugin.wrong",))  # a misnamed measurement
     monkeypatch.setattr(registry, "ANALYSES", (*registry.ANALYSES, extra))
     with pytest.raises(TypeError, match=r"toy_plugin.wrong must define MEASUREMENT, a Measurement named 'wrong'"):
         get_measurement("wrong")

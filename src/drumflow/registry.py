@@ -25,7 +25,7 @@ recipe; ``tests/test_registry.py`` checks every entry against what it names.
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
 
 __all__ = ["Analysis", "ANALYSES", "resolve", "commands", "stages", "measurement_names", "measurement_modules"]
 
@@ -54,6 +54,7 @@ class Analysis:
     """
 
     name: str
+    _: KW_ONLY  # the rest by name: Analysis("toy", stages=(...,))
     command: str | None = None
     stages: tuple[str, ...] = ()
     measurements: tuple[str, ...] = ()

@@ -117,7 +117,7 @@ def test_adding_an_analysis(tmp_path, monkeypatch, capsys):
     toy = _toy_stage_module()
     monkeypatch.setitem(sys.modules, toy.__name__, toy)  # importable by its name, as a file of the package is
     constants = next(a for a in registry.ANALYSES if a.name == "constants")
-    monkeypatch.setattr(registry, "ANALYSES", (constants, Analysis("toy", "A toy analysis.", stages=(toy.__name__,))))
+    monkeypatch.setattr(registry, "ANALYSES", (constants, Analysis("toy", stages=(toy.__name__,))))
 
     res = reproduce(tmp_path, quick=True, seed=3)
 
@@ -161,7 +161,7 @@ def _register(monkeypatch, *mods):
     for m in mods:
         monkeypatch.setitem(sys.modules, m.__name__, m)
     monkeypatch.setattr(
-        registry, "ANALYSES", tuple(Analysis(f"a{i}", "x", stages=(m.__name__,)) for i, m in enumerate(mods))
+        registry, "ANALYSES", tuple(Analysis(f"a{i}", stages=(m.__name__,)) for i, m in enumerate(mods))
     )
 
 
