@@ -1,17 +1,30 @@
 """The limits of a run (drumflow.limits): no input runs without end, and the bounds they rest on hold."""
 
+import ast
 import math
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 import drumflow as df
-from drumflow.limits import MAX_FIXED_STEPS, check_fixed_step, check_noise_range, drive_warning, stiff_rate
+from drumflow.analysis import slowdown as sd
+from drumflow.limits import (
+    MAX_FIXED_STEPS,
+    T_MAX_CAP,
+    check_fixed_step,
+    check_noise_range,
+    default_max_slip,
+    default_t_max,
+    drive_warning,
+    stiff_rate,
+)
 from drumflow.model import DrumModel, ParameterError
+from drumflow.spatial import SpatialModel, simulate_spatial
 
 
 @pytest.mark.parametrize("law", ["paper", "exponential"])
@@ -118,6 +131,103 @@ def test_creep_count_is_refused():
     # with noise the creep becomes rare avalanches: not refused by this rule
     run = df.simulate(omega=1e-6, noise=1e-8, avalanches=2, seed=1)
     assert run.n_avalanches == 2
+
+
+# ------------------------------------------------------------------ how long a run goes when not told
+@pytest.mark.parametrize(
+    "rho, expected",
+    [(1e-4, 2e5), (5e-4, 4e4), (1e-3, 2e4), (2e-3, 2e4), (1e-2, 2e4)],
+    ids=["20/rho", "20/rho", "both", "floor", "floor"],
+)
+def test_default_max_slip_is_twenty_slow_times_and_at_least_2e4(rho, expected):
+    assert default_max_slip(DrumModel(rho=rho)) == pytest.approx(expected, rel=1e-15)
+
+
+def test_default_t_max_closed_form_and_cap():
+    m = DrumModel()
+    omega = 3e-4
+    period = (m.theta_m - m.theta_r) / omega + 2000.0  # loading from theta_r to theta_m, and the slip
+    for n in (1, 4, 1000):
+        assert default_t_max(m, omega, n) == pytest.approx(1e6 + 10 * n * period, rel=1e-15)
+        assert default_t_max(m, omega, n, t0=250.0) == pytest.approx(250.0 + 1e6 + 10 * n * period, rel=1e-15)
+    # the cap binds from (1e12 - 1e6) / (10 period) cycles on, and is counted from t0
+    n_cap = (1e12 - 1e6) / (10 * period)
+    assert T_MAX_CAP == 1e12
+    assert default_t_max(m, omega, math.floor(n_cap) - 1) < 1e12
+    assert default_t_max(m, omega, math.ceil(n_cap) + 1) == 1e12
+    assert default_t_max(m, omega, 10**15, t0=5.0) == 1e12 + 5.0
+    # a run without drive takes one cycle as 1e6
+    assert default_t_max(m, 0.0, 3) == 1e6 + 10 * 3 * 1e6
+
+
+@pytest.mark.parametrize("rho", [1e-3, 5e-4])
+def test_every_run_path_reports_the_same_run_length_defaults(rho):
+    """dopri5, Heun chains, the fast path and the spatial drum (N = 2, the 0-D model) of the same request
+    report the same max_slip and t_max: max(2e4, 20/rho), and ten times the span of the longest chain's
+    share of the avalanches and its one burn-in avalanche."""
+    m = DrumModel(rho=rho)
+    omega = 0.3 * rho  # the intermittent regime scales with rho: 3e-4 at the paper's
+    period = (m.theta_m - m.theta_r) / omega + 2000.0
+    sp = SpatialModel(cells=2, model=m)
+    runs = {
+        "dopri5": df.simulate(m, omega, avalanches=3),
+        "fast": df.simulate(m, omega, noise=1e-8, avalanches=3, seed=1, chains=1),
+        "spatial": simulate_spatial(sp, omega=omega, avalanches=3),
+        "heun chains": df.simulate(m, omega, noise=1e-8, avalanches=6, seed=1, chains=2, method="heun"),
+        "fast chains": df.simulate(m, omega, noise=1e-8, avalanches=6, seed=1, chains=2),
+        "spatial chains": simulate_spatial(sp, omega=omega, noise=1e-8, avalanches=6, seed=1, chains=2),
+    }
+    assert runs["fast"].metadata["method"] == runs["fast chains"].metadata["method"] == "fast"
+    for name, run in runs.items():
+        assert run.metadata["max_slip"] == pytest.approx(max(2e4, 20 / rho), rel=1e-15), name
+        assert run.metadata["t_max"] == pytest.approx(1e6 + 10 * (3 + 1) * period, rel=1e-15), name
+        assert run.n_avalanches in (3, 6) and run.t_final < run.metadata["t_max"] / 10, name  # never met
+
+
+def test_omega_c_uses_the_run_default_max_slip_where_20_over_rho_is_too_short():
+    """At rho = 1e-2 the last avalanche from stick below omega_c lasts about 1.2e4, six times 20/rho:
+    with 20/rho alone (the slowdown's former default) omega_c refused to bracket; with the floor it does."""
+    m = DrumModel(rho=1e-2)
+    crit = sd.omega_c(m, solver_check=False)
+    last = crit.at_lo.tau_B + crit.at_lo.tau_C + crit.at_lo.tau_D
+    assert crit.max_slip == default_max_slip(m) == 2e4
+    assert 20 / m.rho < last < crit.max_slip
+    assert crit.lo < crit.hi and crit.rel_width < 1e-13
+
+
+_RUN_LENGTH_HOME = {"limits.py", "defaults.py"}
+
+
+def test_no_module_recomputes_the_run_length_defaults():
+    """Only drumflow.limits computes max(2e4, 20/rho) and the t_max cap: no module names their constants
+    (the command line's help text aside), divides a number by ``.rho`` into a slip limit, or caps a time
+    with a literal min(1e12, ...)."""
+    src = Path(df.__file__).parent
+    bad = []
+    for path in sorted(src.rglob("*.py")):
+        rel = path.relative_to(src).as_posix()
+        if rel in _RUN_LENGTH_HOME:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(), filename=rel)):
+            where = f"{rel}:{getattr(node, 'lineno', '?')}"
+            name = node.id if isinstance(node, ast.Name) else node.attr if isinstance(node, ast.Attribute) else None
+            if name in ("DEFAULT_MAX_SLIP", "MAX_SLIP_RHO_MARGIN", "T_MAX_CAP") and not rel.startswith("cli/"):
+                bad.append(f"{where} uses {name}")
+            if (
+                isinstance(node, ast.BinOp)
+                and isinstance(node.op, ast.Div)
+                and isinstance(node.left, ast.Constant)
+                and node.left.value in (20, 20.0)
+                and isinstance(node.right, ast.Attribute)
+                and node.right.attr == "rho"
+            ):
+                bad.append(f"{where} computes 20 / rho")
+            if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "min":
+                if any(
+                    isinstance(a, ast.Constant) and isinstance(a.value, float) and a.value >= 1e11 for a in node.args
+                ):
+                    bad.append(f"{where} caps a time with a literal")
+    assert not bad, bad
 
 
 CASES = [

@@ -89,6 +89,29 @@ def _arrows(ax: Axes) -> list[Annotation]:
     return [c for c in ax.get_children() if isinstance(c, Annotation) and c.arrow_patch is not None]
 
 
+def _drawn(axes: list[Axes]) -> list[tuple]:
+    """What each axes shows: title, axis labels, and the data of every line, in drawing order."""
+    return [
+        (
+            ax.get_title(),
+            ax.get_xlabel(),
+            ax.get_ylabel(),
+            [np.asarray(ln.get_xydata(), float) for ln in ax.get_lines()],
+        )
+        for ax in axes
+    ]
+
+
+def _assert_same_drawing(got: list[Axes], ref: list[Axes]) -> None:
+    """``got`` shows panel for panel what ``ref`` (the figure the function makes on its own) shows."""
+    a, b = _drawn(got), _drawn(ref)
+    assert [p[:3] for p in a] == [p[:3] for p in b]
+    for (title, _, _, lines), (_, _, _, ref_lines) in zip(a, b, strict=True):
+        assert len(lines) == len(ref_lines), f"{title!r}: {len(lines)} lines drawn, {len(ref_lines)} expected"
+        for x, y in zip(lines, ref_lines, strict=True):
+            assert x.shape == y.shape and np.array_equal(x, y, equal_nan=True), f"{title!r}: a line differs"
+
+
 # ----------------------------------------------------------------------------- inputs
 @pytest.fixture(scope="module")
 def steady():
@@ -122,9 +145,16 @@ def test_fig1_legend_clear_of_the_ramp(hyst, note):
 
 
 def test_fig1_into_a_given_figure(hyst):
+    """Drawn into the given figure, cleared first: the same three panels as a figure of its own."""
     fig = Figure(figsize=(7, 7))
+    fig.add_subplot().plot([0.0, 1.0], [0.0, 1.0], label="stale")
     assert ph.plot_fig1(hyst.fig1, fig=fig) is fig
     _render(fig)
+    assert "stale" not in [ln.get_label() for ax in fig.get_axes() for ln in ax.get_lines()]
+    _assert_same_drawing(fig.get_axes(), _render(ph.plot_fig1(hyst.fig1)).get_axes())
+    # the first panel is the run's v(t), as sampled
+    v = fig.get_axes()[0].get_lines()[0].get_xydata()
+    np.testing.assert_array_equal(v[:, 1], hyst.fig1.samples["v"].to_numpy(float))
 
 
 def test_loop_branches_distinct_with_arrows_and_window(hyst):
@@ -171,10 +201,20 @@ def test_loop_bins_are_whole_cycles(hyst):
 
 
 def test_loop_old_call_with_axes(hyst):
+    """plot_loop(result, ax) draws both branches of loop_bins into that axes and adds none."""
     fig = Figure()
     ax = fig.add_subplot()
     assert ph.plot_loop(hyst.fig1, ax) is fig
     _render(fig)
+    assert fig.get_axes() == [ax]
+    lp = ph.loop_bins(hyst.fig1)
+    for branch, name in (("up", "way up"), ("down", "way down")):
+        d = lp[lp["branch"] == branch].sort_values("t_start")
+        (line,) = [ln for ln in ax.get_lines() if str(ln.get_label()).startswith(name)]
+        np.testing.assert_allclose(line.get_xdata(), d["omega"].to_numpy(float) * 1e4, rtol=1e-15)
+        np.testing.assert_array_equal(line.get_ydata(), d["v_mean"].to_numpy(float))
+        assert line.get_label().endswith(f": {len(d)} points")
+    _assert_same_drawing([ax], _render(ph.plot_loop(hyst.fig1)).get_axes())
 
 
 def test_rate_dependence_resolves_omega_c_and_omega_h(hyst):
@@ -252,10 +292,15 @@ def test_bifurcation_legend_outside_and_off_scale_marked(steady):
 
 
 def test_bifurcation_into_given_axes(steady):
+    """The four given axes, in the order v-full, v-zoom, theta-full, theta-zoom, show the four panels of
+    the figure plot_bifurcation makes on its own; the one legend goes inside, clear of the data."""
     fig = Figure(figsize=(11, 8), layout="constrained")
     axs = fig.subplots(2, 2).ravel()
     assert pss.plot_bifurcation(steady, axes=list(axs)) is fig
     _render(fig)
+    assert fig.get_axes() == list(axs)
+    _assert_same_drawing(list(axs), _render(pss.plot_bifurcation(steady)).get_axes())
+    assert not fig.legends and axs[0].get_legend() is not None
     _assert_legends_clear(fig)
 
 
@@ -303,10 +348,13 @@ def test_slowdown_names_the_lowest_aic_and_tells_the_canard_from_the_logarithm(s
 
 
 def test_slowdown_into_a_subfigure(slow):
+    """Drawn into the top subfigure only: its four panels are those of a figure of its own."""
     fig = Figure(figsize=(14, 17), layout="constrained")
-    top, _ = fig.subfigures(2, 1)
+    top, bottom = fig.subfigures(2, 1)
     assert psd.plot_slowdown(slow, fig=top) is top
     _render(fig)
+    assert len(top.get_axes()) == 4 and not bottom.get_axes()
+    _assert_same_drawing(top.get_axes(), _render(psd.plot_slowdown(slow)).get_axes())
 
 
 # ----------------------------------------------------------------------------- sweeps
@@ -377,8 +425,9 @@ def _stats_ds(log: bool = False) -> xr.Dataset:
     om = np.linspace(3e-4, 4.7e-4, 5)
     noise = np.array([0.0, 1e-9])
     v = {}
-    for p in ("tau_A", "tau_B", "tau_C", "tau_D"):
-        mean = 100.0 + 1e5 * om if not log else np.geomspace(10.0, 1e4, 5)  # spanning decades: a log axis
+    for k, p in enumerate(("tau_A", "tau_B", "tau_C", "tau_D")):
+        # each phase its own means (a panel showing another phase's would be seen); both noises alike
+        mean = (k + 1) * (100.0 + 1e5 * om) if not log else np.geomspace(10.0, 1e4, 5)  # decades: a log axis
         v[f"{p}_mean"] = (("noise", "omega"), np.tile(mean, (2, 1)))
         v[f"{p}_std"] = (("noise", "omega"), np.ones((2, 5)) if not log else np.tile(2.0 * mean, (2, 1)))
     v["n_avalanches"] = (("noise", "omega"), np.full((2, 5), 100.0))
@@ -387,12 +436,21 @@ def _stats_ds(log: bool = False) -> xr.Dataset:
 
 
 def test_sweep_stats_curves_stay_visible():
-    fig = _render(psw.plot_stats(_stats_ds()))
-    ax = fig.get_axes()[0]
-    lines = [ln for ln in ax.get_lines() if ln.get_marker() not in ("None", "_", None, "")]
-    markers = {(ln.get_marker(), ln.get_markersize()) for ln in lines}
-    assert len(markers) >= 2  # coinciding curves differ in marker and size
-    assert all(ln.get_markerfacecolor() == "none" for ln in lines)
+    """One panel a phase, one curve a noise at the sweep's means; coinciding curves stay apart."""
+    ds = _stats_ds()
+    fig = _render(psw.plot_stats(ds))
+    axes = fig.get_axes()
+    assert len(axes) == 4
+    for ax, p in zip(axes, ("tau_A", "tau_B", "tau_C", "tau_D"), strict=True):
+        assert f"\\{p}" in ax.get_title()
+        lines = [ln for ln in ax.get_lines() if ln.get_marker() not in ("None", "_", None, "")]
+        assert len(lines) == ds.sizes["noise"]
+        for ln, mean in zip(lines, ds[f"{p}_mean"].values, strict=True):
+            np.testing.assert_allclose(ln.get_xdata(), ds["omega"].values * 1e4, rtol=1e-15)
+            np.testing.assert_array_equal(ln.get_ydata(), mean)
+        markers = {(ln.get_marker(), ln.get_markersize()) for ln in lines}
+        assert len(markers) == len(lines)  # coinciding curves differ in marker and size
+        assert all(ln.get_markerfacecolor() == "none" for ln in lines)
 
 
 @pytest.mark.parametrize("measurement", ["regime", "ramp"])

@@ -12,7 +12,7 @@ The definitions of the phases, micro-slips and the first row are in ``docs/model
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -92,20 +92,27 @@ def to_frame(rows: np.ndarray, chain=None) -> pd.DataFrame:
     return pd.DataFrame(columns(rows, chain))
 
 
-def summary(table: pd.DataFrame | Mapping[str, np.ndarray]) -> dict[str, dict[str, float | None]]:
+def summary(
+    table: pd.DataFrame | Mapping[str, np.ndarray], names: Sequence[str] = PHASES
+) -> dict[str, dict[str, float | None]]:
     """Mean and standard deviation (``ddof=1``) of each phase, ignoring missing values.
+
+    The one summary of an avalanche table: :meth:`drumflow.Run.summary` and the spatial
+    run's summary (with its own columns) are this function.
 
     Parameters
     ----------
     table : pandas.DataFrame or mapping of str to array_like
-        An avalanche table (at least the columns :data:`PHASES`), as a frame or as the
+        An avalanche table (at least the columns ``names``), as a frame or as the
         arrays of :func:`columns`.
+    names : sequence of str
+        The columns to summarise (default :data:`PHASES`).
 
     Returns
     -------
     dict
-        ``{phase: {"mean": float or None, "std": float or None, "n": int}}`` for each
-        phase; ``None`` where a statistic has no data (no avalanche, or one value for a std).
+        ``{name: {"mean": float or None, "std": float or None, "n": int}}`` for each
+        column; ``None`` where a statistic has no data (no avalanche, or one value for a std).
 
     Examples
     --------
@@ -115,7 +122,7 @@ def summary(table: pd.DataFrame | Mapping[str, np.ndarray]) -> dict[str, dict[st
     ({'mean': 4.0, 'std': None, 'n': 1}, 2.0)
     """
     out: dict[str, dict[str, float | None]] = {}
-    for name in PHASES:
+    for name in names:
         x = np.asarray(table[name], dtype=float)
         x = x[np.isfinite(x)]
         mean = float(x.mean()) if x.size else None

@@ -10,6 +10,7 @@ __all__ = [
     "DEFAULT_RTOL",
     "DEFAULT_ATOL",
     "DEFAULT_MAX_SLIP",
+    "MAX_SLIP_RHO_MARGIN",
     "MICROSLIP_FLOOR",
     "MICROSLIP_THRESHOLD",
     "DEFAULT_CHAINS",
@@ -26,7 +27,11 @@ DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-12
 #: A slip lasting longer than this (time units) is continuous flow: avalanches of
 #: the default model last at most about 1e3 near the end of the intermittent regime.
+#: The floor of the default ``max_slip``, :func:`drumflow.limits.default_max_slip`.
 DEFAULT_MAX_SLIP = 2e4
+#: The default ``max_slip`` is at least this many slow times ``1/rho`` (the slow phases of an
+#: avalanche last ``O(1/rho)``): :func:`drumflow.limits.default_max_slip`.
+MAX_SLIP_RHO_MARGIN = 20.0
 #: Peaks at or above this count as micro-slips in ``n_microslips`` (``docs/model.md``).
 MICROSLIP_FLOOR = 1e-3
 #: A slip episode whose peak stays below this is a micro-slip, part of the loading.

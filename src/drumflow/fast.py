@@ -20,9 +20,9 @@ import numpy as np
 
 from ._version import __version__
 from .avalanches import columns as table_columns
-from .defaults import DEFAULT_CHAINS, DEFAULT_MAX_SLIP, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
+from .defaults import DEFAULT_CHAINS, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
 from .interrupt import RunInterrupted, StopRequest, run_on_threads
-from .limits import check_noise_range, run_period
+from .limits import check_noise_range, default_max_slip, default_t_max
 from .model import DrumModel, ParameterError, check_count, check_finite
 from .run import Run, chain_seed, seed_repr, seed_sequence
 
@@ -217,7 +217,7 @@ def _check(model, omega, noise, avalanches, chains, threads, theta0, microslip_t
         raise ParameterError(f"theta0 = {theta0:g} must lie in (0, pi/2)")
     thr = check_finite("microslip_threshold", microslip_threshold, positive=True)
     if max_slip is None:  # as simulate(): a slip this long is continuous flow
-        max_slip = max(DEFAULT_MAX_SLIP, 20.0 / model.rho)
+        max_slip = default_max_slip(model)
     elif not (isinstance(max_slip, float) and math.isinf(max_slip) and max_slip > 0):
         max_slip = check_finite("max_slip", max_slip, positive=True)
     burn_in = check_count("burn_in", burn_in, 0)
@@ -238,8 +238,7 @@ def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, 
     n_burn = np.full(chains, burn_in, dtype=np.int64)
     n_burn[0] = 0  # chain 0 is the run's own first trajectory: its first row keeps tau_A = NaN
     if t_max is None:
-        period = run_period(model, omega)
-        t_max = min(1e12, 1e6 + 10.0 * (int(per.max()) + burn_in) * period)
+        t_max = default_t_max(model, omega, int(per.max()) + burn_in)  # a chain's share and its burn-in
     t_max = check_finite("t_max", t_max, positive=True)
     Fc[FK.F_THR] = thr
     Fc[FK.F_FLOOR] = MICROSLIP_FLOOR
@@ -400,7 +399,8 @@ def simulate_fast(
         ``max(2e4, 20 / rho)``); the chain stops there, and the regime is ``"continuous"``
         if any chain did.
     t_max : float, optional
-        Time limit of each chain.
+        Time limit of each chain (default :func:`drumflow.limits.default_t_max` of a chain's
+        avalanches and its burn-in).
     burn_in : int
         Avalanches discarded at the start of every chain but the first.
     steps : FastSteps, optional

@@ -22,18 +22,27 @@ the limit. The bounds come from the model (derivations in ``docs/model.md``, *Li
   at a rate ``rho v* / cos^2(theta*) >= omega^2 sqrt(beta) / rho`` (``tan theta* = omega / (rho v*)``,
   ``v* < 1/sqrt(beta)``): a fixed step must stay below ``2 / rate``.
 * **Work.** A fixed-step run of more than :data:`MAX_FIXED_STEPS` steps is refused.
+
+How long a run may go when it is not told: a slip longer than :func:`default_max_slip` is
+continuous flow, and a count of avalanches ends by :func:`default_t_max` at the latest. Every
+run path (:func:`drumflow.simulate`, the fast path, the spatial drum) and every analysis that
+runs avalanches takes its defaults from these two.
 """
 
 from __future__ import annotations
 
 import math
 
+from .defaults import DEFAULT_MAX_SLIP, MAX_SLIP_RHO_MARGIN
 from .model import DrumModel, ParameterError
 
 __all__ = [
     "MAX_FIXED_STEPS",
     "CREEP_MARGIN",
+    "T_MAX_CAP",
     "run_period",
+    "default_max_slip",
+    "default_t_max",
     "check_noise_range",
     "check_fixed_step",
     "check_fixed_run",
@@ -51,6 +60,11 @@ CREEP_MARGIN = 0.5
 
 #: Upper estimate of a slip's duration used by :func:`run_period` (a few times the longest avalanche).
 SLIP_ALLOWANCE = 2e3
+
+#: The latest a count of avalanches runs to without a ``t_max`` of its own (:func:`default_t_max`):
+#: 4e8 cycles at the paper's ``omega = 3e-4``, far more than a run makes, and a time at which the
+#: float64 clock still resolves ``ulp(1e12) = 1.2e-4``, 1/400 of the default Heun step.
+T_MAX_CAP = 1e12
 
 
 class DriveWarning(UserWarning):
@@ -75,6 +89,94 @@ def run_period(model: DrumModel, omega: float) -> float:
     2473
     """
     return (model.theta_m - model.theta_r) / omega + SLIP_ALLOWANCE if omega > 0 else math.inf
+
+
+def default_max_slip(model: DrumModel) -> float:
+    """The slip duration beyond which a run calls the flow continuous, when it is given none.
+
+    .. math::
+
+        \\text{max\\_slip} = \\max\\bigl(\\text{DEFAULT\\_MAX\\_SLIP},\\ 20 / \\rho\\bigr)
+        = \\max(2 \\cdot 10^4,\\ 20 / \\rho)
+
+    The slow phases of an avalanche last ``O(1/rho)`` (``tau_C ~ 0.7 / rho`` at the paper's
+    parameters, about ``1e3`` at most even at the last floating-point ``omega`` below
+    ``omega_c``): :data:`~drumflow.defaults.MAX_SLIP_RHO_MARGIN` ``= 20`` slow times is a
+    twenty-fold margin, and a fixed limit would call the long avalanches of a small ``rho``
+    continuous. The floor :data:`~drumflow.defaults.DEFAULT_MAX_SLIP` ``= 2e4`` (equal to
+    ``20 / rho`` at the paper's ``rho = 1e-3``) keeps the margin at a larger ``rho``, where the
+    slowing down near ``omega_c`` does not shrink as ``1/rho``: at ``rho = 1e-2`` the last
+    avalanche from stick below ``omega_c`` lasts ``1.2e4`` (its ``tau_D``), six times
+    ``20 / rho = 2000``.
+
+    Parameters
+    ----------
+    model : DrumModel
+        Parameters; only ``rho`` enters.
+
+    Returns
+    -------
+    float
+        The limit, in time units.
+
+    Examples
+    --------
+    >>> default_max_slip(DrumModel())
+    20000.0
+    >>> default_max_slip(DrumModel(rho=1e-4))
+    200000.0
+    >>> default_max_slip(DrumModel(rho=1e-2))
+    20000.0
+    """
+    return max(DEFAULT_MAX_SLIP, MAX_SLIP_RHO_MARGIN / model.rho)
+
+
+def default_t_max(model: DrumModel, omega: float, cycles: int, *, t0: float = 0.0) -> float:
+    """The latest time a run that counts avalanches goes to, when it is given no ``t_max``.
+
+    .. math::
+
+        t_\\max = t_0 + \\min\\bigl(T_\\text{cap},\\ 10^6 + 10\\, n\\, P(\\omega)\\bigr),
+        \\qquad P(\\omega) = \\frac{\\theta_m - \\theta_r}{\\omega} + 2000
+
+    with ``P`` the :func:`run_period` (``1e6`` for a run without drive, ``omega <= 0``),
+    ``n = cycles`` and ``T_cap =`` :data:`T_MAX_CAP`. Ten times the expected span and ``1e6``
+    more is a bound that a run which makes its avalanches never meets: the limit only ends a
+    run that has fallen into a state the avalanche count cannot see, and the cap keeps the
+    clock's resolution. The time limit of a run that runs to a given ``t_end`` is that ``t_end``,
+    not this.
+
+    Parameters
+    ----------
+    model : DrumModel
+        Parameters.
+    omega : float
+        The drive (the mean drive of a protocol).
+    cycles : int
+        The avalanche cycles the longest chain of the run goes through: its share of the count
+        and the burn-in avalanches a chain discards (one in :func:`drumflow.simulate`'s chains,
+        ``burn_in`` in the fast path and the spatial drum), which is also one cycle of margin
+        for a single trajectory.
+    t0 : float
+        The time the run starts at.
+
+    Returns
+    -------
+    float
+        ``t_max``, in time units.
+
+    Examples
+    --------
+    >>> m = DrumModel()
+    >>> default_t_max(m, 3e-4, 6) == 1e6 + 10.0 * 6 * run_period(m, 3e-4)
+    True
+    >>> default_t_max(m, 3e-4, 10**9)
+    1000000000000.0
+    >>> default_t_max(m, 0.0, 1, t0=5.0)
+    11000005.0
+    """
+    period = run_period(model, omega) if omega > 0 else 1e6
+    return t0 + min(T_MAX_CAP, 1e6 + 10.0 * cycles * period)
 
 
 def check_noise_range(model: DrumModel, omega: float, noise: float) -> None:

@@ -36,17 +36,25 @@ from .defaults import (
     DEFAULT_ATOL,
     DEFAULT_CHAINS,
     DEFAULT_DT,
-    DEFAULT_MAX_SLIP,
     DEFAULT_RTOL,
     MICROSLIP_FLOOR,
     MICROSLIP_THRESHOLD,
 )
 from .fast import FastSteps, check_threads, simulate_fast
 from .interrupt import RunInterrupted, StopRequest, run_on_threads
-from .limits import DriveWarning, check_creep, check_fixed_run, check_noise_range, drive_warning, run_period
+from .limits import (
+    DriveWarning,
+    check_creep,
+    check_fixed_run,
+    check_noise_range,
+    default_max_slip,
+    default_t_max,
+    drive_warning,
+)
 from .model import NOISE_RATIO_LIMIT, DrumModel, NoiseWarning, ParameterError, check_count, check_finite
 from .protocol import Protocol, constant
 from .run import Regime, Run, chain_seed, seed_repr, seed_sequence
+from .schema import ROW_TAU_B, ROW_TAU_C, ROW_TAU_D
 
 __all__ = ["Run", "simulate", "METHODS", "stability_limit"]
 
@@ -209,12 +217,13 @@ def simulate(
     sample_every : float, optional
         Store ``t, v, theta, omega`` at this interval (one trajectory).
     t_max : float, optional
-        Hard time limit (default generous, scaled with ``avalanches``).
+        Hard time limit (default :func:`drumflow.limits.default_t_max`: ten times the expected
+        span of ``avalanches``, at most ``1e12``; ``t_end`` for a run to a time).
     max_slip : float, optional
-        A slip longer than this is continuous flow. Default ``max(2e4, 20 / rho)``. A run that
-        goes on through continuous flow (``stop_on_continuous=False``, the default for a
-        protocol) also ends ``"continuous"`` when its last slip has lasted more than 5 times the
-        longest avalanche it completed.
+        A slip longer than this is continuous flow. Default ``max(2e4, 20 / rho)``
+        (:func:`drumflow.limits.default_max_slip`). A run that goes on through continuous flow
+        (``stop_on_continuous=False``, the default for a protocol) also ends ``"continuous"``
+        when its last slip has lasted more than 5 times the longest avalanche it completed.
     stop_on_continuous : bool, optional
         Stop as soon as the flow is continuous (default: for constant drive only).
     progress : bool
@@ -367,7 +376,7 @@ def _simulate_trajectories(
         raise ParameterError(f"theta0 = {theta0:g} must lie in (0, pi/2)")
     thr = check_finite("microslip_threshold", microslip_threshold, positive=True)
     if max_slip is None:
-        max_slip = max(DEFAULT_MAX_SLIP, 20.0 / model.rho)
+        max_slip = default_max_slip(model)
     elif not (isinstance(max_slip, float) and math.isinf(max_slip) and max_slip > 0):
         max_slip = check_finite("max_slip", max_slip, positive=True)
     if stop_on_continuous is None:
@@ -376,9 +385,7 @@ def _simulate_trajectories(
     if t_max is None and t_end is not None:
         t_max = t_end  # a time-limited run (a ramp, say) runs to its end
     elif t_max is None:
-        w = float(np.mean(proto.omegas))
-        period = run_period(model, w) if w > 0 else 1e6
-        t_max = t0 + min(1e12, 1e6 + 10.0 * (int(per.max()) + 1) * period)
+        t_max = default_t_max(model, float(np.mean(proto.omegas)), int(per.max()) + 1, t0=t0)
     t_max = check_finite("t_max", t_max)
     tstop = min(t_max, t_end) if t_end is not None else t_max
     ss = seed_sequence(seed) if use_sde else (seed_sequence(seed) if seed is not None else None)
@@ -419,7 +426,7 @@ def _simulate_trajectories(
     if not stop_on_continuous and rows.size:
         # a run that goes on through continuous flow (a ramp) can end in a slip shorter than max_slip
         # that is still far longer than any avalanche it completed: that is continuous flow too
-        longest = float(np.nanmax(np.nansum(rows[:, 2:5], axis=1)))
+        longest = float(np.nanmax(np.nansum(rows[:, [ROW_TAU_B, ROW_TAU_C, ROW_TAU_D]], axis=1)))  # B to A
         continuous = [c or d > _CONTINUOUS_FACTOR * longest for c, d in zip(continuous, sliding, strict=True)]
     if proto.is_constant and _flow_is_certain(model, float(proto.omegas[0]), noise):
         continuous = [c or d > 0 for c, d in zip(continuous, sliding, strict=True)]  # sliding: it never stops

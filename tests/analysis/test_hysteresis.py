@@ -298,6 +298,7 @@ def test_fit_rate_limit_recovers_known_law():
 def test_analyse_quick_json_and_figures(tmp_path):
     import matplotlib.pyplot as plt
 
+    from drumflow.analysis.slowdown import omega_c
     from drumflow.plotting.hysteresis import plot_fig1, plot_loop, plot_rate_dependence
 
     res = H.analyse_hysteresis(quick=True)
@@ -305,14 +306,26 @@ def test_analyse_quick_json_and_figures(tmp_path):
     json.dumps(d, allow_nan=False)
     for key in ("omega_plus", "omega_minus", "rate", "noise", "omega_c", "omega_hopf", "sweep", "paper", "limits"):
         assert key in d
+    # the fixed-omega end of intermittency is the slowdown's bracket, above the Hopf point
+    crit = omega_c()
+    assert d["omega_c"] == [crit.lo, crit.hi] and d["omega_hopf"] < crit.lo
     # the rate -> 0 limit of omega_plus at D0 = 0 is the fixed-omega end of intermittency
     lim = res.limits[0.0]["plus"]
     assert lim.omega0 == pytest.approx(0.5 * sum(res.omega_c), abs=5e-7)
     rd = res.fig1.to_dict()
-    assert {"omega_plus", "omega_minus", "rate", "noise", "offset"} <= set(rd)
     json.dumps(rd, allow_nan=False)
-    for fig in (plot_fig1(res.fig1), plot_loop(res.fig1), plot_rate_dependence(res)):
+    # omega_+ and omega_- are the linear ramp's drive at the onset and the stop they were read at
+    lo, hi, rate = rd["omega_low"], rd["omega_high"], rd["rate"]
+    assert [d[k] for k in ("omega_plus", "omega_minus", "rate", "noise")] == [
+        rd[k] for k in ("omega_plus", "omega_minus", "rate", "noise")
+    ]
+    assert rd["omega_plus"] == pytest.approx(lo + rate * rd["t_plus"], rel=1e-12)
+    assert rd["omega_minus"] == pytest.approx(hi - rate * (rd["t_minus"] - rd["t_turn"]), rel=1e-12)
+    assert rd["omega_minus"] < rd["omega_plus"] and rd["offset"] == 0.0
+    for fig, panels in ((plot_fig1(res.fig1), 3), (plot_loop(res.fig1), 1), (plot_rate_dependence(res), 1)):
         fig.savefig(tmp_path / "f.png")
+        drawn = [ax for ax in fig.get_axes() if ax.get_lines()]
+        assert len(drawn) >= panels, "a panel without data"
         plt.close(fig)
 
 

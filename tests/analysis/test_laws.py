@@ -16,7 +16,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import approx_fprime, root
 
-from drumflow import DrumModel, _equations, simulate
+from drumflow import DrumModel, _equations
 from drumflow.analysis import slowdown as sd
 from drumflow.analysis.statistics import phase_statistics
 from drumflow.analysis.steady import flow_exponent, hopf_point, slip_jacobian, steady_branch, vector_field
@@ -218,16 +218,11 @@ def test_exponential_canard_starts_on_the_fold_line(exp_hopf):
     assert prof.log_growth[-1] > 10 and prof.rate.max() > 0
 
 
-def _kernels_take_the_law() -> bool:
-    a = simulate(DrumModel(), 3e-4, avalanches=2).avalanches
-    b = simulate(EXP, 3e-4, avalanches=2).avalanches
-    return not np.allclose(a["tau_B"].to_numpy(float), b["tau_B"].to_numpy(float))
-
-
 def test_exponential_omega_c_agrees_with_the_canard():
-    if not _kernels_take_the_law():
-        pytest.skip("the compiled kernels do not take the friction law yet")
+    """omega_c bisects runs of the compiled kernel; canard_omega_c solves the law's equations in Python.
+    A kernel that ignored the law would put the exponential law's omega_c at the paper's: a failure here."""
     crit = sd.omega_c(EXP, rel_tol=1e-10)
+    assert crit.omega_c != pytest.approx(sd.omega_c(DrumModel(), rel_tol=1e-10).omega_c, rel=1e-3)
     assert crit.lo < crit.hi and crit.at_lo.tau_D > 0
     wc = sd.canard_omega_c(EXP, (crit.lo * (1 - 1e-6), crit.hi * (1 + 1e-6)))
     assert wc == pytest.approx(crit.omega_c, rel=1e-8)

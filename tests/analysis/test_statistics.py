@@ -113,18 +113,32 @@ def test_deterministic_reference_closed_form(small_run):
 
 
 def test_to_dict_contract(small_run):
+    """The JSON says what the avalanche table says: each phase's moments and quantiles as numpy computes
+    them from the table, the fraction above the noise-free cycle, a tail fit inside the tau_D sample."""
     d = small_run.to_dict()
     json.dumps(d, allow_nan=False)  # JSON-safe: NaN became None
-    for key in ("omega", "noise", "n_avalanches", "tau_A", "tau_B", "tau_C", "tau_D", "tail"):
-        assert key in d
     assert (d["omega"], d["noise"], d["n_avalanches"]) == (OMEGA, D0, 200)
+    tab = small_run.table
+    assert len(tab) == 200
     for name in ("tau_A", "tau_B", "tau_C", "tau_D"):
-        assert {"mean", "std", "median", "p99"} <= set(d[name])
-    assert d["tau_A"]["n"] == 199
-    tail_keys = {"alpha", "xmin", "R_lognormal", "p_lognormal", "R_exponential", "p_exponential"}
-    assert tail_keys <= set(d["tail"])
-    assert d["tail"]["paper_p"] == 0.34
-    assert d["tail"]["one_plus_one_over_p"] == pytest.approx(1 + 1 / 0.34)
+        x = tab[name].to_numpy(float)
+        x = x[np.isfinite(x)]
+        s = d[name]
+        assert s["n"] == x.size
+        assert s["mean"] == pytest.approx(x.mean(), rel=1e-12)
+        assert s["std"] == pytest.approx(x.std(ddof=1), rel=1e-12)
+        assert s["median"] == pytest.approx(np.median(x), rel=1e-12)
+        assert s["p99"] == pytest.approx(np.percentile(x, 99), rel=1e-12)
+        assert (s["min"], s["max"]) == (x.min(), x.max())
+        assert s["sem"] == pytest.approx(s["std"] / math.sqrt(x.size), rel=1e-12)
+        assert d["frac_above_deterministic"][name] == pytest.approx(np.mean(x > d["deterministic"][name]), abs=1e-15)
+    assert d["tau_A"]["n"] == 199  # the first loading did not start from a stop
+    tail, tau_d = d["tail"], tab["tau_D"].to_numpy(float)
+    assert tail["alpha"] == small_run.tail.alpha and tail["alpha"] > 1
+    assert tau_d.min() <= tail["xmin"] <= tau_d.max()
+    assert 0 <= tail["p_lognormal"] <= 1 and 0 <= tail["p_exponential"] <= 1
+    assert tail["paper_p"] == 0.34
+    assert tail["one_plus_one_over_p"] == pytest.approx(1 + 1 / 0.34)
 
 
 def test_table_path_matches_simulation(small_run):

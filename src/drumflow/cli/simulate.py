@@ -84,7 +84,7 @@ ONLY_IF_GIVEN = ("dt", "method", "rtol", "atol", "chains")
     "--max-slip",
     type=float,
     default=None,
-    help=f"A slip longer than this is continuous flow [default: max({D.DEFAULT_MAX_SLIP:g}, 20/rho)].",
+    help=f"A slip longer than this is continuous flow [default: max({D.DEFAULT_MAX_SLIP:g}, {D.MAX_SLIP_RHO_MARGIN:g}/rho)].",
 )
 @click.option(
     "--out", "-o", type=click.Path(dir_okay=False), default=None, help="Write the avalanche table (.csv or .parquet)."

@@ -165,9 +165,9 @@ def simulate_spatial_cmd(
         f"regime: {run.regime}   avalanches: {run.n_avalanches}   micro-slips: {run.n_microslips}   "
         f"t_final: {run.t_final:.6g}   cells: {cells}"
     )
-    s = run.summary()
-    for name in ("tau_A", "tau_B", "tau_C", "tau_D", "duration", "size", "n_slipped", "v_peak"):
-        click.echo(f"  {name:10s} mean {fmt(s[name]['mean'])}   std {fmt(s[name]['std'])}")
+    for name, stat in run.summary().items():
+        if isinstance(stat, dict):  # a column's statistics (the others are the regime and the counts)
+            click.echo(f"  {name:10s} mean {fmt(stat['mean'])}   std {fmt(stat['std'])}")
     click.echo(f"mass drift: {run.mass_final - run.mass_initial:.3g} (sum of heights, round-off)")
     for path in written:
         click.echo(f"wrote {path}")

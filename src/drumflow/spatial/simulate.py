@@ -15,20 +15,21 @@ from typing import Any, Literal
 import numpy as np
 
 from .._version import __version__
+from ..avalanches import summary
 from ..defaults import (
     DEFAULT_ATOL,
     DEFAULT_DT,
-    DEFAULT_MAX_SLIP,
     DEFAULT_RTOL,
     MICROSLIP_FLOOR,
     MICROSLIP_THRESHOLD,
     SPATIAL_RK4_DT,
 )
 from ..interrupt import RunInterrupted, StopRequest, run_on_threads
-from ..limits import check_creep, check_fixed_run, run_period
+from ..limits import check_creep, check_fixed_run, default_max_slip, default_t_max
 from ..model import ParameterError, check_count, check_finite
 from ..protocol import Protocol, constant
 from ..run import chain_seed, seed_repr, seed_sequence
+from ..schema import SPATIAL_TABLE
 from .model import SpatialModel
 
 __all__ = [
@@ -42,12 +43,11 @@ __all__ = [
     "METHODS",
 ]
 
-#: Columns of the spatial avalanche table (``docs/spatial.md``).
-COLUMNS = (
-    "t_B", "tau_A", "tau_B", "tau_C", "tau_D", "theta_B", "theta_A", "v_peak", "omega_B",
-    "duration", "j_B", "j_first", "j_last", "n_slipped", "size", "chain",
-)  # fmt: skip
-_INT_COLUMNS = ("j_B", "j_first", "j_last", "n_slipped")
+#: Columns of the spatial avalanche table (``docs/spatial.md``; defined in
+#: :data:`drumflow.schema.SPATIAL_TABLE`, with their dtypes and units).
+COLUMNS: tuple[str, ...] = SPATIAL_TABLE.names
+#: The columns :meth:`SpatialRun.summary` summarises (the phases, the extent of the avalanche, its peak).
+SUMMARY_COLUMNS: tuple[str, ...] = ("tau_A", "tau_B", "tau_C", "tau_D", "duration", "size", "n_slipped", "v_peak")
 
 Regime = Literal["intermittent", "continuous", "vertical"]
 Method = Literal["heun", "rk4", "adaptive", "dopri5"]
@@ -117,16 +117,9 @@ class SpatialRun:
         return np.arcsin((self.h_final[:-1] - self.h_final[1:]) / self.model.spacing)
 
     def summary(self) -> dict:
-        """Means of the table's columns and the counts."""
-        tab = self.avalanches
+        """The regime, the counts, and :func:`drumflow.avalanches.summary` of :data:`SUMMARY_COLUMNS`."""
         out = {"regime": self.regime, "avalanches": self.n_avalanches, "micro_slips": self.n_microslips}
-        for name in ("tau_A", "tau_B", "tau_C", "tau_D", "duration", "size", "n_slipped", "v_peak"):
-            x = tab[name].to_numpy(dtype=float)
-            x = x[np.isfinite(x)]
-            out[name] = {
-                "mean": float(x.mean()) if x.size else None,
-                "std": float(x.std(ddof=1)) if x.size > 1 else None,
-            }
+        out.update(summary(self.avalanches, SUMMARY_COLUMNS))
         return out
 
 
@@ -414,7 +407,7 @@ def simulate_spatial(
     if sample_every is not None:
         sample_every = check_finite("sample_every", sample_every, positive=True)
     if max_slip is None:
-        max_slip = max(DEFAULT_MAX_SLIP, 20.0 / model.rho)
+        max_slip = default_max_slip(model)
     else:
         max_slip = check_finite("max_slip", max_slip, positive=True)
     if stop_on_continuous is None:
@@ -426,9 +419,9 @@ def simulate_spatial(
         if t_end is not None:
             t_max = t_end
         else:
-            w = float(np.mean(proto.omegas))
-            period = run_period(model, w) if w > 0 else 1e6
-            t_max = min(1e13, 1e6 + 10.0 * (avalanches + 1) * period)
+            # the longest chain's share of the count (the first chains take the remainder) and its burn-in
+            share = -(-avalanches // chains)
+            t_max = default_t_max(model, float(np.mean(proto.omegas)), share + burn_in)
     t_max = check_finite("t_max", t_max, positive=True)
     tstop = min(t_max, t_end) if t_end is not None else t_max
     if sample_every is not None and tstop / sample_every > max_samples:
@@ -519,10 +512,8 @@ def simulate_spatial(
 
     blocks = [job.table_rows() for job in jobs]
     allrows = np.concatenate(blocks) if blocks else np.empty((0, K.NROW))
-    table = pd.DataFrame(allrows, columns=list(COLUMNS[:-1]))
-    for name in _INT_COLUMNS:
-        table[name] = table[name].astype(np.int64)
-    table["chain"] = np.repeat(np.arange(chains, dtype=np.int64), [len(b) for b in blocks])
+    chain = np.repeat(np.arange(chains, dtype=np.int64), [len(b) for b in blocks])
+    table = pd.DataFrame(SPATIAL_TABLE.arrays(allrows, chain=chain))  # each column of its schema dtype
     meta = {
         "drumflow_version": __version__,
         "spatial": spatial.params(),

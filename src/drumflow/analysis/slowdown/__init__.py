@@ -22,7 +22,7 @@ Modules
 ``canard``   ``omega_c`` from the canard connection (:func:`canard_omega_c`), the canard's
              repulsion rate (:func:`canard_profile`) and its law (:func:`fit_canard_law`)
 ``result``   everything for Fig. 4(a) (:func:`analyse_slowdown`, :class:`SlowdownResult`)
-``_common``  the solver tolerance :data:`SLOWDOWN_RTOL`, its check, the default ``max_slip``
+``_common``  the solver tolerance :data:`SLOWDOWN_RTOL` and its check
 ============ ==============================================================================
 
 ``LAWS``, the old name of :data:`FIT_LAWS`, still works for one release with a

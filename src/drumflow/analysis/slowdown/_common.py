@@ -1,8 +1,11 @@
-"""Solver settings shared by the package: the kernel's tolerance, its check and the default ``max_slip``."""
+"""Solver settings shared by the package: the kernel's tolerance and its check.
+
+The default ``max_slip`` is every run's, :func:`drumflow.limits.default_max_slip`.
+"""
 
 from __future__ import annotations
 
-from ...model import DrumModel, ParameterError, check_finite
+from ...model import ParameterError, check_finite
 
 #: Tolerance of the adaptive kernel for everything here. ``omega_c`` moves by
 #: 5e-13 (relative) from ``rtol = 1e-12`` to ``1e-13`` but by 4e-11 from ``1e-10``
@@ -15,9 +18,3 @@ def _check_rtol(rtol: float) -> float:
     if not 1e-14 <= rtol <= 1e-6:
         raise ParameterError(f"rtol = {rtol:g} must lie in [1e-14, 1e-6]")
     return rtol
-
-
-def _default_max_slip(model: DrumModel) -> float:
-    # An avalanche lasts about 1/rho (tau_C ~ 0.7/rho for the defaults, 1e3 at most
-    # in double precision near omega_c): 20/rho (2e4 for the defaults) is a 20-fold margin.
-    return 20.0 / model.rho

@@ -17,12 +17,13 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq, least_squares
 
+from ...limits import default_max_slip
 from ...model import DrumModel, ParameterError, check_count, check_finite
 from ...numerics.fits import aic as _aic
 from ...numerics.fits import least_squares_cov as _lsq
 from ...numerics.roots import RTOL
 from .._checks import check_model as _check_model
-from ._common import _check_rtol, _default_max_slip
+from ._common import _check_rtol
 from .field import _field, _fold_gap_event, _on_repelling_branch, _solve
 from .laws import LawFit, Space, _check_space, _check_xy
 
@@ -33,7 +34,7 @@ def _forward_to_fold(model: DrumModel, omega: float, rtol: float) -> np.ndarray:
     # from v = 0 the orbit first rises through the fold line (ignored: direction -1)
     sol = _solve(
         f,
-        (0.0, _default_max_slip(model)),  # the canard takes ~1/rho; an orbit that has not arrived is lost
+        (0.0, default_max_slip(model)),  # the canard takes ~1/rho; an orbit that has not arrived is lost
         [0.0, model.theta_m],
         method="DOP853",
         rtol=rtol,
@@ -51,7 +52,7 @@ def _backward_canard(model: DrumModel, omega: float, v_start: float, rtol: float
     th0 = _on_repelling_branch(model, v_start)
     sol = _solve(
         lambda t, y: -f(t, y),
-        (0.0, _default_max_slip(model)),  # the canard takes ~1/rho; an orbit that has not arrived is lost
+        (0.0, default_max_slip(model)),  # the canard takes ~1/rho; an orbit that has not arrived is lost
         [v_start, th0],
         method="DOP853",
         rtol=rtol,

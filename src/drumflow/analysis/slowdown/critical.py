@@ -14,10 +14,11 @@ import math
 from dataclasses import dataclass, replace
 
 from ...io import to_jsonable as _json
+from ...limits import default_max_slip
 from ...model import DrumModel, ParameterError, check_finite
 from ...numerics.roots import bisect_predicate
 from .._checks import check_model as _check_model
-from ._common import SLOWDOWN_RTOL, _check_rtol, _default_max_slip
+from ._common import SLOWDOWN_RTOL, _check_rtol
 from .cycle import StickAvalanche, avalanche_from_stick
 
 #: ``omega_c`` of the paper's parameters as :func:`omega_c` measures it (rounded; the
@@ -167,9 +168,10 @@ def omega_c(
     about ``5e-13`` (relative) between ``rtol = 1e-12`` and ``1e-13`` and agrees with
     the solver-independent :func:`canard_omega_c` to that level.
 
-    ``max_slip`` (default ``20 / rho``) is justified twice: stopping slips near the end
-    last about ``1e3`` at most (reported in ``at_lo``), and the run at ``hi`` is
-    repeated with ``10 max_slip`` and must still not stop.
+    ``max_slip`` (default :func:`drumflow.limits.default_max_slip`, ``max(2e4, 20 / rho)``)
+    is justified twice: stopping slips near the end last about ``1e3`` at most (reported
+    in ``at_lo``), and the run at ``hi`` is repeated with ``10 max_slip`` and must still
+    not stop.
 
     Parameters
     ----------
@@ -257,7 +259,7 @@ def _omega_c_once(
     if not 1e-16 <= rel_tol <= 1e-2:
         raise ParameterError(f"rel_tol = {rel_tol:g} must lie in [1e-16, 1e-2]")
     rtol = _check_rtol(rtol)
-    max_slip = _default_max_slip(model) if max_slip is None else check_finite("max_slip", max_slip, positive=True)
+    max_slip = default_max_slip(model) if max_slip is None else check_finite("max_slip", max_slip, positive=True)
     n_runs = 0
     seen: dict[float, StickAvalanche | None] = {}
 

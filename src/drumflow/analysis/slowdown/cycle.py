@@ -12,10 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ...io import to_jsonable as _json
+from ...limits import default_max_slip
 from ...model import DrumModel, ParameterError, check_finite
 from ...simulation import simulate
 from .._checks import check_model as _check_model
-from ._common import SLOWDOWN_RTOL, _check_rtol, _default_max_slip
+from ._common import SLOWDOWN_RTOL, _check_rtol
 
 
 @dataclass(frozen=True)
@@ -99,9 +100,10 @@ def avalanche_from_stick(
     rtol : float
         Relative tolerance of the adaptive Dormand-Prince kernel (``atol = rtol / 100``).
     max_slip : float, optional
-        A slip longer than this is continuous flow. Default ``20 / rho`` (``2e4``):
-        stopping avalanches last at most ``~1e3`` even at the last floating-point
-        ``omega`` below ``omega_c`` (``tau_D`` grows only like ``ln(1/delta)``).
+        A slip longer than this is continuous flow. Default
+        :func:`drumflow.limits.default_max_slip`, ``max(2e4, 20 / rho)`` (``2e4`` at the
+        paper's ``rho``): stopping avalanches last at most ``~1e3`` even at the last
+        floating-point ``omega`` below ``omega_c`` (``tau_D`` grows only like ``ln(1/delta)``).
 
     Returns
     -------
@@ -124,7 +126,7 @@ def avalanche_from_stick(
     model = _check_model(model)
     omega = check_finite("omega", omega, positive=True)
     rtol = _check_rtol(rtol)
-    max_slip = _default_max_slip(model) if max_slip is None else check_finite("max_slip", max_slip, positive=True)
+    max_slip = default_max_slip(model) if max_slip is None else check_finite("max_slip", max_slip, positive=True)
     # the slip begins at t = 0; a limit past max_slip lets the kernel call it continuous,
     # and the loading term bounds the run should the first episode be a micro-slip
     t_max = 2.0 * max_slip + 4.0 * model.theta_m / omega

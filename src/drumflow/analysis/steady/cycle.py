@@ -10,8 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ...limits import default_max_slip
 from ...model import DrumModel, ParameterError, check_count, check_finite
-from ...simulation import DEFAULT_MAX_SLIP, simulate
+from ...simulation import simulate
 from .._checks import check_model as _check_model
 
 
@@ -116,14 +117,10 @@ def cycle_extent(
 
 
 def _max_slip(model: DrumModel, max_slip: float | None) -> float:
-    """Slip duration beyond which a run counts as continuous flow.
-
-    Default: ``max(DEFAULT_MAX_SLIP, 20 / rho)``. The slow phases of an avalanche
-    last ``O(1/rho)``, so a fixed limit would call the long avalanches of a model
-    with a small ``rho`` continuous.
-    """
+    """Slip duration beyond which a run counts as continuous flow: ``max_slip``, checked, or
+    :func:`drumflow.limits.default_max_slip` (``max(2e4, 20 / rho)``)."""
     if max_slip is None:
-        return max(DEFAULT_MAX_SLIP, 20.0 / model.rho)
+        return default_max_slip(model)
     return check_finite("max_slip", max_slip, positive=True)
 
 
