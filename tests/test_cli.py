@@ -718,3 +718,24 @@ def test_cli_choices_are_the_registries():
     assert all(MEASUREMENTS[n].name == n for n in MEASUREMENTS)
     for c in (cli.commands["simulate"], cli.commands["stats"]):
         assert _choices(c, "law") == list(LAWS)
+
+
+def test_sweep_set_passes_any_measurement_option(tmp_path, capsys):
+    """``--set NAME=VALUE`` gives a measurement's option by its API name (one without a flag of its own)."""
+    from drumflow.cli import sweep as cs
+
+    args = ["-m", "stats", "--omega", "3e-4", "--set", "hist_bins=16", "--set", "hist_max=1e4"]
+    ctx = cs.run_cmd.make_context("run", [*args, "--out", str(tmp_path / "a.nc")])
+    opts = cs.build_config(ctx.params).options_dict
+    assert opts["hist_bins"] == 16 and isinstance(opts["hist_bins"], int) and opts["hist_max"] == 1e4
+    assert cs._set_option("observe=none") == ("observe", None) and cs._set_option("layer=cell") == ("layer", "cell")
+    for bad, text in (
+        (["--set", "hist_bins"], "must be NAME=VALUE"),
+        (["--hist-bins", "8", "--set", "hist_bins=9"], "already given"),
+        (["--set", "bogus=1"], "not used by the 'stats' measurement"),
+    ):
+        rc, _, err = run_cli(
+            capsys, "sweep", "-m", "stats", "--omega", "3e-4", *bad, "--out", str(tmp_path / "b.nc"), "-q"
+        )
+        assert rc == 2 and text in err and "Traceback" not in err, (bad, err)
+    assert not (tmp_path / "b.nc").exists()

@@ -97,6 +97,17 @@ def run_options(f):
     ]
     for name, _key, typ, text in _MEASURE_OPTIONS:
         opts.append(click.option(f"--{name}", type=typ, default=None, help=text.capitalize() + "."))
+    opts.append(
+        click.option(
+            "--set",
+            "set_options",
+            metavar="NAME=VALUE",
+            multiple=True,
+            help="Any option of the measurement by its API name (repeatable), e.g. --set hist_bins=32: "
+            "for a measurement's options without a flag of their own. The value is read as a number, "
+            "true/false/none, or else text.",
+        )
+    )
     opts += [
         click.option("--out", "-o", type=click.Path(dir_okay=False), default=None, help="Results file (.nc)."),
         click.option("--workers", "-w", type=int, default=None, help="Worker processes of the embedded cluster."),
@@ -120,6 +131,25 @@ def _hist_range(text: str) -> tuple[float, float]:
     except ValueError:
         raise ParameterError(f"--hist-range {text!r} must be LO:HI, e.g. 0.1:1e5") from None
     return lo, hi
+
+
+def _set_option(text: str) -> tuple[str, object]:
+    """``NAME=VALUE`` of ``--set`` as ``(name, value)``: an int, a float, a bool, None, or the text."""
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    if not sep or not name.isidentifier():
+        # a usage error, not a ParameterError: its text is the user's, not to be translated into option names
+        raise click.UsageError(f"--set {text!r} must be NAME=VALUE, NAME an option's API name (e.g. NAME=32)")
+    value = value.strip()
+    words = {"true": True, "false": False, "none": None}
+    if value.lower() in words:
+        return name, words[value.lower()]
+    for kind in (int, float):
+        try:
+            return name, kind(value)
+        except ValueError:
+            pass
+    return name, value
 
 
 def build_config(kw: dict):
@@ -162,6 +192,11 @@ def build_config(kw: dict):
             options["hist_min"], options["hist_max"] = _hist_range(val)
         else:
             options[key] = val
+    for text in kw.get("set_options") or ():
+        key, value = _set_option(text)
+        if key in options:
+            raise click.UsageError(f"--set {text!r}: {key!r} is already given (by its own option or another --set)")
+        options[key] = value
     return make_config(
         measure,
         axes,
