@@ -13,7 +13,6 @@ is, and its step control: ``docs/theory/fast-path.md``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
@@ -22,8 +21,9 @@ from ._version import __version__
 from .avalanches import columns as table_columns
 from .defaults import DEFAULT_CHAINS, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
 from .interrupt import RunInterrupted, StopRequest, run_on_threads
-from .limits import check_noise_range, default_max_slip, default_t_max
+from .limits import check_noise_range, default_t_max
 from .model import DrumModel, ParameterError, check_count, check_finite
+from .options import Bookkeeping, Drive, check_bookkeeping, check_drive, check_theta0
 from .run import Run, chain_seed, seed_repr, seed_sequence
 
 __all__ = ["FastSteps", "simulate_fast", "chain_seeds", "check_threads", "DEFAULT_CHAINS"]
@@ -192,38 +192,6 @@ def check_threads(threads) -> int:
     return check_count("threads", threads, 1, n_max, " (the cores numba may use)")
 
 
-def _check(model, omega, noise, avalanches, chains, threads, theta0, microslip_threshold, max_slip, burn_in):
-    model = DrumModel() if model is None else model
-    if not isinstance(model, DrumModel):
-        raise ParameterError("model must be a DrumModel")
-    if omega is None:
-        raise ParameterError("omega (the constant drive) is required")
-    omega = check_finite("omega", omega)
-    if not omega > 0:
-        raise ParameterError(
-            f"omega = {omega:g} must be > 0: the fast path samples the loading as a first passage with drift omega"
-        )
-    noise = check_finite("noise", 0.0 if noise is None else noise, nonneg=True)
-    if noise == 0:
-        raise ParameterError(
-            "noise = 0: the fast path is for noisy runs; use simulate(..., method='dopri5') for D0 = 0"
-        )
-    check_noise_range(model, omega, noise)
-    avalanches = check_count("avalanches", avalanches)
-    chains = min(check_count("chains", chains), avalanches)
-    threads = check_threads(threads)
-    theta0 = model.theta_r if theta0 is None else check_finite("theta0", theta0)
-    if not (0.0 < theta0 < math.pi / 2):
-        raise ParameterError(f"theta0 = {theta0:g} must lie in (0, pi/2)")
-    thr = check_finite("microslip_threshold", microslip_threshold, positive=True)
-    if max_slip is None:  # as simulate(): a slip this long is continuous flow
-        max_slip = default_max_slip(model)
-    elif not (isinstance(max_slip, float) and math.isinf(max_slip) and max_slip > 0):
-        max_slip = check_finite("max_slip", max_slip, positive=True)
-    burn_in = check_count("burn_in", burn_in, 0)
-    return model, omega, noise, avalanches, chains, threads, theta0, thr, max_slip, burn_in
-
-
 def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc,
                 progress):  # fmt: skip
     """Split ``avalanches`` over the chains, run the compiled kernel, wrap the rows in a :class:`Run`."""
@@ -239,7 +207,6 @@ def _run_chains(model, omega, noise, avalanches, seed, chains, threads, theta0, 
     n_burn[0] = 0  # chain 0 is the run's own first trajectory: its first row keeps tau_A = NaN
     if t_max is None:
         t_max = default_t_max(model, omega, int(per.max()) + burn_in)  # a chain's share and its burn-in
-    t_max = check_finite("t_max", t_max, positive=True)
     Fc[FK.F_THR] = thr
     Fc[FK.F_FLOOR] = MICROSLIP_FLOOR
     Fc[FK.F_MAXSLIP] = max_slip
@@ -423,15 +390,48 @@ def simulate_fast(
     >>> len(run.avalanches), run.regime
     (8, 'intermittent')
     """
+    model = DrumModel() if model is None else model
+    if not isinstance(model, DrumModel):
+        raise ParameterError("model must be a DrumModel")
+    if omega is None:
+        raise ParameterError("omega (the constant drive) is required")
+    drive = check_drive(omega, None, 0.0 if noise is None else noise)
+    if drive.noise == 0:
+        raise ParameterError(
+            "noise = 0: the fast path is for noisy runs; use simulate(..., method='dopri5') for D0 = 0"
+        )
+    check_noise_range(model, drive.omega, drive.noise)
+    avalanches = check_count("avalanches", avalanches)
+    book = check_bookkeeping(
+        model, drive.protocol, microslip_threshold=microslip_threshold, max_slip=max_slip, t_max=t_max,
+        sample_every=None, stop_on_continuous=True,
+    )  # fmt: skip
+    return _simulate_fast(
+        model, drive, avalanches, seed, book, chains=chains, threads=threads, theta0=check_theta0(model, theta0),
+        burn_in=burn_in, steps=steps, progress=progress,
+    )  # fmt: skip
+
+
+def _simulate_fast(
+    model: DrumModel, drive: Drive, avalanches: int, seed, book: Bookkeeping, *, chains: int, threads: int | None,
+    theta0: float, burn_in: int = 1, steps: FastSteps | None = None, progress: bool = False,
+) -> Run:  # fmt: skip
+    """The fast path on validated settings (:mod:`drumflow.options`), for :func:`simulate_fast` and :func:`drumflow.simulate`.
+
+    ``drive`` is constant and noisy (within :func:`drumflow.limits.check_noise_range`),
+    ``avalanches`` a count and ``theta0`` an angle; what only the fast path takes (``chains``, at
+    most ``avalanches``, ``threads``, ``burn_in``, ``steps``) is checked here.
+    """
     steps = FastSteps() if steps is None else steps
     if not isinstance(steps, FastSteps):
         raise ParameterError("steps must be a FastSteps")
-    model, omega, noise, avalanches, chains, threads, theta0, thr, max_slip, burn_in = _check(
-        model, omega, noise, avalanches, chains, threads, theta0, microslip_threshold, max_slip, burn_in
-    )
+    chains = min(check_count("chains", chains), avalanches)
+    threads = check_threads(threads)
+    burn_in = check_count("burn_in", burn_in, 0)
     Fc = _fast_controls(steps)
     run = _run_chains(
-        model, omega, noise, avalanches, seed, chains, threads, theta0, thr, max_slip, t_max, burn_in, Fc, progress
-    )
+        model, drive.constant_omega, drive.noise, avalanches, seed, chains, threads, theta0, book.microslip_threshold,
+        book.max_slip, book.t_max, burn_in, Fc, progress,
+    )  # fmt: skip
     run.metadata["step_control"] = asdict(steps)
     return run

@@ -32,27 +32,24 @@ import numpy as np
 from . import _kernels as K
 from ._version import __version__
 from .avalanches import columns as table_columns
-from .defaults import (
-    DEFAULT_ATOL,
-    DEFAULT_CHAINS,
-    DEFAULT_DT,
-    DEFAULT_RTOL,
-    MICROSLIP_FLOOR,
-    MICROSLIP_THRESHOLD,
-)
-from .fast import FastSteps, check_threads, simulate_fast
+from .defaults import DEFAULT_CHAINS, DEFAULT_DT, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD
+from .fast import FastSteps, _simulate_fast, check_threads
 from .interrupt import RunInterrupted, StopRequest, run_on_threads
-from .limits import (
-    DriveWarning,
-    check_creep,
-    check_fixed_run,
-    check_noise_range,
-    default_max_slip,
-    default_t_max,
-    drive_warning,
+from .limits import DriveWarning, check_creep, check_fixed_run, check_noise_range, default_t_max, drive_warning
+from .model import NOISE_RATIO_LIMIT, DrumModel, NoiseWarning, ParameterError, check_finite
+from .options import (
+    Bookkeeping,
+    Drive,
+    Span,
+    Tolerances,
+    check_bookkeeping,
+    check_chains,
+    check_drive,
+    check_span,
+    check_theta0,
+    check_tolerances,
 )
-from .model import NOISE_RATIO_LIMIT, DrumModel, NoiseWarning, ParameterError, check_count, check_finite
-from .protocol import Protocol, constant
+from .protocol import Protocol
 from .run import Regime, Run, chain_seed, seed_repr, seed_sequence
 from .schema import ROW_TAU_B, ROW_TAU_C, ROW_TAU_D
 
@@ -127,14 +124,16 @@ def _check_memory(avalanches: int | None, n_samples: float) -> None:
         )
 
 
-def _fast_unsupported(protocol, avalanches, t_end, sample_every, v0, t0, stop_on_continuous) -> str | None:
+def _fast_unsupported(
+    drive: Drive, span: Span, sample_every: float | None, v0: float, t0: float, stop_on_continuous: bool | None
+) -> str | None:
     """Why the fast path cannot run these arguments (``None`` if it can)."""
-    if protocol is not None and not protocol.is_constant:
+    if not drive.protocol.is_constant:
         return "a varying protocol (it needs a constant omega)"
-    if avalanches is None:
+    if span.avalanches is None:
         return "a run without a count of avalanches"
     for name, bad in (
-        ("t_end", t_end is not None),
+        ("t_end", span.t_end is not None),
         ("sample_every", sample_every is not None),
         ("v0", v0 != 0),
         ("t0", t0 != 0),
@@ -217,10 +216,10 @@ def simulate(
     sample_every : float, optional
         Store ``t, v, theta, omega`` at this interval (one trajectory).
     t_max : float, optional
-        Hard time limit (default :func:`drumflow.limits.default_t_max`: ten times the expected
-        span of ``avalanches``, at most ``1e12``; ``t_end`` for a run to a time).
+        Hard time limit, ``> 0`` (default :func:`drumflow.limits.default_t_max`: ten times the
+        expected span of ``avalanches``, at most ``1e12``; ``t_end`` for a run to a time).
     max_slip : float, optional
-        A slip longer than this is continuous flow. Default ``max(2e4, 20 / rho)``
+        A slip longer than this is continuous flow (``inf``: never). Default ``max(2e4, 20 / rho)``
         (:func:`drumflow.limits.default_max_slip`). A run that goes on through continuous flow
         (``stop_on_continuous=False``, the default for a protocol) also ends ``"continuous"``
         when its last slip has lasted more than 5 times the longest avalanche it completed.
@@ -238,7 +237,9 @@ def simulate(
     Raises
     ------
     ParameterError
-        For a value out of range, or an option the chosen method does not use.
+        For a value out of range, or an option the chosen method does not use. The settings
+        shared with :func:`drumflow.spatial.simulate_spatial` are checked by :mod:`drumflow.options`:
+        one mistake, one message in both.
 
     Examples
     --------
@@ -251,40 +252,51 @@ def simulate(
     model = DrumModel() if model is None else model
     if not isinstance(model, DrumModel):
         raise ParameterError("model must be a DrumModel")
-    if (omega is None) == (protocol is None):
-        raise ParameterError("give exactly one of omega (constant drive) and protocol")
-    if protocol is None:
-        omega = check_finite("omega", omega)
-        if not omega > 0:
-            raise ParameterError(
-                f"omega = {omega:g} must be > 0: at a constant drive omega <= 0 the pile never reaches "
-                "theta_m and no avalanche can start (a protocol may pass through 0)"
-            )
-    elif not isinstance(protocol, Protocol):
-        raise ParameterError("protocol must be a drumflow Protocol")
-    noise = check_finite("noise", noise, nonneg=True)
-    if method not in METHODS:
-        raise ParameterError(f"method = {method!r} must be one of {', '.join(METHODS)}")
-    if avalanches is not None and t_end is not None:
-        raise ParameterError("give only one of avalanches and t_end")
-    if avalanches is not None:
-        avalanches = check_count("avalanches", avalanches)
-    if chains is not None:
-        chains = check_count("chains", chains)
-        if avalanches is not None and chains > avalanches:
-            raise ParameterError(
-                f"chains = {chains} must be <= avalanches = {avalanches} (each chain makes at least one)"
-            )
+    # the settings every method shares (drumflow.options), the method, then the method's own settings
+    drive = check_drive(omega, protocol, noise)
     v0 = check_finite("v0", v0, nonneg=True)
     t0 = check_finite("t0", t0)
-    if t_end is not None:
-        t_end = check_finite("t_end", t_end)
-        if not t_end > t0:
-            raise ParameterError(f"t_end = {t_end:g} must be > t0 = {t0:g}")
-    if sample_every is not None:
-        sample_every = check_finite("sample_every", sample_every, positive=True)
-    why_not_fast = _fast_unsupported(protocol, avalanches, t_end, sample_every, v0, t0, stop_on_continuous)
+    span = check_span(avalanches, t_end, drive.protocol, t0=t0)
+    book = check_bookkeeping(
+        model, drive.protocol, microslip_threshold=microslip_threshold, max_slip=max_slip, t_max=t_max,
+        sample_every=sample_every, stop_on_continuous=stop_on_continuous,
+    )  # fmt: skip
+    theta0 = check_theta0(model, theta0)
+    why_not_fast = _fast_unsupported(drive, span, book.sample_every, v0, t0, stop_on_continuous)
+    given = {"dt": dt, "rtol": rtol, "atol": atol, "steps": steps, "threads": threads}
+    chosen = _choose_method(method, drive.noise, why_not_fast, given)
+    chains = check_chains(chains, span, noise_free=chosen == "dopri5")
+    if chosen == "heun" and chains not in (None, 1) and why_not_fast is not None:
+        raise ParameterError(f"chains = {chains} does not support {why_not_fast}; use chains=1")
+    dt = _heun_step(model, dt) if chosen == "heun" else None
+    tol = check_tolerances(rtol, atol) if chosen == "dopri5" else None
+    _check_run(model, drive, span, book, t0)
 
+    w_const = drive.constant_omega  # a constant drive, given as omega or as a constant protocol
+    if w_const is not None and span.avalanches is not None:
+        if v0 == 0 and _flow_is_certain(model, w_const, drive.noise):
+            return _certain_flow(model, w_const, drive.noise, chosen, seed, theta0, t0, span.avalanches)
+        if drive.noise == 0 and book.t_max is None:
+            check_creep(model, w_const)  # with its own t_max a run is bounded: it may look for creep
+    if chosen == "fast":
+        return _simulate_fast(
+            model, drive, span.avalanches, seed, book, chains=DEFAULT_CHAINS if chains is None else chains,
+            threads=threads, theta0=theta0, steps=steps, progress=progress,
+        )  # fmt: skip
+    return _simulate_trajectories(
+        model, drive, span, book, chosen, seed=seed, chains=chains or 1, dt=dt, tol=tol, threads=threads, v0=v0,
+        theta0=theta0, t0=t0, progress=progress,
+    )  # fmt: skip
+
+
+def _choose_method(method: str, noise: float, why_not_fast: str | None, given: dict) -> str:
+    """The method that runs: ``method``, or the one ``"auto"`` takes.
+
+    Refuses a method the arguments do not fit, and an option in ``given`` (``dt``, ``rtol``,
+    ``atol``, ``steps``, ``threads``) that the method does not use (:data:`_UNUSED`).
+    """
+    if method not in METHODS:
+        raise ParameterError(f"method = {method!r} must be one of {', '.join(METHODS)}")
     chosen = method
     if method == "auto":
         chosen = "dopri5" if noise == 0 else ("fast" if why_not_fast is None else "heun")
@@ -296,17 +308,36 @@ def simulate(
             raise ParameterError("method = 'fast' is for noisy runs: it needs noise > 0 (use method 'dopri5')")
         if why_not_fast is not None:
             raise ParameterError(f"method = 'fast' does not support {why_not_fast}")
-    given = {"dt": dt, "rtol": rtol, "atol": atol, "steps": steps, "threads": threads}
     for name, why in _UNUSED[chosen].items():
         if given[name] is not None:
             raise ParameterError(f"{name} = {given[name]!r} is not used by {how}: {why}")
-    if chosen == "dopri5" and chains not in (None, 1):
-        raise ParameterError(f"chains = {chains} needs noise > 0: a noise-free run is one trajectory")
-    # the time span sampled: t_end, or a protocol's end when neither t_end nor a count is given
-    span = t_end if t_end is not None else (protocol.t_end if protocol is not None and avalanches is None else None)
-    n_samples = (span - t0) / sample_every if sample_every is not None and span is not None else 0.0
-    _check_memory(avalanches, max(n_samples, 0.0))
-    w_ref = omega if protocol is None else float(np.max(protocol.omegas))
+    return chosen
+
+
+def _heun_step(model: DrumModel, dt: float | None) -> float:
+    """The fixed step of ``heun``: ``dt`` (default :data:`~drumflow.defaults.DEFAULT_DT`), ``> 0`` and stable."""
+    dt = check_finite("dt", DEFAULT_DT if dt is None else dt, positive=True)
+    limit = stability_limit(model)
+    if dt > limit:
+        raise ParameterError(
+            f"dt = {dt:g} is too large: stochastic Heun is stable only for dt <= {limit:.4g} "
+            "(2 / the fastest rate of the model)"
+        )
+    return dt
+
+
+def _check_run(model: DrumModel, drive: Drive, span: Span, book: Bookkeeping, t0: float) -> None:
+    """Refuse a run that cannot fit in memory or leaves the model's range; warn where it is outside the model's regime.
+
+    The limits of :mod:`drumflow.limits` at the fastest drive of the run; the warnings point at
+    the caller of :func:`simulate`.
+    """
+    # the time span sampled: t_end, or a protocol's end
+    n_samples = (
+        (span.t_end - t0) / book.sample_every if book.sample_every is not None and span.t_end is not None else 0.0
+    )
+    _check_memory(span.avalanches, max(n_samples, 0.0))
+    w_ref, noise = drive.omega_max, drive.noise
     ratio = model.noise_ratio(w_ref, noise) if w_ref > 0 else math.nan
     if ratio > NOISE_RATIO_LIMIT:
         warnings.warn(
@@ -314,79 +345,36 @@ def simulate(
             f"spreads theta by {ratio:.3g} times theta_m - theta_r (DrumModel.noise_ratio; above "
             f"{NOISE_RATIO_LIMIT:g} the stick-slip cycle is lost in the noise)",
             NoiseWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
-    # the limits of a run (drumflow.limits): refuse what leaves the model's range or would never finish
-    check_noise_range(model, w_ref, noise)
+    check_noise_range(model, w_ref, noise)  # refuse what leaves the model's range
     flow_msg = drive_warning(model, w_ref)
     if flow_msg is not None:
-        warnings.warn(flow_msg, DriveWarning, stacklevel=2)
-    # a constant drive, given as omega or as a constant protocol
-    w_const = omega if protocol is None else (float(protocol.omegas[0]) if protocol.is_constant else None)
-    if w_const is not None and avalanches is not None and v0 == 0 and _flow_is_certain(model, w_const, noise):
-        return _certain_flow(model, w_const, noise, chosen, seed, theta0, t0, avalanches)
-    if w_const is not None and avalanches is not None and noise == 0 and t_max is None:
-        check_creep(model, w_const)  # with its own t_max a run is bounded: it may look for creep
-
-    if chosen == "fast":
-        return simulate_fast(
-            model, omega if protocol is None else float(protocol.omegas[0]), noise, avalanches, seed,
-            chains=DEFAULT_CHAINS if chains is None else chains, threads=threads, theta0=theta0,
-            microslip_threshold=microslip_threshold, max_slip=max_slip, t_max=t_max, steps=steps, progress=progress,
-        )  # fmt: skip
-    if chains not in (None, 1) and why_not_fast is not None:
-        raise ParameterError(f"chains = {chains} does not support {why_not_fast}; use chains=1")
-    return _simulate_trajectories(
-        model, protocol if protocol is not None else constant(omega), chosen, noise=noise, avalanches=avalanches,
-        t_end=t_end, seed=seed, chains=chains or 1, dt=dt, rtol=rtol, atol=atol, threads=threads, v0=v0,
-        theta0=theta0, t0=t0, microslip_threshold=microslip_threshold, sample_every=sample_every, t_max=t_max,
-        max_slip=max_slip, stop_on_continuous=stop_on_continuous, progress=progress,
-    )  # fmt: skip
+        warnings.warn(flow_msg, DriveWarning, stacklevel=3)
 
 
 def _simulate_trajectories(
-    model, proto, method, *, noise, avalanches, t_end, seed, chains, dt, rtol, atol, threads, v0, theta0, t0,
-    microslip_threshold, sample_every, t_max, max_slip, stop_on_continuous, progress,
+    model: DrumModel, drive: Drive, span: Span, book: Bookkeeping, method: str, *, seed, chains: int,
+    dt: float | None, tol: Tolerances | None, threads: int | None, v0: float, theta0: float, t0: float,
+    progress: bool,
 ) -> Run:  # fmt: skip
-    """``dopri5`` and ``heun``: one trajectory, or independent ``heun`` chains on threads."""
+    """``dopri5`` (``tol``) and ``heun`` (``dt``) on validated settings: one trajectory, or independent ``heun`` chains."""
     use_sde = method == "heun"
-    if avalanches is None and t_end is None:  # t_end and sample_every are checked by simulate()
-        if proto.is_constant:
-            raise ParameterError("give avalanches (a count) or t_end (a time)")
-        t_end = proto.t_end
-        if not t_end > t0:
-            raise ParameterError(f"t_end = {t_end:g} must be > t0 = {t0:g}")
+    proto, noise, avalanches, t_end = drive.protocol, drive.noise, span.avalanches, span.t_end
+    thr, max_slip, sample_every = book.microslip_threshold, book.max_slip, book.sample_every
+    stop_on_continuous = book.stop_on_continuous
+    rtol, atol = (tol.rtol, tol.atol) if tol is not None else (None, None)
     if use_sde:
-        dt = check_finite("dt", DEFAULT_DT if dt is None else dt, positive=True)
-        limit = stability_limit(model)
-        if dt > limit:
-            raise ParameterError(
-                f"dt = {dt:g} is too large: stochastic Heun is stable only for dt <= {limit:.4g} "
-                "(2 / the fastest rate of the model)"
-            )
-        span = t_end - t0 if t_end is not None else None
-        check_fixed_run(model, float(np.max(proto.omegas)), dt, t_span=span, avalanches=avalanches)
-    else:
-        rtol = check_finite("rtol", DEFAULT_RTOL if rtol is None else rtol, positive=True)
-        atol = check_finite("atol", DEFAULT_ATOL if atol is None else atol, positive=True)
-        if not (1e-14 <= rtol <= 1e-2):
-            raise ParameterError(f"rtol = {rtol:g} must lie in [1e-14, 1e-2]")
-    theta0 = model.theta_r if theta0 is None else check_finite("theta0", theta0)
-    if not (0.0 < theta0 < math.pi / 2):
-        raise ParameterError(f"theta0 = {theta0:g} must lie in (0, pi/2)")
-    thr = check_finite("microslip_threshold", microslip_threshold, positive=True)
-    if max_slip is None:
-        max_slip = default_max_slip(model)
-    elif not (isinstance(max_slip, float) and math.isinf(max_slip) and max_slip > 0):
-        max_slip = check_finite("max_slip", max_slip, positive=True)
-    if stop_on_continuous is None:
-        stop_on_continuous = proto.is_constant
+        # the work and the stiffness of the run (drumflow.limits): a run that could not finish is refused
+        check_fixed_run(
+            model, drive.omega_max, dt, t_span=t_end - t0 if t_end is not None else None, avalanches=avalanches
+        )
     per = _split(avalanches, chains) if avalanches is not None else np.array([0])
+    t_max = book.t_max
     if t_max is None and t_end is not None:
         t_max = t_end  # a time-limited run (a ramp, say) runs to its end
     elif t_max is None:
         t_max = default_t_max(model, float(np.mean(proto.omegas)), int(per.max()) + 1, t0=t0)
-    t_max = check_finite("t_max", t_max)
     tstop = min(t_max, t_end) if t_end is not None else t_max
     ss = seed_sequence(seed) if use_sde else (seed_sequence(seed) if seed is not None else None)
     threads = check_threads(threads) if chains > 1 else 1
@@ -504,7 +492,6 @@ def _certain_flow(model, omega, noise, method, seed, theta0, t0, avalanches) -> 
     No kernel runs: the first slip can never stop. The run ends at the (mean) onset time,
     ``t0 + (theta_m - theta0) / omega``, with no avalanche in its table.
     """
-    theta0 = model.theta_r if theta0 is None else check_finite("theta0", theta0)
     t_b = t0 + max(model.theta_m - theta0, 0.0) / omega
     meta = {
         "drumflow_version": __version__,

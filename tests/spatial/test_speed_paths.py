@@ -44,11 +44,11 @@ def _direct_sde(sp: SpatialModel, avalanches: int, seed: int, method: str = "rk4
     Cc[K.C_MAXSLIP] = max(2e4, 20.0 / sp.model.rho)
     dt = {"heun": 0.05, "rk4": 0.2}[method]
     Cc[K.C_THR], Cc[K.C_FLOOR], Cc[K.C_NTARGET], Cc[K.C_DT], Cc[K.C_D0] = 0.1, 1e-3, avalanches, dt, D0
-    Cc[K.C_L], Cc[K.C_LAM], Cc[K.C_KAPPA], Cc[K.C_LTOT] = sp.spacing, sp.flux_factor, sp.kappa, sp.length
     rows = np.empty((avalanches, K.NROW))
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
     pt, pw = np.zeros(1), np.full(1, W)
     args = (sp.model.kernel_params(), pt, pw, y, slip, ever, R, Cc, rows, np.empty((1, 3 * n)), rng, np.zeros((0, 4)))
+    args += (sp.surface_params(),)
     status = {"heun": K.run_sde, "rk4": K.run_sde_rk4}[method](*args)
     assert status == K.STATUS_TARGET
     return rows[: int(R[K.R_N_ROWS])]
@@ -274,16 +274,15 @@ def _advance(sp, y, slip, R, kernel, dt, t_span, d0=1e-40):
     Cc = np.zeros(K.NCTRL)
     Cc[K.C_TSTOP], Cc[K.C_TPAUSE], Cc[K.C_MAXSLIP], Cc[K.C_NTARGET] = R[K.R_T] + t_span, np.inf, np.inf, np.inf
     Cc[K.C_THR], Cc[K.C_FLOOR], Cc[K.C_DT], Cc[K.C_D0] = 0.1, 1e-3, dt, d0
-    Cc[K.C_L], Cc[K.C_LAM], Cc[K.C_KAPPA], Cc[K.C_LTOT] = sp.spacing, sp.flux_factor, sp.kappa, sp.length
     Cc[K.C_RTOL], Cc[K.C_ATOL], Cc[K.C_HMAX], Cc[K.C_HMIN] = 1e-12, 1e-14, 1e3, 1e-12
     Cc[K.C_JV] = sp.model.fast_jacobian_bound()
     args = [sp.model.kernel_params(), np.zeros(1), np.full(1, W), y, slip, np.zeros(n - 1, np.uint8), R, Cc]
     args += [np.empty((10000, K.NROW)), np.empty((1, 3 * n))]
     if kernel is K.run_det:
         R[K.R_H] = 1e-3
-        kernel(*args, np.zeros((0, 4)))
+        kernel(*args, np.zeros((0, 4)), sp.surface_params())
     else:
-        kernel(*args, np.random.default_rng(0), np.zeros((0, 4)))
+        kernel(*args, np.random.default_rng(0), np.zeros((0, 4)), sp.surface_params())
     return np.arcsin((y[: n - 1] - y[1:n]) / sp.spacing)
 
 

@@ -12,13 +12,9 @@ import math
 from dataclasses import dataclass
 
 from ..model import DrumModel, ParameterError, check_count, check_finite
+from .surface import LAYERS, Surface, layer_factor
 
 __all__ = ["SpatialModel", "LAYERS"]
-
-#: Flowing-layer thickness laws: the factor ``lambda`` in ``q_j = lambda v_j sin(theta_j)``.
-#: ``"drum"``: ``lambda = N - 1`` (the paper's layer ``L sin theta``, resolution-independent);
-#: ``"cell"``: ``lambda = 1`` (a layer ``l sin theta`` of one cell).
-LAYERS = ("drum", "cell")
 
 #: Largest number of columns (the kernels keep ``O(N)`` work arrays; a sanity bound).
 MAX_CELLS = 100_000
@@ -149,8 +145,8 @@ class SpatialModel:
 
     @property
     def flux_factor(self) -> float:
-        """``lambda`` in ``q_j = lambda v_j sin(theta_j)``: ``N - 1`` (``"drum"``) or 1 (``"cell"``)."""
-        return float(self.interfaces) if self.layer == "drum" else 1.0
+        """``lambda`` in ``q_j = lambda v_j sin(theta_j)``: ``N - 1`` (``"drum"``) or 1 (``"cell"``), :func:`.layer_factor`."""
+        return layer_factor(self.layer, self.interfaces)
 
     @property
     def coupling(self) -> float:
@@ -160,6 +156,26 @@ class SpatialModel:
         ``-rho v tan(theta) + omega``, the paper's.
         """
         return self.flux_factor / self.spacing
+
+    def surface_params(self) -> Surface:
+        """The coupling and geometry as the kernels, the steady profile and the stability bounds receive them.
+
+        Returns
+        -------
+        drumflow.spatial.surface.Surface
+            ``(l, 1 / l, lambda, lambda / l, kappa, L)``: :attr:`spacing`, its inverse,
+            :attr:`flux_factor`, :attr:`coupling`, :attr:`kappa`, :attr:`length`.
+
+        Examples
+        --------
+        >>> s = SpatialModel(cells=3, kappa=0.5, layer="cell").surface_params()
+        >>> s.ell, s.lam, s.coupling, s.kappa
+        (1000.0, 1.0, 0.001, 0.5)
+        """
+        return Surface(
+            ell=self.spacing, inv_ell=1.0 / self.spacing, lam=self.flux_factor, coupling=self.coupling,
+            kappa=self.kappa, length=self.length,
+        )  # fmt: skip
 
     def positions(self):
         """Positions of the columns along the surface, ``x_i = i l`` (``0 .. L``)."""

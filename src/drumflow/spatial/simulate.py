@@ -16,18 +16,12 @@ import numpy as np
 
 from .._version import __version__
 from ..avalanches import summary
-from ..defaults import (
-    DEFAULT_ATOL,
-    DEFAULT_DT,
-    DEFAULT_RTOL,
-    MICROSLIP_FLOOR,
-    MICROSLIP_THRESHOLD,
-    SPATIAL_RK4_DT,
-)
+from ..defaults import DEFAULT_DT, MICROSLIP_FLOOR, MICROSLIP_THRESHOLD, SPATIAL_RK4_DT
 from ..interrupt import RunInterrupted, StopRequest, run_on_threads
-from ..limits import check_creep, check_fixed_run, default_max_slip, default_t_max
+from ..limits import check_creep, check_fixed_run, default_t_max
 from ..model import ParameterError, check_count, check_finite
-from ..protocol import Protocol, constant
+from ..options import check_bookkeeping, check_chains, check_drive, check_span, check_tolerances
+from ..protocol import Protocol
 from ..run import chain_seed, seed_repr, seed_sequence
 from ..schema import SPATIAL_TABLE
 from .model import SpatialModel
@@ -126,11 +120,17 @@ class SpatialRun:
 def step_limit(spatial: SpatialModel, method: str = "heun") -> float:
     """Largest stable fixed step: ``b / (max |d(dv/dt)/dv| + 4 kappa + 4 coupling v_max)``.
 
-    ``b`` is the scheme's real-axis bound (:data:`STABILITY_BOUND`: 2 for Heun, 2.785 for RK4).
-    The last term is the angles' second difference ``coupling (Q_{j-1} - 2 Q_j + Q_{j+1})``
-    linearised (``dQ/dtheta = v cos``, eigenvalues down to ``-4``), with ``v_max = 1 / sqrt(beta)``
-    (``beta v^2 <= sin theta <= 1`` on a flowing interface). It falls as ``(N - 1)^{-2}`` for the
-    ``"drum"`` layer.
+    A bound of the eigenvalues of the drift the kernels integrate
+    (:func:`drumflow.spatial._kernels.equations.drift`), from the parameters it reads
+    (``kappa`` and ``coupling = lambda / l`` of :meth:`SpatialModel.surface_params
+    <drumflow.spatial.model.SpatialModel.surface_params>`). ``b`` is the scheme's real-axis bound
+    (:data:`STABILITY_BOUND`: 2 for Heun, 2.785 for RK4). The friction's rate is
+    :meth:`~drumflow.model.DrumModel.fast_jacobian_bound`; the lateral viscosity's second
+    difference ``kappa (v_{j-1} - 2 v_j + v_{j+1})`` has eigenvalues down to ``-4 kappa``; the last
+    term is the angles' second difference ``coupling (Q_{j-1} - 2 Q_j + Q_{j+1})`` of the flux law
+    :func:`drumflow.spatial.surface.flux` linearised (``dQ/dtheta = v cos``, eigenvalues down to
+    ``-4``), with ``v_max = 1 / sqrt(beta)`` (``beta v^2 <= sin theta <= 1`` on a flowing
+    interface). It falls as ``(N - 1)^{-2}`` for the ``"drum"`` layer.
 
     Parameters
     ----------
@@ -150,7 +150,8 @@ def step_limit(spatial: SpatialModel, method: str = "heun") -> float:
     (0.1517, 0.2113)
     """
     m = spatial.model
-    rate = m.fast_jacobian_bound() + 4.0 * spatial.kappa + 4.0 * spatial.coupling / math.sqrt(m.beta)
+    surf = spatial.surface_params()
+    rate = m.fast_jacobian_bound() + 4.0 * surf.kappa + 4.0 * surf.coupling / math.sqrt(m.beta)
     return STABILITY_BOUND[method] / rate
 
 
@@ -323,18 +324,9 @@ def simulate_spatial(
     if not isinstance(spatial, SpatialModel):
         raise ParameterError(f"spatial must be a SpatialModel, not {type(spatial).__name__}")
     model = spatial.model
-    if (omega is None) == (protocol is None):
-        raise ParameterError("give exactly one of omega (constant drive) and protocol")
-    if protocol is None:
-        omega = check_finite("omega", omega)
-        if not omega > 0:
-            raise ParameterError(f"omega = {omega:g} must be > 0 (a drum at rest never avalanches)")
-        proto = constant(omega)
-    elif not isinstance(protocol, Protocol):
-        raise ParameterError("protocol must be a drumflow Protocol")
-    else:
-        proto = protocol
-    noise = check_finite("noise", noise, nonneg=True)
+    # the settings drumflow.simulate shares (drumflow.options), then the method and its own settings
+    drive = check_drive(omega, protocol, noise)
+    proto, noise = drive.protocol, drive.noise
     if method is None:
         method = default_method(spatial) if noise > 0 else "dopri5"
     if method not in METHODS:
@@ -344,25 +336,13 @@ def simulate_spatial(
             f"method = {method!r} needs noise {'= 0' if method == 'dopri5' else '> 0'} "
             "(dopri5 is the noise-free solver; heun, rk4 and adaptive are the noisy ones)"
         )
-    chains = check_count("chains", chains)
-    if chains > 1 and noise == 0:
-        raise ParameterError("chains > 1 are independent noisy trajectories: a noise-free run has one")
+    span = check_span(avalanches, t_end, proto)  # a run from rest at t = 0
+    avalanches, t_end = span.avalanches, span.t_end
+    chains = check_chains(chains, span, noise_free=method == "dopri5")
     from ..fast import check_threads
 
     threads = check_threads(threads)
     burn_in = check_count("burn_in", burn_in, 0)
-    if avalanches is not None and t_end is not None:
-        raise ParameterError("give only one of avalanches and t_end")
-    if avalanches is not None:
-        avalanches = check_count("avalanches", avalanches)
-    if avalanches is not None and chains > avalanches:
-        raise ParameterError(f"chains = {chains} must be <= avalanches = {avalanches} (each chain makes at least one)")
-    if avalanches is None and t_end is None:
-        if proto.is_constant:
-            raise ParameterError("give avalanches (a count) or t_end (a time)")
-        t_end = proto.t_end
-    if t_end is not None:
-        t_end = check_finite("t_end", t_end, positive=True)
     use_sde = noise > 0
     if method == "adaptive":
         dt = check_finite("dt", ADAPTIVE_DT_MAX if dt is None else dt, positive=True)
@@ -386,10 +366,8 @@ def simulate_spatial(
     else:
         if dt is not None:
             raise ParameterError("dt is the step of the noisy solver; a noise-free run uses rtol and atol")
-        rtol = check_finite("rtol", DEFAULT_RTOL if rtol is None else rtol, positive=True)
-        atol = check_finite("atol", DEFAULT_ATOL if atol is None else atol, positive=True)
-        if not 1e-14 <= rtol <= 1e-2:
-            raise ParameterError(f"rtol = {rtol:g} must lie in [1e-14, 1e-2]")
+        tol = check_tolerances(rtol, atol)
+        rtol, atol = tol.rtol, tol.atol
     bad_theta = f"theta0 must be one angle or {spatial.interfaces} angles in (0, pi/2)"
     try:
         th0 = np.asarray(model.theta_r if theta0 is None else theta0, dtype=float)
@@ -403,15 +381,12 @@ def simulate_spatial(
         or np.any(th0 >= math.pi / 2)
     ):
         raise ParameterError(bad_theta)
-    thr = check_finite("microslip_threshold", microslip_threshold, positive=True)
-    if sample_every is not None:
-        sample_every = check_finite("sample_every", sample_every, positive=True)
-    if max_slip is None:
-        max_slip = default_max_slip(model)
-    else:
-        max_slip = check_finite("max_slip", max_slip, positive=True)
-    if stop_on_continuous is None:
-        stop_on_continuous = proto.is_constant
+    book = check_bookkeeping(
+        model, proto, microslip_threshold=microslip_threshold, max_slip=max_slip, t_max=t_max,
+        sample_every=sample_every, stop_on_continuous=stop_on_continuous,
+    )  # fmt: skip
+    thr, max_slip, t_max, sample_every = book.microslip_threshold, book.max_slip, book.t_max, book.sample_every
+    stop_on_continuous = book.stop_on_continuous
     if t_max is None and avalanches is not None and noise == 0 and proto.is_constant:
         # the 0-D model's creep end (exact at N = 2): below it a count of avalanches would run to t_max
         check_creep(model, float(proto.omegas[0]))
@@ -422,7 +397,6 @@ def simulate_spatial(
             # the longest chain's share of the count (the first chains take the remainder) and its burn-in
             share = -(-avalanches // chains)
             t_max = default_t_max(model, float(np.mean(proto.omegas)), share + burn_in)
-    t_max = check_finite("t_max", t_max, positive=True)
     tstop = min(t_max, t_end) if t_end is not None else t_max
     if sample_every is not None and tstop / sample_every > max_samples:
         raise ParameterError(
@@ -455,11 +429,8 @@ def simulate_spatial(
     Cc[K.C_DT] = dt or 0.0
     Cc[K.C_D0] = noise
     Cc[K.C_TPAUSE] = np.inf
-    Cc[K.C_L] = spatial.spacing
-    Cc[K.C_LAM] = spatial.flux_factor
-    Cc[K.C_KAPPA] = spatial.kappa
-    Cc[K.C_LTOT] = spatial.length
     p = model.kernel_params()
+    surf = spatial.surface_params()
     pt = np.ascontiguousarray(proto.times, dtype=np.float64)
     pw = np.ascontiguousarray(proto.omegas, dtype=np.float64)
     width = 2 + n + (n - 1)
@@ -491,7 +462,9 @@ def simulate_spatial(
     chunk = PROGRESS_EVERY if method in ("dopri5", "adaptive") else min(PROGRESS_EVERY, STEP_CHUNK * dt)
     try:
         with StopRequest() as stop:
-            runs = [partial(job.run, K, kernel, p, pt, pw, dis, stop, chunk, tracker, i) for i, job in enumerate(jobs)]
+            runs = [
+                partial(job.run, K, kernel, p, pt, pw, dis, surf, stop, chunk, tracker, i) for i, job in enumerate(jobs)
+            ]
             if chains == 1 or threads == 1:
                 for run_chain in runs:
                     run_chain()
@@ -647,18 +620,24 @@ class _Chain:
         self.status = -1
         self.stopped = False
 
-    def run(self, K, kernel, p, pt, pw, dis, stop, chunk: float, tracker: _Progress | None = None, index: int = 0):
-        """Run the chain until a limit is met or ``stop`` is requested (then :attr:`stopped` is true)."""
+    def run(
+        self, K, kernel, p, pt, pw, dis, surf, stop, chunk: float, tracker: _Progress | None = None, index: int = 0
+    ):
+        """Run the chain until a limit is met or ``stop`` is requested (then :attr:`stopped` is true).
+
+        ``p``, ``dis`` and ``surf`` are the model as the kernels receive it: the friction
+        parameters, the disorder table and the :class:`~drumflow.spatial.surface.Surface`.
+        """
         y, slip, ever, R, Cc, rows, samples = self.y, self.slip, self.ever, self.R, self.Cc, self.rows, self.samples
         while True:
             # return to Python every `chunk` time units (Ctrl-C, the bar); the kernels resume exactly
             Cc[K.C_TPAUSE] = R[K.R_T] + chunk
             if kernel is K.run_det:
-                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis)
+                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf)
             elif kernel is K.run_sde or kernel is K.run_sde_rk4:
-                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, dis)
+                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, dis, surf)
             else:
-                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, self.stack, dis)
+                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, self.stack, dis, surf)
             if R[K.R_N_ROWS] > 0:
                 self.row_chunks.append(rows[: int(R[K.R_N_ROWS])].copy())
                 R[K.R_N_ROWS] = 0

@@ -11,6 +11,12 @@ surface). Each interface then sits on the rising branch of its own friction curv
 Eq. (5) with the local flux in place of ``omega / rho``. ``X`` depends on the angles, so the
 two are iterated to a fixed point; with ``kappa > 0`` the coupled steady equations are then
 solved by Newton's method (scipy) from that point. ``docs/spatial.md`` has the derivation.
+
+The flux law is the kernels' own (:func:`drumflow.spatial.surface.flux_velocity`, the inverse of
+the :func:`~drumflow.spatial.surface.flux` the drift compiles), with ``l``, ``lambda`` and
+``kappa`` from :meth:`SpatialModel.surface_params <drumflow.spatial.model.SpatialModel.surface_params>`;
+the rotation's supply and the ``kappa`` coupling are the steady state of
+:func:`drumflow.spatial._kernels.equations.drift`, written here on whole arrays.
 """
 
 from __future__ import annotations
@@ -21,27 +27,28 @@ import numpy as np
 
 from ..model import ParameterError, check_finite
 from .model import SpatialModel
+from .surface import flux_velocity
 
 __all__ = ["steady_flux", "steady_profile"]
 
 
 def steady_flux(spatial: SpatialModel, omega: float, theta) -> np.ndarray:
-    """``q_j = omega sum_{i <= j} (mean X - X_i)`` for interface angles ``theta``."""
+    """``q_j = omega sum_{i <= j} (mean X - X_i)`` for interface angles ``theta`` (``X_{i+1} = X_i + l cos(theta_i)``)."""
     th = np.broadcast_to(np.asarray(theta, dtype=float), (spatial.interfaces,))
-    X = np.concatenate([[0.0], np.cumsum(spatial.spacing * np.cos(th))])
+    X = np.concatenate([[0.0], np.cumsum(spatial.surface_params().ell * np.cos(th))])
     return omega * np.cumsum(X.mean() - X)[:-1]
 
 
 def _local_angle(model, q: float, lam: float) -> float:
-    """The angle on the rising branch with ``sin = F(theta, q / (lam sin))``; NaN if there is none."""
+    """The angle on the rising branch with ``sin = F(theta, v)``, ``v`` the :func:`flux_velocity` of ``q``; NaN if there is none."""
     from scipy.optimize import brentq
 
     def g(th):
         s = math.sin(th)
-        return s - float(model.friction(th, q / (lam * s)))
+        return s - float(model.friction(th, flux_velocity(q, s, lam)))
 
     def rising(th):
-        return q / (lam * math.sin(th)) >= float(model.v_r_of(th))
+        return flux_velocity(q, math.sin(th), lam) >= float(model.v_r_of(th))
 
     grid = np.linspace(0.05, math.pi / 2 - 1e-9, 4000)
     vals = np.array([g(x) for x in grid])
@@ -64,7 +71,8 @@ def steady_profile(spatial: SpatialModel, omega: float, *, tol: float = 1e-13, m
         raise ParameterError("spatial must be a SpatialModel")
     omega = check_finite("omega", omega, positive=True)
     model = spatial.model
-    lam = spatial.flux_factor
+    surf = spatial.surface_params()
+    lam = surf.lam
     th = np.full(spatial.interfaces, model.theta_m)
     converged = False
     for it in range(max_iter):
@@ -81,14 +89,15 @@ def steady_profile(spatial: SpatialModel, omega: float, *, tol: float = 1e-13, m
             f"steady_profile: the fixed point of angles and flux did not converge in {max_iter} iterations "
             f"(omega = {omega:g}, {spatial.cells} cells): the surface may not carry this flux"
         )
-    if spatial.kappa > 0 and np.all(np.isfinite(th)):
+    if surf.kappa > 0 and np.all(np.isfinite(th)):
         from scipy.optimize import root
 
-        k = spatial.kappa
+        k = surf.kappa
 
         def res(t):
+            # dv_j/dt of drift with every interface sliding, at the velocities that carry the steady flux
             qq = steady_flux(spatial, omega, t)
-            v = qq / (lam * np.sin(t))
+            v = flux_velocity(qq, np.sin(t), lam)
             lap = np.zeros_like(v)
             lap[1:] += v[:-1] - v[1:]
             lap[:-1] += v[1:] - v[:-1]
@@ -97,6 +106,6 @@ def steady_profile(spatial: SpatialModel, omega: float, *, tol: float = 1e-13, m
         sol = root(res, th, tol=1e-14)
         th = sol.x
     q = steady_flux(spatial, omega, np.where(np.isfinite(th), th, model.theta_m))
-    v = q / (lam * np.sin(th))
+    v = flux_velocity(q, np.sin(th), lam)
     h = spatial.heights(th) if np.all(np.isfinite(th)) else np.full(spatial.cells, np.nan)
     return {"theta": th, "v": v, "q": q, "h": h, "x": spatial.positions(), "x_if": spatial.interface_positions()}

@@ -17,10 +17,11 @@ import numpy as np
 import pandas as pd
 
 from ... import paper
+from ...defaults import DEFAULT_DT, DEFAULT_RTOL
 from ...io import to_jsonable as _json
 from ...model import DrumModel, ParameterError, check_finite
 from ...protocol import check_ramp, up_down
-from ...simulation import DEFAULT_DT, DEFAULT_RTOL, simulate
+from ...simulation import simulate
 from .._checks import check_model as _check_model
 from .references import avalanche_period
 from .stuck import stuck_fraction_transitions

@@ -17,8 +17,8 @@ module         holds
 ``layout``     the run record ``R_*``, the controls ``C_*``, the row columns, the
                ``STATUS_*`` codes, the phases ``PH_*``, the compile options
 ``disorder``   quenched disorder of ``theta_m``: ``iface_params``, ``iface_sm``, ``iface_k``
-``equations``  the state vector; ``iface_sine``, ``drift``, ``noise_increment``,
-               ``chord_angle``
+``equations``  the state vector; ``flux`` (registered from :mod:`drumflow.spatial.surface`),
+               ``Geometry``, ``iface_sine``, ``drift``, ``noise_increment``, ``chord_angle``
 ``episodes``   the episode logic: ``ep_onset``, ``ep_peak``, ``ep_stop``; ``limits``
 ``dense``      dense output: ``dval``, ``dder``, ``dense_samples``
 ``events``     event roots on the dense output: ``event_value``, ``event_root``
@@ -31,11 +31,14 @@ module         holds
 =============  ============================================================================
 
 The package re-exports the layouts and the four kernels, what :mod:`drumflow.spatial.simulate`
-and the tests use.
+and the tests use. Every kernel takes the model as ``p`` (:class:`drumflow.friction.Params`), ``dis``
+(the disorder table) and ``surf`` (:class:`drumflow.spatial.surface.Surface`, from
+:meth:`SpatialModel.surface_params <drumflow.spatial.model.SpatialModel.surface_params>`).
 
 Every kernel is compiled with ``cache=True``. Numba invalidates a cached function only when its
 own file changes, not when a function it calls from another file does: after an edit of a
-shared module (``layout``, ``equations``, ``episodes``, ...), remove the package's
+shared module (``layout``, ``equations``, ``episodes``, ..., and :mod:`drumflow.spatial.surface`,
+whose ``flux`` the drift compiles), remove the package's
 ``__pycache__`` (or the ``NUMBA_CACHE_DIR``), or the kernels that call it run their cached,
 old code.
 """
@@ -55,10 +58,6 @@ from .layout import (
     C_HMIN,
     C_HPEAK,
     C_JV,
-    C_KAPPA,
-    C_L,
-    C_LAM,
-    C_LTOT,
     C_MAXSLIP,
     C_NTARGET,
     C_RTOL,
@@ -148,10 +147,6 @@ __all__ = [
     "C_DT",
     "C_D0",
     "C_TPAUSE",
-    "C_L",
-    "C_LAM",
-    "C_KAPPA",
-    "C_LTOT",
     "C_HMIN",
     "C_JV",
     "C_VSCALE",

@@ -23,10 +23,6 @@ from .layout import (
     C_HMIN,
     C_HPEAK,
     C_JV,
-    C_KAPPA,
-    C_L,
-    C_LAM,
-    C_LTOT,
     C_RTOL,
     C_SAMPLE,
     C_THR,
@@ -49,7 +45,7 @@ from .sde import _heun_workspace, sde_events, sde_start
 
 
 @_jit
-def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack, dis):
+def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack, dis, surf):
     """Stochastic Heun with adaptive steps on one Brownian path (``method="adaptive"``).
 
     The step is that of :func:`run_sde`. Its length ``h`` is controlled by the local error
@@ -65,7 +61,9 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
     its sine, which saves an arcsine per interface and step), accepted when ``err <= 1``;
     the next step is ``h min(2, max(0.2, 0.9 err^{-1/2}))``. A step never exceeds
     ``1.8 / (J + 4 kappa + 4 gamma max_j v_j)``, 0.9 of the explicit stability limit at the
-    current state (``J = C_JV``, the bound of ``|d f_v / d v|`` over all states;
+    current state: a bound of the eigenvalues of :func:`~drumflow.spatial._kernels.equations.drift`
+    (``kappa = surf.kappa``, ``gamma = surf.coupling`` of the :class:`~drumflow.spatial.surface.Surface`;
+    ``J = C_JV``, the bound of ``|d f_v / d v|`` over all states;
     :func:`drumflow.spatial.simulate.heun_step_limit` takes the worst case over all states),
     nor ``C_HMAX``, and never falls below ``C_HMIN``. While an interface slides slowly, the step is at most ``(v_j / v_s)^{2/3}``
     (``v_s = C_VSCALE``, :data:`drumflow.spatial.simulate.ADAPTIVE_ETA`): its growth from rest
@@ -92,11 +90,9 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
     thr = Cc[C_THR]
     floor = Cc[C_FLOOR]
     every = Cc[C_SAMPLE]
-    ell = Cc[C_L]
-    lam = Cc[C_LAM]
-    kappa = Cc[C_KAPPA]
-    ltot = Cc[C_LTOT]
-    gamma = lam / ell
+    ell = surf.ell
+    kappa = surf.kappa
+    gamma = surf.coupling
     jv = Cc[C_JV]
     inv_vs = 1.0 / Cc[C_VSCALE] if Cc[C_VSCALE] > 0.0 else 0.0
     hpeak = Cc[C_HPEAK] if Cc[C_HPEAK] > 0.0 else math.inf
@@ -105,7 +101,8 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
     sm = math.sin(p.theta_m)
     const = pt.size == 1
     w_c = pw[0]
-    f0, f1, yp, y1, g0, g1, dw, s, c, sa, X, U, ev_tau, ev_j, ev_kind = _heun_workspace(n)
+    f0, f1, yp, y1, g0, g1, dw, sa, U, geo, ev_tau, ev_j, ev_kind = _heun_workspace(n)
+    s, c = geo.s, geo.c
     ca = np.empty(m)
     depth = stack.shape[0]
     top = int(R[R_TOP])
@@ -116,7 +113,7 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
     n_steps = 0
     status = -1
     w = w_c if const else omega_at(t, pt, pw)
-    sde_start(p, y, n, slip, ever, R, w, ell, lam, kappa, dis, f0, s, c, X, sm, ltot)
+    sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm)
     while True:
         status = limits(R, Cc, t, rows, cap, sampling)
         if status >= 0:
@@ -166,9 +163,9 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
                 dw[j] = sq * rng.standard_normal()
         t1 = t + hh
         w1 = w_c if const else omega_at(t1, pt, pw)
-        noise_increment(n, ell, c, dw, g0, U)
+        noise_increment(surf, geo.c, dw, g0, U)
         heun_predictor(y, f0, g0, hh, n, yp)
-        bad = drift(yp, n, slip, w1, p, ell, lam, kappa, dis, f1, s, c, X)
+        bad = drift(yp, slip, w1, p, dis, surf, f1, geo)
         # --- local error of the drift: Heun minus Euler
         err = 0.0
         for j in range(m):
@@ -190,18 +187,18 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
             h = max(hmin, hh * (0.25 if bad else max(0.2, 0.9 / math.sqrt(err))))
             continue
         n_steps += 1
-        noise_increment(n, ell, c, dw, g1, U)
+        noise_increment(surf, geo.c, dw, g1, U)
         heun_corrector(y, f0, f1, g0, g1, hh, n, y1)
         sde_events(
-            p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, ell, sm, thr,
-            floor, ltot, const, w_c, ev_tau, ev_j, ev_kind, dis,
+            p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr,
+            floor, const, w_c, ev_tau, ev_j, ev_kind, dis,
         )  # fmt: skip
         for i in range(nv):
             y[i] = y1[i]
         t = t1
         w = w1
         h = hh * (2.0 if err == 0.0 else min(2.0, max(0.2, 0.9 / math.sqrt(err))))
-        bad |= drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+        bad |= drift(y, slip, w, p, dis, surf, f0, geo)
         if bad:
             status = STATUS_VERTICAL
             break

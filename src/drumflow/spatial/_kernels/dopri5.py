@@ -17,16 +17,12 @@ from ..._kernels import next_break, omega_at
 from .dense import dder, dense_samples, dval
 from .disorder import iface_k, iface_sm
 from .episodes import ep_onset, ep_peak, ep_stop, limits
-from .equations import chord_angle, drift, iface_sine
+from .equations import chord_angle, drift, geometry, iface_sine
 from .events import event_root, event_value
 from .layout import (
     C_ATOL,
     C_FLOOR,
     C_HMAX,
-    C_KAPPA,
-    C_L,
-    C_LAM,
-    C_LTOT,
     C_MAXSLIP,
     C_RTOL,
     C_SAMPLE,
@@ -55,8 +51,12 @@ _SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = DP.SAFETY, DP.MIN_FACTOR, DP.MAX_
 
 
 @_jit
-def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis):
-    """Integrate the noise-free spatial model from ``(y, slip, R)`` until a limit is met; returns a ``STATUS_*``."""
+def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf):
+    """Integrate the noise-free spatial model from ``(y, slip, R)`` until a limit is met; returns a ``STATUS_*``.
+
+    ``dis`` and ``surf`` are the disorder table and the :class:`~drumflow.spatial.surface.Surface`
+    of the model.
+    """
     n = y.size // 2
     m = n - 1
     nv = y.size
@@ -67,30 +67,27 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis):
     thr = Cc[C_THR]
     floor = Cc[C_FLOOR]
     every = Cc[C_SAMPLE]
-    ell = Cc[C_L]
-    lam = Cc[C_LAM]
-    kappa = Cc[C_KAPPA]
-    ltot = Cc[C_LTOT]
+    ell = surf.ell
+    ltot = surf.length
     sampling = every > 0.0
     cap = samples.shape[0] if sampling else 0
     sm = math.sin(p.theta_m)
     kf = p.k
-    inv_ell = 1.0 / ell
+    inv_ell = surf.inv_ell
     K = np.empty((7, nv))
     Q = np.empty((nv, 4))
     ys = np.empty(nv)
     y1 = np.empty(nv)
     yn = np.empty(nv)
     f0 = np.empty(nv)
-    s = np.empty(m)
-    c = np.empty(m)
+    geo = geometry(n)
+    s, c = geo.s, geo.c
     s0 = np.empty(m)
-    X = np.empty(n)
     t = R[R_T]
     h = R[R_H]
     status = -1
     w = omega_at(t, pt, pw)
-    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+    drift(y, slip, w, p, dis, surf, f0, geo)
     s0[:] = s
     while True:
         # an interface above theta_m at rest slides now (an initial state above theta_m)
@@ -102,7 +99,7 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis):
                 changed = True
         if changed:
             h = min(h, 1.0)
-            drift(y, n, slip, omega_at(t, pt, pw), p, ell, lam, kappa, dis, f0, s, c, X)
+            drift(y, slip, omega_at(t, pt, pw), p, dis, surf, f0, geo)
         status = limits(R, Cc, t, rows, cap, sampling)
         if status >= 0:
             break
@@ -122,13 +119,13 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis):
                 for q in range(st):
                     acc += hh * _A[st, q] * K[q, i]
                 ys[i] = acc
-            bad |= drift(ys, n, slip, omega_at(t + _C[st] * hh, pt, pw), p, ell, lam, kappa, dis, K[st], s, c, X)
+            bad |= drift(ys, slip, omega_at(t + _C[st] * hh, pt, pw), p, dis, surf, K[st], geo)
         for i in range(nv):
             acc = y[i]
             for q in range(6):
                 acc += hh * _B[q] * K[q, i]
             y1[i] = acc
-        bad |= drift(y1, n, slip, omega_at(t + hh, pt, pw), p, ell, lam, kappa, dis, K[6], s, c, X)
+        bad |= drift(y1, slip, omega_at(t + hh, pt, pw), p, dis, surf, K[6], geo)
         if bad:
             if hh <= 1e-10:
                 status = STATUS_VERTICAL
@@ -172,11 +169,11 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis):
             if not slip[j]:
                 if s[j] > smj:
                     g0 = smj - s0[j]
-                    r = event_root(1, j, Q, y, hh, 0.0, 1.0, g0, smj - s[j], n, ell, smj, kf) if g0 > 0.0 else 0.0
+                    r = event_root(1, j, Q, y, hh, 0.0, 1.0, g0, smj - s[j], n, surf, smj, kf) if g0 > 0.0 else 0.0
                     if r < tau:
                         tau, jev, kind = r, j, 1
             elif y1[n + j] < 0.0 and y[n + j] > 0.0:
-                r = event_root(0, j, Q, y, hh, 0.0, 1.0, y[n + j], y1[n + j], n, ell, smj, kf)
+                r = event_root(0, j, Q, y, hh, 0.0, 1.0, y[n + j], y1[n + j], n, surf, smj, kf)
                 if r < tau:
                     tau, jev, kind = r, j, 0
         if tau < 1.0:
@@ -194,7 +191,7 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis):
             d1 = dder(Q, n + j, tau)
             tc = 0.0
             if d0 > 0.0 and d1 <= 0.0:
-                rc = event_root(2, j, Q, y, hh, 0.0, tau, d0, d1, n, ell, sm, kf)
+                rc = event_root(2, j, Q, y, hh, 0.0, tau, d0, d1, n, surf, sm, kf)
                 was = R[R_PH]
                 ep_peak(R, j, t + rc * hh, dval(Q, y, hh, n + j, rc), thr)
                 if R[R_PH] != was:
@@ -203,10 +200,10 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis):
                 R[R_V_PEAK] = max(R[R_V_PEAK], yn[n + j])
             if j == jb and R[R_JB_DONE] == 0.0 and R[R_PH] == PH_CD:
                 kj = iface_k(kf, dis, j)
-                g0 = event_value(3, j, Q, y, hh, tc, n, ell, sm, kj)
-                g1 = event_value(3, j, Q, y, hh, tau, n, ell, sm, kj)
+                g0 = event_value(3, j, Q, y, hh, tc, n, surf, sm, kj)
+                g1 = event_value(3, j, Q, y, hh, tau, n, surf, sm, kj)
                 if g0 > 0.0 and g1 <= 0.0:
-                    rd = event_root(3, j, Q, y, hh, tc, tau, g0, g1, n, ell, sm, kj)
+                    rd = event_root(3, j, Q, y, hh, tc, tau, g0, g1, n, surf, sm, kj)
                     R[R_T_D] = t + rd * hh
                     R[R_PH] = PH_DA
         t1 = t + tau * hh
@@ -235,7 +232,7 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis):
             slip[jev] = 0
             ep_stop(R, ever, jev, t, thc, y[nv - 1], rows, thr, floor)
         if changed or kind >= 0:
-            drift(y, n, slip, w1, p, ell, lam, kappa, dis, f0, s, c, X)
+            drift(y, slip, w1, p, dis, surf, f0, geo)
         else:
             for i in range(nv):
                 f0[i] = K[6, i]

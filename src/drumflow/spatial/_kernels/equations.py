@@ -6,17 +6,51 @@ the interface velocities ``v_j``, ``y[2N-1]`` the mass carried so far,
 the equations need no trigonometric call (``cos = sqrt(1 - sin^2)``). Every update of ``h``
 is in flux form, so ``sum_i h_i`` is conserved by the schemes to round-off.
 
-The local drift and friction are :func:`drumflow._equations.accel`. ``docs/spatial.md``
-states the model.
+The local drift and friction are :func:`drumflow._equations.accel`; the flux law, the layer
+factor and the surface's parameters are :mod:`drumflow.spatial.surface` (its :func:`flux`
+registered here, so the drift compiles that text). Every kernel passes the same two objects:
+``surf``, the :class:`~drumflow.spatial.surface.Surface` of the model, and ``geo``, the
+:class:`Geometry` that :func:`drift` fills with the sines, cosines and abscissae of the state it
+evaluates. ``docs/spatial.md`` states the model.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
-from ..._equations import accel
+import numpy as np
+
+from ..._equations import _shared, accel
+from ..surface import flux as _flux
 from .disorder import iface_params
 from .layout import _jit
+
+#: The flux law ``q_j = lambda v_j sin(theta_j)``: :func:`drumflow.spatial.surface.flux` itself,
+#: compiled by the kernels that call it (the options of :mod:`drumflow._equations`).
+flux = _shared(_flux)
+
+
+class Geometry(NamedTuple):
+    """The surface of the state :func:`drift` last evaluated: what it fills besides the drift.
+
+    Parameters
+    ----------
+    s, c : numpy.ndarray
+        ``sin(theta_j)`` and ``cos(theta_j)`` of the ``N - 1`` interfaces.
+    X : numpy.ndarray
+        The horizontal positions ``X_i`` of the ``N`` columns (``X_0 = 0``).
+    """
+
+    s: np.ndarray
+    c: np.ndarray
+    X: np.ndarray
+
+
+@_jit
+def geometry(n):
+    """A :class:`Geometry` for ``n`` columns (its arrays uninitialised until a :func:`drift` fills them)."""
+    return Geometry(np.empty(n - 1), np.empty(n - 1), np.empty(n))
 
 
 @_jit
@@ -26,20 +60,55 @@ def iface_sine(h_left, h_right, inv_ell):
 
 
 @_jit
-def drift(y, n, slip, w, p, ell, lam, kappa, dis, out, s, c, X):
-    """Drift of ``y`` into ``out``; ``s, c`` receive the interfaces' sine and cosine, ``X`` the columns' abscissae.
+def drift(y, slip, w, p, dis, surf, out, geo):
+    """Drift of the state ``y`` (``2 N`` entries) into ``out`` at drive ``w``; returns True if the surface is vertical somewhere.
 
-    ``dh_i/dt = q_{i-1} - q_i - omega (X_i - mean X)`` with ``q_j = lam v_j s_j`` and
-    ``q_{-1} = q_{N-1} = 0`` (closed walls); ``X_{i+1} = X_i + l c_i`` is the horizontal
-    position of column ``i``, so the rotation term is the rigid rotation of the surface
-    about its centroid (``dtheta_j/dt = omega``, ``sum_i dh_i/dt = 0``).
-    ``dv_j/dt = sin - F`` (+ ``kappa`` coupling to sliding neighbours) while sliding, 0 while stuck.
-    Returns True if some ``|sin(theta_j)| >= 1`` (a vertical surface: outside the model).
+    .. math::
+
+        \\frac{dh_i}{dt} = q_{i-1} - q_i - \\omega (X_i - \\overline X), \\qquad
+        q_j = \\lambda v_j \\sin\\theta_j, \\qquad q_{-1} = q_{N-1} = 0,
+
+        \\frac{dv_j}{dt} = \\sin\\theta_j - F(\\theta_j, v_j)
+        + \\kappa \\sum_{k = j \\pm 1,\\ \\text{sliding}} (v_k - v_j) \\quad \\text{(sliding; 0 stuck)},
+
+    ``dM/dt = sum_j q_j``. ``q_j`` is :func:`flux` (``lambda = surf.lam``), ``F`` the law of
+    ``p`` (``dis``: the interfaces' own under disorder, :func:`~.disorder.iface_params`),
+    ``kappa = surf.kappa``; the closed walls give ``q_{-1} = q_{N-1} = 0``. ``X_{i+1} = X_i + l c_i``
+    is the horizontal position of column ``i``, so the rotation term is the rigid rotation of
+    the surface about its centroid (``dtheta_j/dt = omega``, ``sum_i dh_i/dt = 0``).
+
+    Parameters
+    ----------
+    y : numpy.ndarray
+        The state: heights ``h_i``, velocities ``v_j``, carried mass ``M``.
+    slip : numpy.ndarray
+        Which interfaces slide (``uint8``).
+    w : float
+        The drive ``omega``.
+    p, dis
+        The friction parameters (:class:`drumflow.friction.Params`) and the disorder table
+        (``SpatialModel.disorder_table``, empty for a uniform surface).
+    surf : drumflow.spatial.surface.Surface
+        The coupling and geometry (``l``, ``1 / l``, ``lambda``, ``kappa``).
+    out : numpy.ndarray
+        Receives the drift, ``2 N`` entries.
+    geo : Geometry
+        Receives ``sin(theta_j)``, ``cos(theta_j)`` and ``X_i`` of ``y``.
+
+    Returns
+    -------
+    bool
+        True if some ``|sin(theta_j)| >= 1`` (a vertical surface: outside the model).
     """
+    s, c, X = geo.s, geo.c, geo.X
+    n = X.size  # (y.size // 2 costs a floor division per call)
     m = n - 1
+    ell = surf.ell
+    lam = surf.lam
+    kappa = surf.kappa
     bad = False
-    # one division per call: the interfaces' sines are height differences times 1/l
-    inv_ell = 1.0 / ell
+    # the interfaces' sines are height differences times 1/l (surf.inv_ell: no division per call)
+    inv_ell = surf.inv_ell
     # one pass over the interfaces: sine, cosine, abscissa, flux and Newton's law of each (the
     # rotation term needs the mean abscissa, so it is added in a second pass over the columns;
     # out[i] holds q_{i-1} - q_i meanwhile, and the sums run in the order of the columns)
@@ -59,7 +128,7 @@ def drift(y, n, slip, w, p, ell, lam, kappa, dis, out, s, c, X):
         X[j + 1] = X[j] + ell * cj
         acc += X[j + 1]
         vj = y[n + j]
-        qi = lam * vj * sj
+        qi = flux(vj, sj, lam)
         out[j] = qprev - qi
         msum += qi
         qprev = qi
@@ -82,8 +151,15 @@ def drift(y, n, slip, w, p, ell, lam, kappa, dis, out, s, c, X):
 
 
 @_jit
-def noise_increment(n, ell, c, dw, out, U):
-    """Height increments that turn each interface by ``dw_j`` and keep ``sum h``: ``-(U_i - mean U)``, ``U_{i+1} = U_i + l c_i dw_i``."""
+def noise_increment(surf, c, dw, out, U):
+    """Height increments into ``out`` (``N``) that turn each interface by ``dw_j`` and keep ``sum h``.
+
+    ``out_i = -(U_i - mean U)``, ``U_{i+1} = U_i + l c_i dw_i`` (``l = surf.ell``; ``c`` the cosines
+    ``geo.c`` of the last :func:`drift`, the array alone: the whole :class:`Geometry` is 14 more
+    argument words per call, 1 % of an RK4 step; ``U`` a work array of ``N`` entries).
+    """
+    n = out.size
+    ell = surf.ell
     U[0] = 0.0
     acc = 0.0
     for i in range(1, n):

@@ -35,7 +35,7 @@ def heun_corrector(y, f0, f1, g0, g1, hh, n, y1):
 
 
 @_jit
-def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
+def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
     """Stochastic Heun at fixed step ``dt`` with independent noise ``sqrt(D0 dt) xi_j`` on every interface angle.
 
     .. math::
@@ -45,46 +45,47 @@ def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
 
     ``G`` the flux-form height increments of :func:`noise_increment` (Stratonovich; the angle
     noise is additive). Onsets and stops are the roots of the linear interpolant inside the
-    step, processed in time order; a stop sets ``v_j = 0`` and the interface sticks.
+    step, processed in time order; a stop sets ``v_j = 0`` and the interface sticks. ``dis`` and
+    ``surf`` are the disorder table and the :class:`~drumflow.spatial.surface.Surface` of the model.
     """
     n = y.size // 2
     m = n - 1
     nv = y.size
-    dt, d0, tstop, thr, floor, every, ell, lam, kappa, ltot = sde_controls(Cc)
+    dt, d0, tstop, thr, floor, every = sde_controls(Cc)
     sampling = every > 0.0
     cap = samples.shape[0] if sampling else 0
     sm = math.sin(p.theta_m)
     const = pt.size == 1
     w_c = pw[0]
-    f0, f1, yp, y1, g0, g1, dw, s, c, sa, X, U, ev_tau, ev_j, ev_kind = _heun_workspace(n)
+    f0, f1, yp, y1, g0, g1, dw, sa, U, geo, ev_tau, ev_j, ev_kind = _heun_workspace(n)
     t = R[R_T]
     n_steps = 0
     status = -1
     w = w_c if const else omega_at(t, pt, pw)
-    sde_start(p, y, n, slip, ever, R, w, ell, lam, kappa, dis, f0, s, c, X, sm, ltot)
+    sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm)
     while True:
         status = limits(R, Cc, t, rows, cap, sampling)
         if status >= 0:
             break
         hh = min(dt, tstop - t)
-        brownian_increments(rng, d0, hh, m, dw, s, sa)
+        brownian_increments(rng, d0, hh, m, dw, geo.s, sa)
         t1 = t + hh
         n_steps += 1
         w1 = w_c if const else omega_at(t1, pt, pw)
-        noise_increment(n, ell, c, dw, g0, U)
+        noise_increment(surf, geo.c, dw, g0, U)
         heun_predictor(y, f0, g0, hh, n, yp)
-        bad = drift(yp, n, slip, w1, p, ell, lam, kappa, dis, f1, s, c, X)
-        noise_increment(n, ell, c, dw, g1, U)
+        bad = drift(yp, slip, w1, p, dis, surf, f1, geo)
+        noise_increment(surf, geo.c, dw, g1, U)
         heun_corrector(y, f0, f1, g0, g1, hh, n, y1)
         sde_events(
-            p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, ell, sm, thr,
-            floor, ltot, const, w_c, ev_tau, ev_j, ev_kind, dis,
+            p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr,
+            floor, const, w_c, ev_tau, ev_j, ev_kind, dis,
         )  # fmt: skip
         for i in range(nv):
             y[i] = y1[i]
         t = t1
         w = w1
-        bad |= drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+        bad |= drift(y, slip, w, p, dis, surf, f0, geo)
         if bad:
             status = STATUS_VERTICAL
             break

@@ -31,9 +31,11 @@ from ...schema import SPATIAL_TABLE
 NREC = 25
 
 # ---------------------------------------------------------------- controls (float vector Cc)
+# (the surface's coupling and geometry are not controls: the kernels receive them as a
+# drumflow.spatial.surface.Surface, built by SpatialModel.surface_params)
 (C_RTOL, C_ATOL, C_HMAX, C_TSTOP, C_MAXSLIP, C_THR, C_FLOOR, C_SAMPLE, C_NTARGET, C_DT, C_D0, C_TPAUSE,
- C_L, C_LAM, C_KAPPA, C_LTOT, C_HMIN, C_JV, C_VSCALE, C_HPEAK) = range(20)  # fmt: skip
-NCTRL = 20
+ C_HMIN, C_JV, C_VSCALE, C_HPEAK) = range(16)  # fmt: skip
+NCTRL = 16
 #: Depth of the adaptive kernel's stack of future Brownian increments (a rejected step's
 #: increment is kept and split by Brownian bridges; each rejection at least halves the step).
 BRIDGE_DEPTH = 64

@@ -55,8 +55,8 @@ def hermite(y, y1, k0, k1, hh, Q):
 
 @_jit
 def rk_events(
-    p, pt, pw, y, y1, Q, sa, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, ell, lam, sm, thr, floor,
-    ltot, const, w_c, ev_tau, ev_j, ev_kind, dis,
+    p, pt, pw, y, y1, Q, sa, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr, floor,
+    const, w_c, ev_tau, ev_j, ev_kind, dis,
 ):  # fmt: skip
     """The events of one step of :func:`run_sde_rk4`, located on its cubic Hermite interpolant ``Q``.
 
@@ -71,7 +71,7 @@ def rk_events(
     nv = 2 * n
     t1 = t + hh
     kf = p.k
-    inv_ell = 1.0 / ell
+    inv_ell = surf.inv_ell
     ne = 0
     jb = int(R[R_J_B]) if R[R_INAV] != 0.0 and R[R_JB_DONE] == 0.0 else -1
     vpk = 0.0
@@ -81,7 +81,7 @@ def rk_events(
             smj = iface_sm(sm, dis, j)
             if s1 > smj:
                 g0 = smj - sa[j]
-                r = event_root(1, j, Q, y, hh, 0.0, 1.0, g0, smj - s1, n, ell, smj, kf) if g0 > 0.0 else 0.0
+                r = event_root(1, j, Q, y, hh, 0.0, 1.0, g0, smj - s1, n, surf, smj, kf) if g0 > 0.0 else 0.0
                 ev_tau[ne] = r
                 ev_j[ne] = j
                 ev_kind[ne] = 1
@@ -92,7 +92,7 @@ def rk_events(
         send = 1.0
         stop = v1 < 0.0
         if stop:
-            send = event_root(0, j, Q, y, hh, 0.0, 1.0, v0, v1, n, ell, sm, kf) if v0 > 0.0 else 0.0
+            send = event_root(0, j, Q, y, hh, 0.0, 1.0, v0, v1, n, surf, sm, kf) if v0 > 0.0 else 0.0
             ev_tau[ne] = send
             ev_j[ne] = j
             ev_kind[ne] = 0
@@ -114,17 +114,17 @@ def rk_events(
                 or max(v0, v1) + 4.0 / 27.0 * hh * (a0 + abs(dder(Q, n + j, 1.0))) > R[R_V_PEAK]
             )
         ):
-            rc = event_root(2, j, Q, y, hh, 0.0, send, a0, a1, n, ell, sm, kf)
+            rc = event_root(2, j, Q, y, hh, 0.0, send, a0, a1, n, surf, sm, kf)
             was = R[R_PH]
             ep_peak(R, j, t + rc * hh, dval(Q, y, hh, n + j, rc), thr)
             if j == jb and R[R_PH] != was:
                 tc = rc
         if j == jb and R[R_PH] == PH_CD:
             kj = iface_k(kf, dis, j)
-            g0 = event_value(3, j, Q, y, hh, tc, n, ell, sm, kj)
-            g1 = event_value(3, j, Q, y, hh, send, n, ell, sm, kj)
+            g0 = event_value(3, j, Q, y, hh, tc, n, surf, sm, kj)
+            g1 = event_value(3, j, Q, y, hh, send, n, surf, sm, kj)
             if g0 > 0.0 and g1 <= 0.0:
-                R[R_T_D] = t + event_root(3, j, Q, y, hh, tc, send, g0, g1, n, ell, sm, kj) * hh
+                R[R_T_D] = t + event_root(3, j, Q, y, hh, tc, send, g0, g1, n, surf, sm, kj) * hh
                 R[R_PH] = PH_DA
     R[R_V_PEAK] = max(R[R_V_PEAK], vpk)
     if sampling:
@@ -134,7 +134,7 @@ def rk_events(
         r = ev_tau[e]
         j = ev_j[e]
         te = t + r * hh
-        thc = chord_angle(dval(Q, y, hh, 0, r), dval(Q, y, hh, m, r), ltot)
+        thc = chord_angle(dval(Q, y, hh, 0, r), dval(Q, y, hh, m, r), surf.length)
         me = dval(Q, y, hh, nv - 1, r)
         if ev_kind[e] == 1:
             slip[j] = 1
@@ -145,8 +145,10 @@ def rk_events(
             y1[n + j] = max(0.0, 0.5 * a1 * (1.0 - r) * hh)
             ep_onset(R, ever, j, te, thc, w_c if const else omega_at(te, pt, pw), me)
         else:
-            # the flux of v < 0 after the stop, l q = lam v sin over (r, 1] with v linear to v(1), undone
-            back = lam * iface_sine(y1[j], y1[j + 1], inv_ell) * 0.5 * y1[n + j] * (1.0 - r) * hh
+            # the flux of v < 0 after the stop, l q = lam v sin over (r, 1] with v linear to v(1), undone:
+            # (the law of equations.flux integrated; its product in the order lam, sin, v, which a
+            # reordering would change in the last bit)
+            back = surf.lam * iface_sine(y1[j], y1[j + 1], inv_ell) * 0.5 * y1[n + j] * (1.0 - r) * hh
             y1[j] += back
             y1[j + 1] -= back
             y1[nv - 1] -= back
@@ -157,7 +159,7 @@ def rk_events(
 
 
 @_jit
-def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
+def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
     """Classical Runge-Kutta at fixed step ``dt`` on the piecewise-linear path of the noise (``method="rk4"``).
 
     .. math::
@@ -170,18 +172,19 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
     ``F = f + G \\Delta W / h``. ``G`` is the flux form of :func:`noise_increment`, evaluated at every
     stage, so ``sum h`` is conserved and the Ito-Stratonovich drift ``G' G D0 / 2`` is produced.
     Fourth order in the drift, where Heun is second; the events are located on the step's cubic
-    Hermite interpolant (:func:`rk_events`). The slip set is that of the step's start.
+    Hermite interpolant (:func:`rk_events`). The slip set is that of the step's start. ``dis`` and
+    ``surf`` are the disorder table and the :class:`~drumflow.spatial.surface.Surface` of the model.
     """
     n = y.size // 2
     m = n - 1
     nv = y.size
-    dt, d0, tstop, thr, floor, every, ell, lam, kappa, ltot = sde_controls(Cc)
+    dt, d0, tstop, thr, floor, every = sde_controls(Cc)
     sampling = every > 0.0
     cap = samples.shape[0] if sampling else 0
     sm = math.sin(p.theta_m)
     const = pt.size == 1
     w_c = pw[0]
-    f0, f1, yp, y1, g0, g1, dw, s, c, sa, X, U, ev_tau, ev_j, ev_kind = _heun_workspace(n)
+    f0, f1, yp, y1, g0, g1, dw, sa, U, geo, ev_tau, ev_j, ev_kind = _heun_workspace(n)
     inc = np.empty(nv)
     fe = np.empty(nv)
     k1 = np.empty(nv)
@@ -190,20 +193,20 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
     n_steps = 0
     status = -1
     w = w_c if const else omega_at(t, pt, pw)
-    sde_start(p, y, n, slip, ever, R, w, ell, lam, kappa, dis, f0, s, c, X, sm, ltot)
+    sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm)
     while True:
         status = limits(R, Cc, t, rows, cap, sampling)
         if status >= 0:
             break
         hh = min(dt, tstop - t)
-        brownian_increments(rng, d0, hh, m, dw, s, sa)
+        brownian_increments(rng, d0, hh, m, dw, geo.s, sa)
         t1 = t + hh
         n_steps += 1
         wm = w_c if const else omega_at(t + 0.5 * hh, pt, pw)
         w1 = w_c if const else omega_at(t1, pt, pw)
         # h k_1 = h f(y) + G(y) dW (the start's drift f0 is at hand); inc accumulates
         # h (k_1 + 2 k_2 + 2 k_3 + k_4) and yp is the next stage's state, y + a h k (a = 1/2, 1/2, 1)
-        noise_increment(n, ell, c, dw, g0, U)
+        noise_increment(surf, geo.c, dw, g0, U)
         for i in range(n):
             hk = hh * f0[i] + g0[i]
             inc[i] = hk
@@ -214,8 +217,8 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
             yp[i] = y[i] + 0.5 * hk
         bad = False
         for stage in range(3):
-            bad |= drift(yp, n, slip, wm if stage < 2 else w1, p, ell, lam, kappa, dis, f1, s, c, X)
-            noise_increment(n, ell, c, dw, g1, U)
+            bad |= drift(yp, slip, wm if stage < 2 else w1, p, dis, surf, f1, geo)
+            noise_increment(surf, geo.c, dw, g1, U)
             if stage < 2:
                 a = 0.5 if stage == 0 else 1.0
                 for i in range(n):
@@ -233,8 +236,8 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
                     y1[i] = y[i] + (inc[i] + hh * f1[i]) / 6.0
         # the end's derivative with the step's slip set: the Hermite interpolant's, and the next
         # step's drift unless an event changes the state
-        bad |= drift(y1, n, slip, w1, p, ell, lam, kappa, dis, fe, s, c, X)
-        noise_increment(n, ell, c, dw, g1, U)
+        bad |= drift(y1, slip, w1, p, dis, surf, fe, geo)
+        noise_increment(surf, geo.c, dw, g1, U)
         inv_h = 1.0 / hh
         for i in range(n):
             k1[i] = fe[i] + g1[i] * inv_h
@@ -244,14 +247,14 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis):
             yp[i] = f0[i]
         hermite(y, y1, yp, k1, hh, Q)
         changed = rk_events(
-            p, pt, pw, y, y1, Q, sa, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, ell, lam, sm, thr,
-            floor, ltot, const, w_c, ev_tau, ev_j, ev_kind, dis,
+            p, pt, pw, y, y1, Q, sa, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr,
+            floor, const, w_c, ev_tau, ev_j, ev_kind, dis,
         )  # fmt: skip
         for i in range(nv):
             y[i] = y1[i]
         t = t1
         if changed:
-            bad |= drift(y, n, slip, w1, p, ell, lam, kappa, dis, f0, s, c, X)
+            bad |= drift(y, slip, w1, p, dis, surf, f0, geo)
         else:
             for i in range(nv):
                 f0[i] = fe[i]

@@ -17,15 +17,11 @@ from ..._equations import accel
 from ..._kernels import omega_at
 from .disorder import iface_params, iface_sm
 from .episodes import ep_onset, ep_peak, ep_stop
-from .equations import chord_angle, drift, iface_sine
+from .equations import chord_angle, drift, geometry, iface_sine
 from .layout import (
     C_D0,
     C_DT,
     C_FLOOR,
-    C_KAPPA,
-    C_L,
-    C_LAM,
-    C_LTOT,
     C_SAMPLE,
     C_THR,
     C_TSTOP,
@@ -47,11 +43,8 @@ from .layout import (
 
 @_jit
 def sde_controls(Cc):
-    """The controls every noisy kernel reads: ``dt, d0, tstop, thr, floor, every, ell, lam, kappa, ltot``."""
-    return (
-        Cc[C_DT], Cc[C_D0], Cc[C_TSTOP], Cc[C_THR], Cc[C_FLOOR], Cc[C_SAMPLE], Cc[C_L], Cc[C_LAM], Cc[C_KAPPA],
-        Cc[C_LTOT],
-    )  # fmt: skip
+    """The controls every noisy kernel reads: ``dt, d0, tstop, thr, floor, every``."""
+    return Cc[C_DT], Cc[C_D0], Cc[C_TSTOP], Cc[C_THR], Cc[C_FLOOR], Cc[C_SAMPLE]
 
 
 @_jit
@@ -59,29 +52,33 @@ def _heun_workspace(n):
     """Work arrays of the noisy kernels for ``n`` columns (``m = n - 1`` interfaces, ``2 n`` state entries).
 
     Returns ``f0, f1, yp, y1`` (drifts, predictor and corrector states), ``g0, g1`` (noise
-    increments of the heights), ``dw, s, c, sa`` (per interface: Brownian increments, sine,
-    cosine, sine at the step's start), ``X, U`` (per column: abscissae, noise potentials) and
-    the event lists ``ev_tau, ev_j, ev_kind`` (at most two events per interface and step).
+    increments of the heights), ``dw, sa`` (per interface: Brownian increments, sine at the
+    step's start), ``U`` (per column: noise potentials), ``geo`` (the
+    :class:`~drumflow.spatial._kernels.equations.Geometry` the drift fills: sines, cosines,
+    abscissae) and the event lists ``ev_tau, ev_j, ev_kind`` (at most two events per interface
+    and step).
     """
     m = n - 1
     nv = 2 * n
     return (
         np.empty(nv), np.empty(nv), np.empty(nv), np.empty(nv), np.empty(n), np.empty(n),
-        np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(n), np.empty(n),
+        np.empty(m), np.empty(m), np.empty(n), geometry(n),
         np.empty(2 * m), np.empty(2 * m, dtype=np.int64), np.empty(2 * m, dtype=np.int64),
     )  # fmt: skip
 
 
 @_jit
-def sde_start(p, y, n, slip, ever, R, w, ell, lam, kappa, dis, f0, s, c, X, sm, ltot):
+def sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm):
     """The drift at a kernel's start, after the interfaces already above ``theta_m`` at rest started sliding."""
+    n = y.size // 2
     m = n - 1
-    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+    drift(y, slip, w, p, dis, surf, f0, geo)
+    s = geo.s
     for j in range(m):
         if not slip[j] and s[j] > iface_sm(sm, dis, j):
             slip[j] = 1
-            ep_onset(R, ever, j, R[R_T], chord_angle(y[0], y[m], ltot), w, y[2 * n - 1])
-    drift(y, n, slip, w, p, ell, lam, kappa, dis, f0, s, c, X)
+            ep_onset(R, ever, j, R[R_T], chord_angle(y[0], y[m], surf.length), w, y[2 * n - 1])
+    drift(y, slip, w, p, dis, surf, f0, geo)
 
 
 @_jit
@@ -107,7 +104,7 @@ def sort_events(ev_tau, ev_j, ev_kind, ne):
 
 @_jit
 def sde_events(
-    p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, ell, sm, thr, floor, ltot,
+    p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr, floor,
     const, w_c, ev_tau, ev_j, ev_kind, dis,
 ):  # fmt: skip
     """The events of one noisy step from ``(t, y)`` to ``(t + hh, y1)``, on the straight line between its ends.
@@ -127,7 +124,7 @@ def sde_events(
     # is read once here, not per interface, and the step's peak is kept in a local
     jb = int(R[R_J_B]) if R[R_INAV] != 0.0 and R[R_JB_DONE] == 0.0 else -1
     vpk = 0.0
-    inv_ell = 1.0 / ell
+    inv_ell = surf.inv_ell
     for j in range(m):
         if not slip[j]:
             # the end sine is needed only where an onset can happen, and at the onset interface
@@ -194,7 +191,7 @@ def sde_events(
         r = ev_tau[e]
         j = ev_j[e]
         te = t + r * hh
-        thc = chord_angle(y[0] + r * (y1[0] - y[0]), y[m] + r * (y1[m] - y[m]), ltot)
+        thc = chord_angle(y[0] + r * (y1[0] - y[0]), y[m] + r * (y1[m] - y[m]), surf.length)
         me = y[nv - 1] + r * (y1[nv - 1] - y[nv - 1])
         if ev_kind[e] == 1:
             slip[j] = 1
