@@ -526,11 +526,13 @@ def test_translate_leaves_english_words_in_sentences():
     assert translate("cells = 1 must lie in [2, 256]", spatial_names) == "--cells/-N = 1 must lie in [2, 256]"
 
 
-def test_spatial_omega_0_says_a_drum_at_rest_never_avalanches(capsys):
+def test_spatial_omega_0_says_no_avalanche_can_start(capsys):
+    """The message of drumflow.options (the same as the API's simulate); the word stays a word."""
     code, out, err = run_cli(capsys, "spatial", "simulate", "--omega", "0", "-n", "3")
     lines = err.strip().splitlines()
     assert code == 2 and out == "" and len(lines) == 1, err
-    assert "--omega" in lines[0] and "never avalanches" in lines[0] and "never --avalanches" not in lines[0]
+    assert "--omega = 0 must be > 0" in lines[0] and "no avalanche can start" in lines[0]
+    assert "--avalanche" not in lines[0]
 
 
 def test_stats_says_when_the_run_went_continuous(capsys):

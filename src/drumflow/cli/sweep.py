@@ -103,6 +103,7 @@ def run_options(f):
             "set_options",
             metavar="NAME=VALUE",
             multiple=True,
+            default=(),
             help="Any option of the measurement by its API name (repeatable), e.g. --set hist_bins=32: "
             "for a measurement's options without a flag of their own. The value is read as a number, "
             "true/false/none, or else text.",
