@@ -65,7 +65,7 @@ class StopRequest:
     """
 
     def __init__(self) -> None:
-        #: one int64 that the kernels read: nonzero means stop
+        #: One int64 that the kernels read: nonzero means stop.
         self.flag = np.zeros(1, dtype=np.int64)
         self._previous = None
         self._installed = False
@@ -110,6 +110,31 @@ def run_on_threads(tasks, threads: int, stop: StopRequest, poll=None, every: flo
     progress bar), so that Ctrl-C sets ``stop`` at once; the tasks are expected to poll
     ``stop`` and return early. A task that fails sets ``stop`` too, so that the others end,
     and its exception is raised here.
+
+    Parameters
+    ----------
+    tasks : iterable of callable
+        The work, each a callable without arguments; all are submitted at once.
+    threads : int
+        The number of worker threads.
+    stop : StopRequest
+        The stop flag the tasks poll; set here when a task fails (Ctrl-C sets it through
+        its handler).
+    poll : callable, optional
+        Called without arguments after each wait of ``every`` seconds (e.g. to update a
+        progress bar); ``None``: nothing is called.
+    every : float
+        The longest the main thread waits at a time, in seconds.
+
+    Returns
+    -------
+    list
+        The result of each task, in the order of ``tasks``.
+
+    Raises
+    ------
+    Exception
+        The exception of a task that failed.
     """
     from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 

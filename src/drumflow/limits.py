@@ -83,6 +83,19 @@ def run_period(model: DrumModel, omega: float) -> float:
     Loading from ``theta_r`` to ``theta_m`` takes ``(theta_m - theta_r) / omega``; the time
     limits of a run are set from this.
 
+    Parameters
+    ----------
+    model : DrumModel
+        Parameters; ``theta_m`` and ``theta_r`` enter.
+    omega : float
+        The drive, in radians per time unit.
+
+    Returns
+    -------
+    float
+        The period, in time units (``inf`` for ``omega <= 0``, where the pile never reaches
+        ``theta_m``).
+
     Examples
     --------
     >>> round(run_period(DrumModel(), 3e-4))
@@ -185,6 +198,15 @@ def check_noise_range(model: DrumModel, omega: float, noise: float) -> None:
     Within the loading time ``T = (theta_m - theta_r) / omega`` the noise alone spreads the
     angle by ``sqrt(D0 T)``; from ``theta_m`` the vertical is ``pi/2 - theta_m`` away.
 
+    Parameters
+    ----------
+    model : DrumModel
+        Parameters; ``theta_m`` and ``theta_r`` enter.
+    omega : float
+        The drive, in radians per time unit (no check at ``omega <= 0``).
+    noise : float
+        The noise strength ``D0`` (no check at ``noise <= 0``).
+
     Raises
     ------
     ParameterError
@@ -271,8 +293,28 @@ def check_fixed_step(model: DrumModel, omega_max: float, dt: float, span: float,
 def check_fixed_run(
     model: DrumModel, omega_max: float, dt: float, *, t_span: float | None = None, avalanches: int | None = None
 ) -> None:
-    """:func:`check_fixed_step` for a run of ``t_span`` time units, or else of ``avalanches`` cycles
-    (:func:`run_period` at ``omega_max`` each).
+    """Refuse a fixed step that is unstable, or too many steps, for a span or a count of avalanches.
+
+    This is :func:`check_fixed_step` for a run of ``t_span`` time units, or else of
+    ``avalanches`` cycles (:func:`run_period` at ``omega_max`` each).
+
+    Parameters
+    ----------
+    model : DrumModel
+        Parameters.
+    omega_max : float
+        The fastest drive of the run, in radians per time unit.
+    dt : float
+        The fixed step, in time units.
+    t_span : float, optional
+        The simulated time of the run, in time units; used when given.
+    avalanches : int, optional
+        The avalanches the run counts; used when ``t_span`` is not given.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`check_fixed_step`.
 
     Examples
     --------
@@ -291,6 +333,13 @@ def check_creep(model: DrumModel, omega: float) -> None:
     Below ``omega_creep`` the noise-free pile never avalanches (``docs/theory/creep.md``);
     the check uses :data:`CREEP_MARGIN` times the normal form's estimate, computed only for
     drives below its scale ``(rho alpha)^{3/2} sqrt(a) / b``.
+
+    Parameters
+    ----------
+    model : DrumModel
+        Parameters.
+    omega : float
+        The constant drive, in radians per time unit.
 
     Raises
     ------
@@ -317,6 +366,19 @@ def check_creep(model: DrumModel, omega: float) -> None:
 
 def drive_warning(model: DrumModel, omega: float) -> str | None:
     """One line when ``omega >= omega_flow`` (certain continuous flow), else ``None``.
+
+    Parameters
+    ----------
+    model : DrumModel
+        Parameters; ``omega_flow`` and the steady angle come from them.
+    omega : float
+        The drive, in radians per time unit.
+
+    Returns
+    -------
+    str or None
+        The warning, which gives ``omega / omega_flow`` and the steady surface angle;
+        ``None`` below ``omega_flow``.
 
     Examples
     --------

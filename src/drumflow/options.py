@@ -48,11 +48,12 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Drive:
-    """The drive of a run: ``d theta/dt = ... + omega(t) + eta(t)``, ``<eta(t) eta(t')> = D0 delta(t - t')``.
+    """The drive of a run: the rate ``omega(t)`` and the noise strength ``D0``.
 
-    Build it with :func:`check_drive`.
+    They enter the angle's equation as ``d theta/dt = (...) + omega(t) + eta(t)``, with
+    ``<eta(t) eta(t')> = D0 delta(t - t')``. Build it with :func:`check_drive`.
 
-    Attributes
+    Parameters
     ----------
     protocol : Protocol
         ``omega(t)``: the protocol given, or ``constant(omega)``.
@@ -152,7 +153,7 @@ class Span:
 
     Build it with :func:`check_span`.
 
-    Attributes
+    Parameters
     ----------
     avalanches : int or None
         A count, ``>= 1``.
@@ -183,6 +184,7 @@ def check_span(avalanches: int | None, t_end: float | None, protocol: Protocol, 
     Returns
     -------
     Span
+        The count (``t_end = None``) or the end time (``avalanches = None``).
 
     Raises
     ------
@@ -227,7 +229,7 @@ class Tolerances:
 
     Build it with :func:`check_tolerances`.
 
-    Attributes
+    Parameters
     ----------
     rtol : float
         Relative tolerance, in ``[1e-14, 1e-2]``.
@@ -251,6 +253,7 @@ def check_tolerances(rtol: float | None, atol: float | None) -> Tolerances:
     Returns
     -------
     Tolerances
+        The validated ``rtol`` and ``atol``, the defaults filled in.
 
     Raises
     ------
@@ -280,7 +283,7 @@ class Bookkeeping:
 
     Build it with :func:`check_bookkeeping`.
 
-    Attributes
+    Parameters
     ----------
     microslip_threshold : float
         A slip episode whose peak velocity stays below it is a micro-slip, part of the loading.
@@ -336,6 +339,7 @@ def check_bookkeeping(
     Returns
     -------
     Bookkeeping
+        The validated values, the defaults of ``max_slip`` and ``stop_on_continuous`` filled in.
 
     Raises
     ------
@@ -431,6 +435,7 @@ def check_theta0(model: DrumModel, theta0: float | None) -> float:
     Returns
     -------
     float
+        The initial angle, in radians: ``theta0``, or ``theta_r`` when it is ``None``.
 
     Raises
     ------

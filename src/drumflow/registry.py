@@ -130,6 +130,16 @@ def resolve(path: str):
 def commands(analyses: tuple[Analysis, ...] | None = None) -> tuple[str, ...]:
     """The ``"module:attribute"`` of each analysis's command, in registry order.
 
+    Parameters
+    ----------
+    analyses : tuple of Analysis, optional
+        The analyses to read; ``None``: :data:`ANALYSES`, every analysis of the package.
+
+    Returns
+    -------
+    tuple of str
+        One ``"module:attribute"`` per analysis that has a command.
+
     Examples
     --------
     >>> commands()[0]
@@ -141,6 +151,16 @@ def commands(analyses: tuple[Analysis, ...] | None = None) -> tuple[str, ...]:
 def stages(analyses: tuple[Analysis, ...] | None = None) -> tuple[str, ...]:
     """The modules of the ``reproduce`` stages, in the order they run.
 
+    Parameters
+    ----------
+    analyses : tuple of Analysis, optional
+        The analyses to read; ``None``: :data:`ANALYSES`, every analysis of the package.
+
+    Returns
+    -------
+    tuple of str
+        The module path of each stage, the stages of each analysis in turn.
+
     Examples
     --------
     >>> stages()[:2]
@@ -150,12 +170,33 @@ def stages(analyses: tuple[Analysis, ...] | None = None) -> tuple[str, ...]:
 
 
 def measurement_modules(analyses: tuple[Analysis, ...] | None = None) -> tuple[str, ...]:
-    """The modules that define the sweep measurements, in registry order."""
+    """The modules that define the sweep measurements, in registry order.
+
+    Parameters
+    ----------
+    analyses : tuple of Analysis, optional
+        The analyses to read; ``None``: :data:`ANALYSES`, every analysis of the package.
+
+    Returns
+    -------
+    tuple of str
+        The module path of each sweep measurement.
+    """
     return tuple(m for a in (ANALYSES if analyses is None else analyses) for m in a.measurements)
 
 
 def measurement_names(analyses: tuple[Analysis, ...] | None = None) -> tuple[str, ...]:
     """The names of the sweep measurements (the choices of ``drumflow sweep -m``), without importing them.
+
+    Parameters
+    ----------
+    analyses : tuple of Analysis, optional
+        The analyses to read; ``None``: :data:`ANALYSES`, every analysis of the package.
+
+    Returns
+    -------
+    tuple of str
+        The last name of each measurement's module, in registry order.
 
     Examples
     --------

@@ -90,7 +90,19 @@ _UNUSED = {
 
 
 def stability_limit(model: DrumModel) -> float:
-    """Largest stable stochastic-Heun step: ``2 / max |d(dv/dt)/dv|`` (real-axis RK2 limit)."""
+    """Largest stable stochastic-Heun step: ``2 / max |d(dv/dt)/dv|`` (real-axis RK2 limit).
+
+    Parameters
+    ----------
+    model : DrumModel
+        Parameters; the bound of the fast Jacobian comes from them
+        (:meth:`~drumflow.model.DrumModel.fast_jacobian_bound`).
+
+    Returns
+    -------
+    float
+        The largest stable fixed step, in time units.
+    """
     return 2.0 / model.fast_jacobian_bound()
 
 

@@ -50,12 +50,36 @@ class Variable:
 
 
 def no_check(opts: dict[str, Any], given: frozenset[str]) -> dict[str, Any]:
-    """The options as they are (a measurement whose options need no check)."""
+    """Return the options as they are (a measurement whose options need no check).
+
+    Parameters
+    ----------
+    opts : dict
+        The measurement's options, the defaults filled in.
+    given : frozenset of str
+        The names of the options the caller set (not used).
+
+    Returns
+    -------
+    dict
+        ``opts`` itself.
+    """
     return opts
 
 
 def no_coords(opts: Mapping[str, Any]) -> dict[str, tuple[str, np.ndarray, dict]]:
-    """No extra coordinates (a measurement whose variables have no dimension beyond the grid's)."""
+    """Return no extra coordinates (a measurement whose variables have no dimension beyond the grid's).
+
+    Parameters
+    ----------
+    opts : mapping
+        The measurement's options (not used).
+
+    Returns
+    -------
+    dict
+        An empty dict.
+    """
     return {}
 
 
