@@ -21,6 +21,7 @@ from ...defaults import DEFAULT_DT, DEFAULT_RTOL
 from ...io import to_jsonable as _json
 from ...model import DrumModel, ParameterError, check_finite
 from ...protocol import check_ramp, up_down
+from ...run import seed_repr
 from ...simulation import simulate
 from .._checks import check_model as _check_model
 from .references import avalanche_period
@@ -313,7 +314,8 @@ def ramp_hysteresis(
         offset=offset,
         omega_low=lo,
         omega_high=hi,
-        seed=_seed_repr(seed) if use_sde else None,
+        # a SeedSequence in the package's JSON form (list entropy too); an int or None as given
+        seed=(seed_repr(seed) if isinstance(seed, np.random.SeedSequence) else seed) if use_sde else None,
         method="heun" if use_sde else "dopri5",
         rtol=math.nan if use_sde else rtol_v,
         dt=dt_v if use_sde else math.nan,
@@ -329,9 +331,3 @@ def ramp_hysteresis(
         omega_plus_frac=w_plus_f,
         omega_minus_frac=w_minus_f,
     )
-
-
-def _seed_repr(seed: Any) -> Any:
-    if isinstance(seed, np.random.SeedSequence):
-        return {"entropy": int(seed.entropy), "spawn_key": list(seed.spawn_key)}
-    return seed
