@@ -265,6 +265,7 @@ API_NAMES = frozenset(
         "method", "rtol", "atol", "microslip_threshold", "t_max", "seed", "omega_stop", "omega_low",
         "omega_high", "offset", "offsets", "threads", "observe", "perturbation", "rel_tol", "hist_bins", "rate",
         "cells", "kappa", "theta_m_spread", "disorder_seed", "grain_diameter", "drum_length", "rpm", "gravity",
+        "max_period", "transient", "perturbed",
     }
 )  # fmt: skip
 
@@ -295,7 +296,7 @@ def translate(message: str, names: dict[str, str]) -> str:
     words = frozenset(
         {
             "avalanches", "noise", "method", "seed", "offset", "offsets", "threads", "observe", "perturbation",
-            "rate", "cells", "chains", "chunks", "workers", "law", "layer",
+            "rate", "cells", "chains", "chunks", "workers", "law", "layer", "transient", "perturbed",
         }
     )  # fmt: skip
     pattern = re.compile(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import click
 
 from .. import defaults as D
@@ -216,3 +218,116 @@ def figures_cmd(out_dir, avalanches, seed, quick, as_json):
         return
     for path in [*res["figures"], f"{out_dir}/results.json"]:
         click.echo(f"wrote {path}")
+
+
+@spatial.command("attractors", cls=DrumCommand)
+@model_options
+@click.option("--cells", "-N", type=int, default=3, show_default=True, help="Columns N >= 2 (N - 1 interfaces).")
+@click.option("--omega", type=float, required=True, help="Constant drive omega.")
+@click.option(
+    "--perturbed", type=int, default=8, show_default=True, help="Starts near the flat surface (tilts ~1e-6 rad)."
+)
+@click.option(
+    "--random",
+    "random_",
+    type=int,
+    default=32,
+    show_default=True,
+    help="Random rest profiles (angles in [theta_r, theta_m)).",
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the starts.")
+@click.option("--transient", type=int, default=200, show_default=True, help="Avalanches before the period is read.")
+@click.option("--max-period", type=int, default=12, show_default=True, help="Longest period looked for.")
+@click.option("--stability/--no-stability", default=True, show_default=True,
+              help="Also measure the mirror-symmetric cycle's multiplier (N >= 3).")  # fmt: skip
+@click.option(
+    "--figure", type=click.Path(dir_okay=False), default=None, help="The cycles' rest profiles (.png/.pdf/.svg)."
+)
+@overwrite_option
+@json_option
+@quiet_option
+def attractors_cmd(
+    alpha, alpha1, beta, rho, law, cells, omega, perturbed, random_, seed, transient, max_period, stability, figure,
+    as_json, quiet,
+):  # fmt: skip
+    """The noise-free drum's avalanche cycles from many starts, with their basins.
+
+    The rest map takes the surface at the end of one avalanche to the end of the next. Every
+    start (the flat surface, --perturbed tilts of it, --random rest profiles) runs --transient
+    avalanches; the period of what follows is read, and the cycles are grouped, each with the
+    share of the starts that end on it (95 % Wilson interval). The mirror-symmetric cycle of
+    the flat start is tested against an antisymmetric tilt (its growth per avalanche; above 1 it
+    is unstable). docs/spatial.md, section Attractors.
+
+    \b
+    Examples:
+      drumflow spatial attractors --cells 3 --omega 3e-4
+      drumflow spatial attractors --cells 4 --omega 3e-4 --random 100 --figure attractors.png --json
+    """
+    if figure is not None:
+        check_output_path(figure, table=False)
+    from ..spatial import SpatialModel
+    from ..spatial.attractors import survey_attractors, symmetric_stability
+
+    sp = SpatialModel(cells=cells, model=make_model(alpha, alpha1, beta, rho, law))
+    total = 1 + max(perturbed, 0) + max(random_, 0)
+    bar = None
+    import sys
+
+    if not quiet and sys.stderr.isatty():
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=total, unit="start", leave=False, dynamic_ncols=True)
+    try:
+        survey = survey_attractors(
+            sp, omega, perturbed=perturbed, random=random_, seed=seed, transient=transient, max_period=max_period,
+            progress=None if bar is None else (lambda k: bar.update(k - bar.n)),
+        )  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
+    sym = (
+        symmetric_stability(sp, omega, transient=transient, max_period=max_period) if stability and cells > 2 else None
+    )
+    if figure is not None:
+        from ..plotting.attractors import attractors_figure
+
+        save_figure(attractors_figure([survey], theta_m=sp.model.theta_m, theta_r=sp.model.theta_r), figure)
+    if as_json:
+        emit_json({"survey": survey.to_dict(), "symmetric_cycle": None if sym is None else sym.to_dict()})
+        return
+    sampled = len(survey.assignment) - 1
+    click.echo(
+        f"N = {cells}, omega = {omega:g}: {len(survey.attractors)} cycle{'' if len(survey.attractors) == 1 else 's'} from {len(survey.assignment)} starts "
+        f"({survey.unresolved} without a period <= {max_period} after {transient} avalanches)"
+    )
+    from scipy.stats import binomtest
+
+    for b, att in zip(survey.basins(), survey.attractors, strict=True):
+        k = sum(1 for i, kind in enumerate(survey.kinds) if kind != "flat" and survey.assignment[i] == b["attractor"])
+        if att.continuous:
+            lo, hi = binomtest(k, sampled).proportion_ci(0.95, method="wilson") if sampled else (math.nan, math.nan)
+            flat = " (the flat start's)" if survey.assignment[0] == b["attractor"] else ""
+            click.echo(f"  {b['attractor']}: continuous flow{flat}; basin {k}/{sampled} [{lo:.2f}, {hi:.2f}]")
+            continue
+        if att.by_symmetry:
+            basin = "mirror image of a reached cycle (no start)"
+        else:
+            lo, hi = binomtest(k, sampled).proportion_ci(0.95, method="wilson") if sampled else (math.nan, math.nan)
+            basin = f"basin {k}/{sampled} = {k / sampled if sampled else math.nan:.2f} [{lo:.2f}, {hi:.2f}]"
+        flat = " (the flat start's)" if survey.assignment[0] == b["attractor"] else ""
+        kind = "symmetric" if att.symmetric else "self-mirror" if att.self_mirror else f"mirror of {att.mirror_of}"
+        click.echo(f"  {b['attractor']}: period {att.period}, {kind}{flat}; {basin}")
+        for j in range(att.period):
+            click.echo(
+                f"       onset {att.onsets[j]}  interfaces {att.first[j]}..{att.last[j]}  size {fmt(att.sizes[j])}  "
+                f"duration {fmt(att.durations[j])}"
+            )
+    if sym is not None:
+        state = "unstable" if not sym.stable else "stable"
+        click.echo(
+            f"symmetric cycle (flat start, in the mirror-symmetric subspace): period {sym.period or '> ' + str(max_period)}, "
+            f"antisymmetric growth {sym.multiplier:.4g} per avalanche ({state})"
+        )
+    if figure is not None:
+        click.echo(f"wrote {figure}")

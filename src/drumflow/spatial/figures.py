@@ -12,9 +12,13 @@
     The whole surface's time at rest and rate of full stops against ``omega`` after a transient
     (``N = 8, 16, 32``, :func:`drumflow.spatial.transition.rest_omega_c`), and along slow up-down
     ramps (``N = 8, 16``, :func:`drumflow.spatial.transition.rest_fraction_along_ramp`).
+``attractors.png``
+    The noise-free cycles of the rest map at ``N = 3`` and ``4`` (``omega = 3e-4``) from the flat,
+    perturbed and random starts, with their basins, and the mirror-symmetric cycle's growth per
+    avalanche against ``omega`` (:mod:`drumflow.spatial.attractors`).
 ``results.json``
     The numbers: the tail analysis (:func:`drumflow.spatial.sizes.size_tail`), ``omega_c`` and
-    the ramps (:mod:`drumflow.spatial.transition`), the profiles' angles.
+    the ramps (:mod:`drumflow.spatial.transition`), the profiles' angles, the attractors.
 """
 
 from __future__ import annotations
@@ -51,6 +55,8 @@ REST_SCANS = {
     ),
     32: ((3e-4, 4e-4, 5e-4, 6e-4, 7e-4, 8e-4, 9e-4, 1e-3, 1.2e-3, 1.4e-3, 1.6e-3, 1.8e-3), 1),
 }
+#: The drives at which the mirror-symmetric cycle's stability is measured (``attractors.png``).
+ATTRACTOR_OMEGAS = (5e-5, 1e-4, 2e-4, 3e-4, 4e-4, 4.5e-4)
 #: The slow up-down ramps: ``N -> (rate, omega_low, omega_high, offset, window)``.
 REST_RAMPS = {8: (2.5e-10, 1.3e-3, 1.8e-3, 5e4, 5e4), 16: (4e-10, 1.2e-3, 2.0e-3, 5e4, 5e4)}
 
@@ -231,6 +237,24 @@ def make_figures(
         out / "omega_c.png",
         written,
     )
+
+    # ---------------------------------------------------------------- attractors of the noise-free rest map
+    from .attractors import survey_attractors, symmetric_stability
+
+    surveys, stab = [], {}
+    for n in (3, 4):
+        sp = SpatialModel(cells=n)
+        surveys.append(survey_attractors(sp, 3e-4, perturbed=2 if quick else 8, random=8 if quick else 32, seed=seed))
+        stab[n] = [symmetric_stability(sp, w) for w in ((1e-4, 3e-4) if quick else ATTRACTOR_OMEGAS)]
+        say(f"attractors N = {n}: {len(surveys[-1].attractors)} cycles ({time.perf_counter() - t0:.0f} s)")
+    res["attractors"] = {
+        "surveys": [s_.to_dict() for s_ in surveys],
+        "symmetric_cycle": {str(n): [r.to_dict() for r in rows] for n, rows in stab.items()},
+    }
+    from ..plotting.attractors import attractors_figure
+
+    _save(attractors_figure(surveys, stability=stab, theta_m=model.theta_m, theta_r=model.theta_r),
+          out / "attractors.png", written)  # fmt: skip
 
     # ---------------------------------------------------------------- time at rest against omega
     scans, rps = rest_scans(cells=(8,) if quick else (8, 16, 32), ramps=() if quick else (8, 16), log=say)
