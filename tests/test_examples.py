@@ -174,11 +174,6 @@ EXPENSIVE: dict[str, tuple[str, tuple[str, ...] | None]] = {
     ),
     "ramp --sweep --rate-figure hysteresis_rate.png --json": ("ramps over decades of rates and noises: minutes", None),
     "spatial figures -o spatial-figures": ("the size distributions of many spatial runs: several minutes", None),
-    "spatial attractors --cells 3 --omega 3e-4": ("41 starts of 236 avalanches each: about 10 s", None),
-    "spatial attractors --cells 4 --omega 3e-4 --random 100 --figure attractors.png --json": (
-        "109 starts of 236 avalanches each: about 30 s",
-        None,
-    ),
     "sweep -m spatial --cells 2,4,8,16 --omega 3e-4,4.6e-4 --noise 1e-8 --chunks 2 -o sp.nc": (
         "a Dask cluster and 8 spatial points: minutes",
         None,
@@ -221,7 +216,6 @@ COMPUTING = [
     ("drumflow.reproduce", "reproduce"),
     ("drumflow.spatial", "simulate_spatial"),
     ("drumflow.spatial.figures", "make_figures"),
-    ("drumflow.spatial.attractors", "survey_attractors"),
     ("drumflow.sweep", "run_sweep"),
 ]
 
