@@ -31,7 +31,7 @@ def _direct_sde(sp: SpatialModel, avalanches: int, seed: int, method: str = "rk4
     from drumflow.spatial import _kernels as K
 
     n = sp.cells
-    y = np.zeros(2 * n)
+    y = np.zeros(K.state_size(n))
     y[:n] = sp.heights(sp.model.theta_r)
     slip = np.zeros(n - 1, dtype=np.uint8)
     ever = np.zeros(n - 1, dtype=np.uint8)
@@ -48,7 +48,7 @@ def _direct_sde(sp: SpatialModel, avalanches: int, seed: int, method: str = "rk4
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
     pt, pw = np.zeros(1), np.full(1, W)
     args = (sp.model.kernel_params(), pt, pw, y, slip, ever, R, Cc, rows, np.empty((1, 3 * n)), rng, np.zeros((0, 4)))
-    args += (sp.surface_params(),)
+    args += (sp.surface_params(), np.zeros((n - 1, K.NIV)), np.empty((1 << 14, K.NSLIP)))
     status = {"heun": K.run_sde, "rk4": K.run_sde_rk4}[method](*args)
     assert status == K.STATUS_TARGET
     return rows[: int(R[K.R_N_ROWS])]
@@ -282,11 +282,12 @@ def _advance(sp, y, slip, R, kernel, dt, t_span, d0=1e-40):
     Cc[K.C_JV] = sp.model.fast_jacobian_bound()
     args = [sp.model.kernel_params(), np.zeros(1), np.full(1, W), y, slip, np.zeros(n - 1, np.uint8), R, Cc]
     args += [np.empty((10000, K.NROW)), np.empty((1, 3 * n))]
+    logs = (np.zeros((n - 1, K.NIV)), np.empty((1 << 16, K.NSLIP)))
     if kernel is K.run_det:
         R[K.R_H] = 1e-3
-        kernel(*args, np.zeros((0, 4)), sp.surface_params())
+        kernel(*args, np.zeros((0, 4)), sp.surface_params(), *logs)
     else:
-        kernel(*args, np.random.default_rng(0), np.zeros((0, 4)), sp.surface_params())
+        kernel(*args, np.random.default_rng(0), np.zeros((0, 4)), sp.surface_params(), *logs)
     return np.arcsin((y[: n - 1] - y[1:n]) / sp.spacing)
 
 
@@ -299,7 +300,7 @@ def test_rk4_at_four_times_the_step_is_closer_to_the_exact_path_than_heun():
     from drumflow.spatial import _kernels as K
 
     sp = SpatialModel(cells=32)
-    y = np.zeros(2 * sp.cells)
+    y = np.zeros(K.state_size(sp.cells))
     y[: sp.cells] = sp.heights(sp.model.theta_r)
     slip = np.zeros(sp.cells - 1, np.uint8)
     R = np.zeros(K.NREC)

@@ -68,13 +68,14 @@ def test_the_drift_vanishes_on_the_steady_profile(layer, kappa, cells, omega):
     st = steady_profile(sp, omega)
     assert np.all(np.isfinite(st["theta"]))  # every interface flows: the whole profile is steady
     n = sp.cells
-    y = np.concatenate([st["h"], st["v"], [0.0]])
+    y = np.concatenate([st["h"], st["v"], [0.0], np.zeros(n - 1)])  # the kernels' state (layout.state_size)
     f = _drift(sp, y, np.ones(n - 1, dtype=np.uint8), omega)
     supply = omega * sp.length  # the scale of the rotation term omega (X_i - mean X)
     assert np.max(np.abs(f[:n])) < 1e-9 * supply, f[:n] / supply
     assert np.max(np.abs(f[n : 2 * n - 1])) < 1e-9, f[n : 2 * n - 1]
-    # and the drift carries the steady flux: dM/dt = sum_j q_j
-    assert f[-1] == pytest.approx(np.sum(st["q"]), rel=1e-9)
+    # and the drift carries the steady flux: dM/dt = sum_j q_j, and each interface's, dM_j/dt = q_j
+    assert f[2 * n - 1] == pytest.approx(np.sum(st["q"]), rel=1e-9)
+    np.testing.assert_allclose(f[2 * n :], st["q"], rtol=1e-9)
 
 
 @pytest.mark.parametrize(("layer", "cells"), [("drum", 64), ("drum", 5), ("cell", 64)])
@@ -89,7 +90,7 @@ def test_the_stability_bound_is_the_drifts_angle_diffusion(layer, cells):
     m, n = sp.model, sp.cells
     vmax = 1.0 / math.sqrt(m.beta)
     h = sp.heights(m.theta_r)
-    y = np.concatenate([h, np.full(n - 1, vmax), [0.0]])
+    y = np.concatenate([h, np.full(n - 1, vmax), [0.0], np.zeros(n - 1)])
     slip = np.zeros(n - 1, dtype=np.uint8)
     omega = 0.0
     eps = 1e-6 * sp.spacing

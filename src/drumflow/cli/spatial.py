@@ -167,7 +167,7 @@ def simulate_spatial_cmd(
     if figure is not None:
         from ..plotting.spatial import kymograph
 
-        save_figure(kymograph(run.profiles, avalanches=run.avalanches), figure)
+        save_figure(kymograph(run.profiles, avalanches=run.avalanches, clusters=run.clusters), figure)
         written.append(figure)
     if as_json:
         emit_json({"summary": run.summary(), "metadata": meta, "mass_drift": run.mass_final - run.mass_initial})
@@ -179,6 +179,11 @@ def simulate_spatial_cmd(
     for name, stat in run.summary().items():
         if isinstance(stat, dict):  # a column's statistics (the others are the regime and the counts)
             click.echo(f"  {name:10s} mean {fmt(stat['mean'])}   std {fmt(stat['std'])}")
+    cl = run.metadata["clusters"]
+    click.echo(
+        f"space-time clusters: {cl['clusters']} avalanche clusters in {cl['episodes']} episodes; "
+        f"{cl['episodes_with_several']} episodes held several (at most {cl['max_per_episode']})"
+    )
     click.echo(f"mass drift: {run.mass_final - run.mass_initial:.3g} (sum of heights, round-off)")
     for path in written:
         click.echo(f"wrote {path}")

@@ -84,13 +84,15 @@ def avalanche_ends(avalanches, t_range: tuple[float, float]) -> np.ndarray:
     return np.sort(end[np.isfinite(end) & (end >= t0) & (end <= t1)])
 
 
-def kymograph(ds, *, fig=None, t_range=None, title: str | None = None, avalanches=None):
+def kymograph(ds, *, fig=None, t_range=None, title: str | None = None, avalanches=None, clusters=None):
     """``v(x, t)`` as an image (time across, position up), with the angles below (radians).
 
     ``ds`` is ``run.profiles`` (:func:`drumflow.spatial.simulate_spatial` with ``sample_every``).
     The title counts the bursts in view (:func:`burst_count`) and, given the avalanche
     table, the avalanches that end in view (:func:`avalanche_ends`, whole surface at rest),
-    whose ends are marked in the lower panel.
+    whose ends are marked in the lower panel. Given the clusters (``run.clusters``), each
+    avalanche cluster in view (peak at least the micro-slip threshold) is outlined: its time span
+    and the interfaces it reached.
 
     Parameters
     ----------
@@ -104,6 +106,8 @@ def kymograph(ds, *, fig=None, t_range=None, title: str | None = None, avalanche
         First line of the title (default: the number of columns); the counts follow on a second line.
     avalanches : pandas.DataFrame, optional
         The run's avalanche table (``run.avalanches``): avalanches ending in view are counted and marked.
+    clusters : pandas.DataFrame, optional
+        The run's space-time clusters (``run.clusters``, :mod:`drumflow.spatial.clusters`): outlined.
 
     Returns
     -------
@@ -153,12 +157,25 @@ def kymograph(ds, *, fig=None, t_range=None, title: str | None = None, avalanche
         )
         for k, te in enumerate(ends):
             ax2.axvline(te, color="C3", lw=0.9, ls="--", label="end of an avalanche" if k == 0 else None)
+    if clusters is not None and len(clusters):
+        from matplotlib.patches import Rectangle
+
+        m = ds.sizes["x_if"]
+        c = clusters[(clusters["v_peak"] >= thr) & (clusters["t_B"] <= t[-1])
+                     & (clusters["t_B"] + clusters["duration"] >= t[0])]  # fmt: skip
+        for k, row in enumerate(c.itertuples()):
+            y0, y1 = row.j_first / m, (row.j_last + 1) / m
+            ax.add_patch(Rectangle((row.t_B, y0), row.duration, y1 - y0, fill=False, ec="cyan", lw=0.8,
+                                   label="avalanche cluster" if k == 0 else None))  # fmt: skip
+        counts = f"{len(c)} avalanche cluster{'' if len(c) == 1 else 's'} (outlined), " + counts
     ax.set_title((title or f"kymograph of v(x, t): {ds.sizes['x']} columns") + "\n" + counts, fontsize=10)
     ax2.set_ylabel(r"angle $\theta$ (rad)")
     ax2.set_xlabel("t")
     ax2.set_xlim(t[0], t[-1])
     # below the panels: inside, the legend would cover the band of local angles
-    fig.legend(*ax2.get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8, frameon=False)
+    h1, l1 = ax2.get_legend_handles_labels()
+    h0, l0 = ax.get_legend_handles_labels()  # the clusters' outline, if drawn
+    fig.legend(h1 + h0, l1 + l0, loc="outside lower center", ncols=4, fontsize=8, frameon=False)
     return fig
 
 

@@ -142,6 +142,7 @@ def make_figures(
             run.profiles,
             title=r"v(x, t): N = 16, $\omega$ = 3e-4, $D_0$ = 1e-8 (bursts joined by creep are one avalanche)",
             avalanches=run.avalanches,
+            clusters=run.clusters,
         ),
         out / "kymograph.png",
         written,

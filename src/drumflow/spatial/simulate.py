@@ -70,7 +70,9 @@ class SpatialRun:
     ``avalanches``: one row per avalanche (:data:`COLUMNS`); ``profiles``: ``h(x, t)``,
     ``v(x, t)`` and ``theta(x, t)`` when ``sample_every`` was given; ``mass_initial`` and
     ``mass_final``: ``sum_i h_i`` at the start and the end (conserved to round-off);
-    ``h_final``, ``v_final``: the final state; ``regime``: ``"continuous"`` if the last
+    ``h_final``, ``v_final``: the final state; ``slips`` and ``clusters``: every finished slip of
+    every interface and the avalanches as space-time clusters of them (:mod:`drumflow.spatial.clusters`);
+    ``regime``: ``"continuous"`` if the last
     episode lasted longer than ``max_slip``, ``"vertical"`` if the surface became vertical
     somewhere (outside the model).
     """
@@ -92,6 +94,12 @@ class SpatialRun:
     episode_start: float = math.nan
     #: How long the episodes still running at the end had lasted, all chains together (None: from ``episode_start``).
     open_episode_time: float | None = None
+    #: Every finished slip of every interface (:data:`drumflow.spatial.clusters.SLIP_COLUMNS` and ``chain``),
+    #: after each chain's burn-in.
+    slips: Any = None
+    #: The avalanches as space-time clusters of slips (:data:`drumflow.spatial.clusters.CLUSTER_TABLE`):
+    #: all clusters, with the episode row each lies in (``-1``: none).
+    clusters: Any = None
 
     @property
     def n_avalanches(self) -> int:
@@ -316,7 +324,10 @@ def simulate_spatial(
     SpatialRun
         With several chains: ``t_final``, ``n_steps`` and ``n_microslips`` add up over the
         chains, the final state and ``episode_start`` are chain 0's, and ``regime`` is
-        ``"continuous"`` (``"vertical"``) if any chain ended so.
+        ``"continuous"`` (``"vertical"``) if any chain ended so. ``avalanches`` has one row per
+        episode (onset at full rest to the next full rest); ``slips`` every finished slip of every
+        interface, and ``clusters`` the avalanches as space-time clusters of those slips
+        (:mod:`drumflow.spatial.clusters`), counted in ``metadata["clusters"]``.
     """
     from . import _kernels as K
 
@@ -488,6 +499,13 @@ def simulate_spatial(
     allrows = np.concatenate(blocks) if blocks else np.empty((0, K.NROW))
     chain = np.repeat(np.arange(chains, dtype=np.int64), [len(b) for b in blocks])
     table = pd.DataFrame(SPATIAL_TABLE.arrays(allrows, chain=chain))  # each column of its schema dtype
+    from .clusters import SLIP_COLUMNS, cluster_table, clusters_per_episode
+
+    slip_blocks = [job.table_slips(i) for i, job in enumerate(jobs)]
+    slips = pd.DataFrame(np.concatenate(slip_blocks) if slip_blocks else np.empty((0, 6)),
+                         columns=[*SLIP_COLUMNS, "chain"])  # fmt: skip
+    slips = slips.astype({"j": np.int64, "chain": np.int64})
+    clusters = pd.DataFrame(cluster_table(slips, table))
     meta = {
         "drumflow_version": __version__,
         "spatial": spatial.params(),
@@ -510,6 +528,7 @@ def simulate_spatial(
         meta["steps_at_stability_limit"] = int(sum(job.R[K.R_N_CAPPED] for job in jobs))
     else:
         meta["rtol"], meta["atol"] = rtol, atol
+    meta["clusters"] = clusters_per_episode(clusters, table, thr)
     if chains > 1:
         meta.update(chains=chains, burn_in=burn_in, chain_rows=[len(b) for b in blocks], chain_regimes=regimes)
     if interrupted:
@@ -534,6 +553,8 @@ def simulate_spatial(
         profiles=profiles,
         episode_start=float(R[K.R_T_B]) if R[K.R_INAV] != 0.0 else math.nan,
         open_episode_time=float(sum(job.R[K.R_T] - job.R[K.R_T_B] for job in jobs if job.R[K.R_INAV] != 0.0)),
+        slips=slips,
+        clusters=clusters,
     )
     if interrupted:
         raise RunInterrupted(result)
@@ -559,6 +580,8 @@ def _regime(K, status: int, R: np.ndarray, stop_on_continuous: bool, max_slip: f
     return "intermittent"
 
 
+#: Rows of a chain's log of finished slips (the kernels return to Python to empty it when it fills).
+SLIP_LOG_ROWS = 1 << 15
 #: Simulated time between the kernels' returns to Python (the progress bar, Ctrl-C).
 PROGRESS_EVERY = 1000.0
 #: A fixed-step kernel returns to Python after at most this many steps (a few hundredths of a second).
@@ -597,10 +620,14 @@ class _Chain:
     def __init__(self, *, n, h0, sample_every, tstop, avalanches, burn, seed, Cc, width) -> None:
         from . import _kernels as K
 
-        self.y = np.zeros(2 * n)
+        self.y = np.zeros(K.state_size(n))
         self.y[:n] = h0
         self.slip = np.zeros(n - 1, dtype=np.uint8)
         self.ever = np.zeros(n - 1, dtype=np.uint8)
+        # the open slip of each interface, and the log of finished ones (the space-time clusters)
+        self.iv = np.zeros((n - 1, K.NIV))
+        self.ilog = np.empty((max(SLIP_LOG_ROWS, 4 * n), K.NSLIP))
+        self.slip_chunks: list[np.ndarray] = []
         R = np.zeros(K.NREC)
         R[K.R_T_LASTA] = np.nan
         R[K.R_T_B] = np.nan
@@ -633,12 +660,18 @@ class _Chain:
         while True:
             # return to Python every `chunk` time units (Ctrl-C, the bar); the kernels resume exactly
             Cc[K.C_TPAUSE] = R[K.R_T] + chunk
+            iv, ilog = self.iv, self.ilog
             if kernel is K.run_det:
-                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf)
+                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf, iv, ilog)
             elif kernel is K.run_sde or kernel is K.run_sde_rk4:
-                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, dis, surf)
+                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, dis, surf, iv, ilog)
             else:
-                status = kernel(p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, self.stack, dis, surf)
+                status = kernel(
+                    p, pt, pw, y, slip, ever, R, Cc, rows, samples, self.rng, self.stack, dis, surf, iv, ilog
+                )  # fmt: skip
+            if R[K.R_N_SLIPS] > 0:
+                self.slip_chunks.append(ilog[: int(R[K.R_N_SLIPS])].copy())
+                R[K.R_N_SLIPS] = 0
             if R[K.R_N_ROWS] > 0:
                 self.row_chunks.append(rows[: int(R[K.R_N_ROWS])].copy())
                 R[K.R_N_ROWS] = 0
@@ -654,6 +687,17 @@ class _Chain:
                 continue
             break
         self.status = status
+
+    def table_slips(self, index: int) -> np.ndarray:
+        """The slips after the burn-in (from the first kept avalanche's onset on), with the chain ``index`` as a last column."""
+        from . import _kernels as K
+
+        s = np.concatenate(self.slip_chunks) if self.slip_chunks else np.empty((0, K.NSLIP))
+        if self.burn:
+            rows = np.concatenate(self.row_chunks) if self.row_chunks else np.empty((0, K.NROW))
+            start = rows[self.burn, K.ROW_COLUMNS.index("t_B")] if len(rows) > self.burn else np.inf
+            s = s[s[:, K.SL_T_ON] >= start]
+        return np.column_stack([s, np.full(len(s), float(index))])
 
     def table_rows(self) -> np.ndarray:
         """The rows after the burn-in (the burnt-in avalanches are the relaxation from the initial flat surface)."""

@@ -46,7 +46,7 @@ from .sde import _heun_workspace, sde_events, sde_start
 
 
 @_jit
-def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack, dis, surf):
+def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack, dis, surf, iv, ilog):
     """Stochastic Heun with adaptive steps on one Brownian path (``method="adaptive"``).
 
     The step is that of :func:`run_sde`. Its length ``h`` is controlled by the local error
@@ -79,7 +79,7 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
     the increments, ``stack[k, m]`` the length of interval ``k``; ``R[R_TOP]`` entries) lives
     in the caller, so a run cut into several calls samples the same path.
     """
-    n = y.size // 2
+    n = slip.size + 1
     m = n - 1
     nv = y.size
     d0 = Cc[C_D0]
@@ -103,7 +103,7 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
     sm = math.sin(p.theta_m)
     const = pt.size == 1
     w_c = pw[0]
-    f0, f1, yp, y1, g0, g1, dw, sa, U, geo, ev_tau, ev_j, ev_kind = _heun_workspace(n)
+    f0, f1, yp, y1, g0, g1, dw, sa, U, geo, ev_tau, ev_j, ev_kind = _heun_workspace(n, nv)
     s, c = geo.s, geo.c
     ca = np.empty(m)
     depth = stack.shape[0]
@@ -115,9 +115,9 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
     n_steps = 0
     status = -1
     w = w_c if const else omega_at(t, pt, pw)
-    sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm)
+    sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm, iv)
     while True:
-        status = limits(R, Cc, t, rows, cap, sampling)
+        status = limits(R, Cc, t, rows, cap, sampling, ilog, m)
         if status >= 0:
             break
         # the explicit stability limit at the current state: the friction's rate (its bound over
@@ -196,7 +196,7 @@ def run_sde_adaptive(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, stack,
         heun_corrector(y, f0, f1, g0, g1, hh, n, y1)
         sde_events(
             p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr,
-            floor, const, w_c, ev_tau, ev_j, ev_kind, dis,
+            floor, const, w_c, ev_tau, ev_j, ev_kind, dis, iv, ilog,
         )  # fmt: skip
         for i in range(nv):
             y[i] = y1[i]

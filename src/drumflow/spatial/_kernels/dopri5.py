@@ -28,6 +28,7 @@ from .layout import (
     C_SAMPLE,
     C_THR,
     C_TSTOP,
+    IV_PEAK,
     PH_CD,
     PH_DA,
     R_H,
@@ -55,15 +56,16 @@ _TIE = 1e-12
 
 
 @_jit
-def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf):
+def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf, iv, ilog):
     """Integrate the noise-free spatial model from ``(y, slip, R)`` until a limit is met; returns a ``STATUS_*``.
 
     ``dis`` and ``surf`` are the disorder table and the :class:`~drumflow.spatial.surface.Surface`
-    of the model.
+    of the model; ``iv`` and ``ilog`` the open slips and the log of finished ones (:mod:`.layout`).
     """
-    n = y.size // 2
-    m = n - 1
+    m = slip.size
+    n = m + 1
     nv = y.size
+    im = 2 * n - 1  # the carried mass M (layout.mass_index); M_j at 2 n + j
     rtol = Cc[C_RTOL]
     atol = Cc[C_ATOL]
     hmax = Cc[C_HMAX]
@@ -101,12 +103,12 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf):
         for j in range(m):
             if not slip[j] and s0[j] > iface_sm(sm, dis, j):
                 slip[j] = 1
-                ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), omega_at(t, pt, pw), y[nv - 1])
+                ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), omega_at(t, pt, pw), y[im], iv, y[2 * n + j])
                 changed = True
         if changed:
             h = min(h, 1.0)
             drift(y, slip, omega_at(t, pt, pw), p, dis, surf, f0, geo)
-        status = limits(R, Cc, t, rows, cap, sampling)
+        status = limits(R, Cc, t, rows, cap, sampling, ilog, m)
         if status >= 0:
             break
         hh = min(h, hmax, tstop - t, next_break(t, pt) - t)
@@ -209,11 +211,12 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf):
             if d0 > 0.0 and d1 <= 0.0:
                 rc = event_root(2, j, Q, y, hh, 0.0, tau, d0, d1, n, surf, sm, kf)
                 was = R[R_PH]
-                ep_peak(R, j, t + rc * hh, dval(Q, y, hh, n + j, rc), thr)
+                ep_peak(R, j, t + rc * hh, dval(Q, y, hh, n + j, rc), thr, iv)
                 if R[R_PH] != was:
                     tc = rc
             if not stopping[j]:
                 R[R_V_PEAK] = max(R[R_V_PEAK], yn[n + j])
+                iv[j, IV_PEAK] = max(iv[j, IV_PEAK], yn[n + j])
             if j == jb and R[R_JB_DONE] == 0.0 and R[R_PH] == PH_CD:
                 kj = iface_k(kf, dis, j)
                 g0 = event_value(3, j, Q, y, hh, tc, n, surf, sm, kj)
@@ -238,17 +241,17 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf):
                 changed = True
                 if iface_sine(y[j], y[j + 1], inv_ell) <= iface_sm(sm, dis, j):
                     slip[j] = 0
-                    ep_stop(R, ever, j, t, thc, y[nv - 1], rows, thr, floor)
+                    ep_stop(R, ever, j, t, thc, y[im], rows, thr, floor, iv, ilog, y[2 * n + j])
         if kind == 1:
             slip[jev] = 1
-            ep_onset(R, ever, jev, t, thc, w1, y[nv - 1])
+            ep_onset(R, ever, jev, t, thc, w1, y[im], iv, y[2 * n + jev])
             h = min(h, 1.0)
         elif kind == 0:
             for j in range(m):
                 if stopping[j]:
                     y[n + j] = 0.0
                     slip[j] = 0
-                    ep_stop(R, ever, j, t, thc, y[nv - 1], rows, thr, floor)
+                    ep_stop(R, ever, j, t, thc, y[im], rows, thr, floor, iv, ilog, y[2 * n + j])
         if changed or kind >= 0:
             drift(y, slip, w1, p, dis, surf, f0, geo)
         else:

@@ -1,7 +1,10 @@
 """The episode logic: interfaces' onsets, peaks and stops read into avalanche rows and micro-slips.
 
 An episode opens when an interface starts sliding while all were at rest and ends when the
-last one sticks; :func:`limits` says when a kernel must return to Python.
+last one sticks; :func:`limits` says when a kernel must return to Python. Every slip of every
+interface, onset to stop, is also logged (``ilog``, one row per slip: the interface, its onset and
+stop, the mass it carried, its peak velocity), for the space-time clusters of
+:mod:`drumflow.spatial.clusters`.
 """
 
 from __future__ import annotations
@@ -30,6 +33,9 @@ from .layout import (
     C_NTARGET,
     C_TPAUSE,
     C_TSTOP,
+    IV_M_ON,
+    IV_PEAK,
+    IV_T_ON,
     PH_BC,
     PH_CD,
     PH_DA,
@@ -42,6 +48,7 @@ from .layout import (
     R_N_MOV,
     R_N_ROWS,
     R_N_SAMP,
+    R_N_SLIPS,
     R_OM_B,
     R_PH,
     R_T_AL,
@@ -51,6 +58,11 @@ from .layout import (
     R_T_LASTA,
     R_TH_B,
     R_V_PEAK,
+    SL_J,
+    SL_MASS,
+    SL_PEAK,
+    SL_T_OFF,
+    SL_T_ON,
     STATUS_CONTINUOUS,
     STATUS_PAUSE,
     STATUS_ROWS_FULL,
@@ -62,8 +74,14 @@ from .layout import (
 
 
 @_jit
-def ep_onset(R, ever, j, t, th_chord, w, mass):
-    """Interface ``j`` starts sliding at ``t``; it opens an avalanche if all were at rest."""
+def ep_onset(R, ever, j, t, th_chord, w, mass, iv, mj):
+    """Interface ``j`` starts sliding at ``t``; it opens an avalanche if all were at rest.
+
+    ``iv[j]`` opens its slip: the onset time, the mass ``mj`` it has carried so far, its peak (0).
+    """
+    iv[j, IV_T_ON] = t
+    iv[j, IV_M_ON] = mj
+    iv[j, IV_PEAK] = 0.0
     if R[R_INAV] == 0.0:
         R[R_INAV] = 1.0
         R[R_T_B] = t
@@ -83,21 +101,38 @@ def ep_onset(R, ever, j, t, th_chord, w, mass):
 
 
 @_jit
-def ep_peak(R, j, t_c, v_c, thr):
+def ep_peak(R, j, t_c, v_c, thr, iv):
     """A maximum ``v_c`` of interface ``j`` at ``t_c``: C when it is the onset interface's first reaching ``thr``."""
     R[R_V_PEAK] = max(R[R_V_PEAK], v_c)
+    iv[j, IV_PEAK] = max(iv[j, IV_PEAK], v_c)
     if j == int(R[R_J_B]) and R[R_JB_DONE] == 0.0 and R[R_PH] == PH_BC and v_c >= thr:
         R[R_T_C] = t_c
         R[R_PH] = PH_CD
 
 
 @_jit
-def ep_stop(R, ever, j, t, th_chord, mass, rows, thr, floor):
+def log_slip(R, j, t, iv, ilog, mj):
+    """Write the slip of interface ``j`` that ends at ``t`` (``mj``: the mass it has carried by then) to ``ilog``."""
+    k = int(R[R_N_SLIPS])
+    if k < ilog.shape[0]:
+        ilog[k, SL_J] = j
+        ilog[k, SL_T_ON] = iv[j, IV_T_ON]
+        ilog[k, SL_T_OFF] = t
+        ilog[k, SL_MASS] = mj - iv[j, IV_M_ON]
+        ilog[k, SL_PEAK] = iv[j, IV_PEAK]
+        R[R_N_SLIPS] = k + 1
+
+
+@_jit
+def ep_stop(R, ever, j, t, th_chord, mass, rows, thr, floor, iv, ilog, mj):
     """Interface ``j`` sticks at ``t``; when it was the last one sliding the episode ends.
 
     An episode whose peak velocity (all interfaces) reached ``thr`` is an avalanche and
     becomes a row; the others are micro-slips, counted when their peak reaches ``floor``.
+    The slip of ``j`` (``iv[j]``, and ``mj``, the mass it has carried at ``t``) is logged in ``ilog``
+    (:func:`limits` returns before it can fill).
     """
+    log_slip(R, j, t, iv, ilog, mj)
     R[R_N_MOV] -= 1.0
     if j == int(R[R_J_B]) and R[R_JB_DONE] == 0.0:
         R[R_JB_DONE] = 1.0
@@ -147,15 +182,16 @@ def ep_stop(R, ever, j, t, th_chord, mass, rows, thr, floor):
 
 
 @_jit
-def limits(R, Cc, t, rows, samples_cap, sampling):
-    """Status code if the run must return to Python now, else -1."""
+def limits(R, Cc, t, rows, samples_cap, sampling, ilog, m):
+    """Status code if the run must return to Python now, else -1 (``STATUS_ROWS_FULL`` also when the
+    slip log has no room for one more step's stops, two per interface of the ``m``)."""
     if R[R_N_AV] >= Cc[C_NTARGET]:
         return STATUS_TARGET
     if t >= Cc[C_TSTOP]:
         return STATUS_TSTOP
     if R[R_INAV] != 0.0 and t - R[R_T_B] > Cc[C_MAXSLIP]:
         return STATUS_CONTINUOUS
-    if R[R_N_ROWS] >= rows.shape[0]:
+    if R[R_N_ROWS] >= rows.shape[0] or ilog.shape[0] - R[R_N_SLIPS] < 2 * m + 2:
         return STATUS_ROWS_FULL
     if sampling and R[R_N_SAMP] >= samples_cap:
         return STATUS_SAMPLES_FULL

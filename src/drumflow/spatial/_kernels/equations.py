@@ -1,8 +1,9 @@
 """The equations of the spatial drum: the drift, the noise's height increments, the chord angle.
 
-State vector ``y`` (length ``2 N``): ``y[0:N]`` the column heights ``h_i``, ``y[N:2N-1]``
-the interface velocities ``v_j``, ``y[2N-1]`` the mass carried so far,
-``M = int sum_j q_j dt``. The angles are derived, ``sin(theta_j) = (h_j - h_{j+1}) / l``, so
+State vector ``y`` (length ``3 N - 1``, :func:`~.layout.state_size`): ``y[0:N]`` the column
+heights ``h_i``, ``y[N:2N-1]`` the interface velocities ``v_j``, ``y[2N-1]`` the mass carried so
+far, ``M = int sum_j q_j dt``, and ``y[2N:3N-1]`` the mass each interface has carried,
+``M_j = int q_j dt`` (the sizes of the space-time clusters). The angles are derived, ``sin(theta_j) = (h_j - h_{j+1}) / l``, so
 the equations need no trigonometric call (``cos = sqrt(1 - sin^2)``). Every update of ``h``
 is in flux form, so ``sum_i h_i`` is conserved by the schemes to round-off.
 
@@ -61,7 +62,7 @@ def iface_sine(h_left, h_right, inv_ell):
 
 @_jit
 def drift(y, slip, w, p, dis, surf, out, geo):
-    """Drift of the state ``y`` (``2 N`` entries) into ``out`` at drive ``w``; returns True if the surface is vertical somewhere.
+    """Drift of the state ``y`` (``3 N - 1`` entries) into ``out`` at drive ``w``; returns True if the surface is vertical somewhere.
 
     .. math::
 
@@ -71,7 +72,7 @@ def drift(y, slip, w, p, dis, surf, out, geo):
         \\frac{dv_j}{dt} = \\sin\\theta_j - F(\\theta_j, v_j)
         + \\kappa \\sum_{k = j \\pm 1,\\ \\text{sliding}} (v_k - v_j) \\quad \\text{(sliding; 0 stuck)},
 
-    ``dM/dt = sum_j q_j``. ``q_j`` is :func:`flux` (``lambda = surf.lam``), ``F`` the law of
+    ``dM/dt = sum_j q_j``, ``dM_j/dt = q_j``. ``q_j`` is :func:`flux` (``lambda = surf.lam``), ``F`` the law of
     ``p`` (``dis``: the interfaces' own under disorder, :func:`~.disorder.iface_params`),
     ``kappa = surf.kappa``; the closed walls give ``q_{-1} = q_{N-1} = 0``. ``X_{i+1} = X_i + l c_i``
     is the horizontal position of column ``i``, so the rotation term is the rigid rotation of
@@ -91,7 +92,7 @@ def drift(y, slip, w, p, dis, surf, out, geo):
     surf : drumflow.spatial.surface.Surface
         The coupling and geometry (``l``, ``1 / l``, ``lambda``, ``kappa``).
     out : numpy.ndarray
-        Receives the drift, ``2 N`` entries.
+        Receives the drift, ``3 N - 1`` entries.
     geo : Geometry
         Receives ``sin(theta_j)``, ``cos(theta_j)`` and ``X_i`` of ``y``.
 
@@ -130,6 +131,7 @@ def drift(y, slip, w, p, dis, surf, out, geo):
         vj = y[n + j]
         qi = flux(vj, sj, lam)
         out[j] = qprev - qi
+        out[2 * n + j] = qi
         msum += qi
         qprev = qi
         if slip[j]:

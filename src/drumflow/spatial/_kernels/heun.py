@@ -35,7 +35,7 @@ def heun_corrector(y, f0, f1, g0, g1, hh, n, y1):
 
 
 @_jit
-def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
+def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf, iv, ilog):
     """Stochastic Heun at fixed step ``dt`` with independent noise ``sqrt(D0 dt) xi_j`` on every interface angle.
 
     .. math::
@@ -46,9 +46,10 @@ def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
     ``G`` the flux-form height increments of :func:`noise_increment` (Stratonovich; the angle
     noise is additive). Onsets and stops are the roots of the linear interpolant inside the
     step, processed in time order; a stop sets ``v_j = 0`` and the interface sticks. ``dis`` and
-    ``surf`` are the disorder table and the :class:`~drumflow.spatial.surface.Surface` of the model.
+    ``surf`` are the disorder table and the :class:`~drumflow.spatial.surface.Surface` of the model,
+    ``iv`` and ``ilog`` the open slips and the log of finished ones.
     """
-    n = y.size // 2
+    n = slip.size + 1
     m = n - 1
     nv = y.size
     dt, d0, tstop, thr, floor, every = sde_controls(Cc)
@@ -58,14 +59,14 @@ def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
     sm = math.sin(p.theta_m)
     const = pt.size == 1
     w_c = pw[0]
-    f0, f1, yp, y1, g0, g1, dw, sa, U, geo, ev_tau, ev_j, ev_kind = _heun_workspace(n)
+    f0, f1, yp, y1, g0, g1, dw, sa, U, geo, ev_tau, ev_j, ev_kind = _heun_workspace(n, nv)
     t = R[R_T]
     n_steps = 0
     status = -1
     w = w_c if const else omega_at(t, pt, pw)
-    sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm)
+    sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm, iv)
     while True:
-        status = limits(R, Cc, t, rows, cap, sampling)
+        status = limits(R, Cc, t, rows, cap, sampling, ilog, m)
         if status >= 0:
             break
         hh = min(dt, tstop - t)
@@ -80,7 +81,7 @@ def run_sde(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
         heun_corrector(y, f0, f1, g0, g1, hh, n, y1)
         sde_events(
             p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr,
-            floor, const, w_c, ev_tau, ev_j, ev_kind, dis,
+            floor, const, w_c, ev_tau, ev_j, ev_kind, dis, iv, ilog,
         )  # fmt: skip
         for i in range(nv):
             y[i] = y1[i]

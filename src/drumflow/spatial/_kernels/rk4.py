@@ -20,6 +20,7 @@ from .equations import chord_angle, drift, iface_sine, noise_increment
 from .events import event_root, event_value
 from .layout import (
     C_COMMON,
+    IV_PEAK,
     PH_BC,
     PH_CD,
     PH_DA,
@@ -38,15 +39,17 @@ from .sde import _heun_workspace, brownian_increments, sde_controls, sde_start, 
 
 
 @_jit
-def hermite(y, y1, k0, k1, hh, Q):
+def hermite(y, y1, k0, k1, hh, Q, nq):
     """The cubic Hermite interpolant of a step in the form of :func:`dval`, from the ends and their derivatives.
 
     ``y(tau) = y_0 + h tau (Q_0 + tau (Q_1 + tau Q_2))``, ``Q_3 = 0``, with ``y(1) = y_1`` and
     ``y'(0) = k_0``, ``y'(1) = k_1``. Every coefficient of the heights is a difference of fluxes, so
-    the interpolated ``sum_i h_i`` is the conserved one.
+    the interpolated ``sum_i h_i`` is the conserved one. Built for the first ``nq`` entries (the
+    heights, velocities and ``M``: those the events read at every step); :func:`hermite_at` gives
+    any entry at one fraction, for the interfaces' ``M_j`` at their own events.
     """
     inv_h = 1.0 / hh
-    for i in range(y.size):
+    for i in range(nq):
         d = (y1[i] - y[i]) * inv_h
         Q[i, 0] = k0[i]
         Q[i, 1] = 3.0 * d - 2.0 * k0[i] - k1[i]
@@ -55,9 +58,19 @@ def hermite(y, y1, k0, k1, hh, Q):
 
 
 @_jit
+def hermite_at(y, y1, k0, k1, hh, i, tau):
+    """Entry ``i`` of the step's cubic Hermite interpolant at fraction ``tau``, the value :func:`hermite` and :func:`dval` give."""
+    d = (y1[i] - y[i]) * (1.0 / hh)
+    q0 = k0[i]
+    q1 = 3.0 * d - 2.0 * k0[i] - k1[i]
+    q2 = k0[i] + k1[i] - 2.0 * d
+    return y[i] + hh * tau * (q0 + tau * (q1 + tau * (q2 + tau * 0.0)))
+
+
+@_jit
 def rk_events(
     p, pt, pw, y, y1, Q, sa, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr, floor,
-    const, w_c, ev_tau, ev_j, ev_kind, dis,
+    const, w_c, ev_tau, ev_j, ev_kind, dis, iv, ilog, k0, k1,
 ):  # fmt: skip
     """The events of one step of :func:`run_sde_rk4`, located on its cubic Hermite interpolant ``Q``.
 
@@ -65,11 +78,12 @@ def rk_events(
     and the fold D are the roots of :func:`event_value` on ``Q`` (as in :func:`run_det`, but the
     step is not cut: the events are processed in time order at its end). An interface that stops
     at fraction ``r`` sticks with ``v = 0``, and the mass its negative velocity carried back over
-    ``(r, 1]`` (``l q`` with ``v`` linear from 0 to ``v(1)``) is returned to the columns and to
-    ``M``: a stop then costs ``O(h^3)``, not ``O(h^2)``. Returns True if an event changed the state.
+    ``(r, 1]`` (``l q`` with ``v`` linear from 0 to ``v(1)``) is returned to the columns, to
+    ``M`` and to its ``M_j``: a stop then costs ``O(h^3)``, not ``O(h^2)``. Returns True if an event
+    changed the state.
     """
     m = n - 1
-    nv = 2 * n
+    im = 2 * n - 1  # the carried mass M; M_j at 2 n + j
     t1 = t + hh
     kf = p.k
     inv_ell = surf.inv_ell
@@ -100,6 +114,7 @@ def rk_events(
             ne += 1
         else:
             vpk = max(vpk, v1)
+            iv[j, IV_PEAK] = max(iv[j, IV_PEAK], v1)
         # a maximum of v_j inside [0, send]: v_peak, and C when it is the onset interface's
         tc = 0.0
         a0 = Q[n + j, 0]
@@ -117,7 +132,7 @@ def rk_events(
         ):
             rc = event_root(2, j, Q, y, hh, 0.0, send, a0, a1, n, surf, sm, kf)
             was = R[R_PH]
-            ep_peak(R, j, t + rc * hh, dval(Q, y, hh, n + j, rc), thr)
+            ep_peak(R, j, t + rc * hh, dval(Q, y, hh, n + j, rc), thr, iv)
             if j == jb and R[R_PH] != was:
                 tc = rc
         if j == jb and R[R_PH] == PH_CD:
@@ -136,7 +151,8 @@ def rk_events(
         j = ev_j[e]
         te = t + r * hh
         thc = chord_angle(dval(Q, y, hh, 0, r), dval(Q, y, hh, m, r), surf.length)
-        me = dval(Q, y, hh, nv - 1, r)
+        me = dval(Q, y, hh, im, r)
+        mj = hermite_at(y, y1, k0, k1, hh, 2 * n + j, r)
         if ev_kind[e] == 1:
             slip[j] = 1
             # the step ran the interface stuck: give it the velocity it gained over (r, 1], the
@@ -144,7 +160,7 @@ def rk_events(
             s1 = iface_sine(y1[j], y1[j + 1], inv_ell)
             a1 = accel(0.0, s1, math.sqrt(max(1.0 - s1 * s1, 0.0)), iface_params(p, dis, j))
             y1[n + j] = max(0.0, 0.5 * a1 * (1.0 - r) * hh)
-            ep_onset(R, ever, j, te, thc, w_c if const else omega_at(te, pt, pw), me)
+            ep_onset(R, ever, j, te, thc, w_c if const else omega_at(te, pt, pw), me, iv, mj)
         else:
             # the flux of v < 0 after the stop, l q = lam v sin over (r, 1] with v linear to v(1), undone:
             # (the law of equations.flux integrated; its product in the order lam, sin, v, which a
@@ -152,15 +168,16 @@ def rk_events(
             back = surf.lam * iface_sine(y1[j], y1[j + 1], inv_ell) * 0.5 * y1[n + j] * (1.0 - r) * hh
             y1[j] += back
             y1[j + 1] -= back
-            y1[nv - 1] -= back
+            y1[im] -= back
+            y1[2 * n + j] -= back
             y1[n + j] = 0.0
             slip[j] = 0
-            ep_stop(R, ever, j, te, thc, me, rows, thr, floor)
+            ep_stop(R, ever, j, te, thc, me, rows, thr, floor, iv, ilog, mj)
     return ne > 0
 
 
 @_jit
-def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
+def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf, iv, ilog):
     """Classical Runge-Kutta at fixed step ``dt`` on the piecewise-linear path of the noise (``method="rk4"``).
 
     .. math::
@@ -174,9 +191,10 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
     stage, so ``sum h`` is conserved and the Ito-Stratonovich drift ``G' G D0 / 2`` is produced.
     Fourth order in the drift, where Heun is second; the events are located on the step's cubic
     Hermite interpolant (:func:`rk_events`). The slip set is that of the step's start. ``dis`` and
-    ``surf`` are the disorder table and the :class:`~drumflow.spatial.surface.Surface` of the model.
+    ``surf`` are the disorder table and the :class:`~drumflow.spatial.surface.Surface` of the model,
+    ``iv`` and ``ilog`` the open slips and the log of finished ones.
     """
-    n = y.size // 2
+    n = slip.size + 1
     m = n - 1
     nv = y.size
     dt, d0, tstop, thr, floor, every = sde_controls(Cc)
@@ -186,8 +204,9 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
     sm = math.sin(p.theta_m)
     const = pt.size == 1
     w_c = pw[0]
-    f0, f1, yp, y1, g0, g1, dw, sa, U, geo, ev_tau, ev_j, ev_kind = _heun_workspace(n)
+    f0, f1, yp, y1, g0, g1, dw, sa, U, geo, ev_tau, ev_j, ev_kind = _heun_workspace(n, nv)
     inc = np.empty(nv)
+    nmv = 2 * n - 1  # the heights and velocities: the entries the drift reads
     fe = np.empty(nv)
     k1 = np.empty(nv)
     Q = np.empty((nv, 4))
@@ -195,9 +214,9 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
     n_steps = 0
     status = -1
     w = w_c if const else omega_at(t, pt, pw)
-    sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm)
+    sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm, iv)
     while True:
-        status = limits(R, Cc, t, rows, cap, sampling)
+        status = limits(R, Cc, t, rows, cap, sampling, ilog, m)
         if status >= 0:
             break
         hh = min(dt, tstop - t)
@@ -213,10 +232,13 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
             hk = hh * f0[i] + g0[i]
             inc[i] = hk
             yp[i] = y[i] + 0.5 * hk
-        for i in range(n, nv):
+        for i in range(n, nmv):
             hk = hh * f0[i]
             inc[i] = hk
             yp[i] = y[i] + 0.5 * hk
+        # the carried masses M, M_j: integrated, never read by the drift (no stage states)
+        for i in range(nmv, nv):
+            inc[i] = hh * f0[i]
         bad = False
         for stage in range(3):
             bad |= drift(yp, slip, wm if stage < 2 else w1, p, dis, surf, f1, geo)
@@ -227,10 +249,12 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
                     hk = hh * f1[i] + g1[i]
                     inc[i] += 2.0 * hk
                     yp[i] = y[i] + a * hk
-                for i in range(n, nv):
+                for i in range(n, nmv):
                     hk = hh * f1[i]
                     inc[i] += 2.0 * hk
                     yp[i] = y[i] + a * hk
+                for i in range(nmv, nv):
+                    inc[i] += 2.0 * hh * f1[i]
             else:
                 for i in range(n):
                     y1[i] = y[i] + (inc[i] + (hh * f1[i] + g1[i])) / 6.0
@@ -247,10 +271,10 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf):
         for i in range(n, nv):
             k1[i] = fe[i]
             yp[i] = f0[i]
-        hermite(y, y1, yp, k1, hh, Q)
+        hermite(y, y1, yp, k1, hh, Q, nmv + 1)
         changed = rk_events(
             p, pt, pw, y, y1, Q, sa, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr,
-            floor, const, w_c, ev_tau, ev_j, ev_kind, dis,
+            floor, const, w_c, ev_tau, ev_j, ev_kind, dis, iv, ilog, yp, k1,
         )  # fmt: skip
         for i in range(nv):
             y[i] = y1[i]

@@ -25,6 +25,7 @@ from .layout import (
     C_SAMPLE,
     C_THR,
     C_TSTOP,
+    IV_PEAK,
     PH_BC,
     PH_CD,
     PH_DA,
@@ -48,8 +49,8 @@ def sde_controls(Cc):
 
 
 @_jit
-def _heun_workspace(n):
-    """Work arrays of the noisy kernels for ``n`` columns (``m = n - 1`` interfaces, ``2 n`` state entries).
+def _heun_workspace(n, nv):
+    """Work arrays of the noisy kernels for ``n`` columns (``m = n - 1`` interfaces, ``nv`` state entries).
 
     Returns ``f0, f1, yp, y1`` (drifts, predictor and corrector states), ``g0, g1`` (noise
     increments of the heights), ``dw, sa`` (per interface: Brownian increments, sine at the
@@ -59,7 +60,6 @@ def _heun_workspace(n):
     and step).
     """
     m = n - 1
-    nv = 2 * n
     return (
         np.empty(nv), np.empty(nv), np.empty(nv), np.empty(nv), np.empty(n), np.empty(n),
         np.empty(m), np.empty(m), np.empty(n), geometry(n),
@@ -68,16 +68,16 @@ def _heun_workspace(n):
 
 
 @_jit
-def sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm):
+def sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm, iv):
     """The drift at a kernel's start, after the interfaces already above ``theta_m`` at rest started sliding."""
-    n = y.size // 2
+    n = slip.size + 1
     m = n - 1
     drift(y, slip, w, p, dis, surf, f0, geo)
     s = geo.s
     for j in range(m):
         if not slip[j] and s[j] > iface_sm(sm, dis, j):
             slip[j] = 1
-            ep_onset(R, ever, j, R[R_T], chord_angle(y[0], y[m], surf.length), w, y[2 * n - 1])
+            ep_onset(R, ever, j, R[R_T], chord_angle(y[0], y[m], surf.length), w, y[2 * n - 1], iv, y[2 * n + j])
     drift(y, slip, w, p, dis, surf, f0, geo)
 
 
@@ -110,7 +110,7 @@ def sort_events(ev_tau, ev_j, ev_kind, ne):
 @_jit
 def sde_events(
     p, pt, pw, y, y1, sa, f0, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr, floor,
-    const, w_c, ev_tau, ev_j, ev_kind, dis,
+    const, w_c, ev_tau, ev_j, ev_kind, dis, iv, ilog,
 ):  # fmt: skip
     """The events of one noisy step from ``(t, y)`` to ``(t + hh, y1)``, on the straight line between its ends.
 
@@ -121,7 +121,7 @@ def sde_events(
     by the fixed-step and the adaptive kernels, so that both keep one bookkeeping.
     """
     m = n - 1
-    nv = 2 * n
+    im = 2 * n - 1  # the carried mass M; M_j at 2 n + j
     t1 = t + hh
     # --- events on the straight line between the step's ends
     ne = 0
@@ -164,7 +164,7 @@ def sde_events(
                 ge = accel(ve, se, ce, pj)
                 if ge <= 0.0:
                     r = fv / (fv - ge)
-                    ep_peak(R, j, t + r * send * hh, v0 + r * (ve - v0), thr)
+                    ep_peak(R, j, t + r * send * hh, v0 + r * (ve - v0), thr, iv)
                     if R[R_PH] == PH_CD:
                         sc0 = r * send
             if R[R_PH] == PH_CD:
@@ -176,6 +176,7 @@ def sde_events(
                     R[R_PH] = PH_DA
         if not stop:
             vpk = max(vpk, v1)
+            iv[j, IV_PEAK] = max(iv[j, IV_PEAK], v1)
     R[R_V_PEAK] = max(R[R_V_PEAK], vpk)
     if sampling:
         while R[R_NEXT_SAMPLE] <= t1 and R[R_N_SAMP] < cap:
@@ -197,11 +198,12 @@ def sde_events(
         j = ev_j[e]
         te = t + r * hh
         thc = chord_angle(y[0] + r * (y1[0] - y[0]), y[m] + r * (y1[m] - y[m]), surf.length)
-        me = y[nv - 1] + r * (y1[nv - 1] - y[nv - 1])
+        me = y[im] + r * (y1[im] - y[im])
+        mj = y[2 * n + j] + r * (y1[2 * n + j] - y[2 * n + j])
         if ev_kind[e] == 1:
             slip[j] = 1
-            ep_onset(R, ever, j, te, thc, w_c if const else omega_at(te, pt, pw), me)
+            ep_onset(R, ever, j, te, thc, w_c if const else omega_at(te, pt, pw), me, iv, mj)
         else:
             y1[n + j] = 0.0
             slip[j] = 0
-            ep_stop(R, ever, j, te, thc, me, rows, thr, floor)
+            ep_stop(R, ever, j, te, thc, me, rows, thr, floor, iv, ilog, mj)

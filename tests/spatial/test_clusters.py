@@ -1,0 +1,147 @@
+"""Avalanches as space-time clusters of slips (drumflow.spatial.clusters) and the kernels' slip log."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from drumflow.spatial import SpatialModel, simulate_spatial
+from drumflow.spatial import simulate as S
+from drumflow.spatial.clusters import CLUSTER_TABLE, cluster_table, clusters_per_episode, find_clusters
+
+W, D0 = 3e-4, 1e-8
+
+
+# ---------------------------------------------------------------- the definition
+def _partition(labels) -> set:
+    groups: dict[int, set] = {}
+    for i, k in enumerate(labels):
+        groups.setdefault(int(k), set()).add(i)
+    return {frozenset(g) for g in groups.values()}
+
+
+def test_neighbours_that_overlap_in_time_are_one_cluster():
+    # 0: [0, 5] and 1: [4, 6] overlap; 0 again at [5.5, 7] overlaps 1 too: all three one cluster
+    # 3: [1, 2] is simultaneous but two interfaces away: its own; 4: [2, 3] touches 3 only at t = 2: apart
+    j = [0, 1, 0, 3, 4, 2]
+    on = [0.0, 4.0, 5.5, 1.0, 2.0, 10.0]
+    off = [5.0, 6.0, 7.0, 2.0, 3.0, 11.0]
+    lab = find_clusters(j, on, off)
+    assert _partition(lab) == {frozenset({0, 1, 2}), frozenset({3}), frozenset({4}), frozenset({5})}
+    assert lab.tolist() == [0, 0, 0, 1, 2, 3]  # numbered by the first onset
+
+
+def test_one_pass_union_find_equals_the_all_pairs_components():
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        m = int(rng.integers(2, 9))
+        j, on, off = [], [], []
+        for k in range(m):  # each interface: slips that do not overlap one another
+            t = rng.uniform(0, 3)
+            for _ in range(int(rng.integers(0, 6))):
+                d = rng.exponential(2.0)
+                j.append(k)
+                on.append(t)
+                off.append(t + d)
+                t += d + rng.exponential(2.0)
+        n = len(j)
+        if n == 0:
+            continue
+        ja, oa, fa = np.array(j), np.array(on), np.array(off)
+        adj = (np.abs(ja[:, None] - ja[None, :]) == 1) & (oa[:, None] < fa[None, :]) & (oa[None, :] < fa[:, None])
+        seen, ref = -np.ones(n, int), 0
+        for s in range(n):  # breadth-first search over all pairs
+            if seen[s] >= 0:
+                continue
+            stack, seen[s] = [s], ref
+            while stack:
+                a = stack.pop()
+                for b in np.flatnonzero(adj[a]):
+                    if seen[b] < 0:
+                        seen[b] = ref
+                        stack.append(b)
+            ref += 1
+        assert _partition(find_clusters(ja, oa, fa)) == _partition(seen)
+
+
+def test_cluster_rows_and_episode_assignment_from_a_synthetic_log():
+    slips = pd.DataFrame(
+        {"j": [0, 1, 3, 1], "t_on": [0.0, 1.0, 0.5, 5.0], "t_off": [2.0, 3.0, 2.5, 6.0],
+         "mass": [1.0, 2.0, 4.0, 8.0], "peak": [0.5, 0.3, 0.05, 0.2], "chain": [0, 0, 0, 0]}
+    )  # fmt: skip
+    episodes = pd.DataFrame({"t_B": [0.0], "duration": [3.0], "chain": [0]})
+    c = pd.DataFrame(cluster_table(slips, episodes))
+    assert list(c.columns) == list(CLUSTER_TABLE.names)
+    assert c["size"].tolist() == [3.0, 4.0, 8.0]
+    assert c["j_first"].tolist() == [0, 3, 1] and c["j_last"].tolist() == [1, 3, 1]
+    assert c["duration"].tolist() == [3.0, 2.0, 1.0] and c["n_slips"].tolist() == [2, 1, 1]
+    assert c["episode"].tolist() == [0, 0, -1]
+    s = clusters_per_episode(c, episodes, 0.1)
+    assert s == {"episodes": 1, "clusters": 1, "episodes_with_several": 0, "max_per_episode": 1,
+                 "micro_clusters": 1, "outside": 1}  # fmt: skip
+
+
+# ---------------------------------------------------------------- the kernels' log
+def _check_sizes_add_up(run, rel=1e-9):
+    """Each episode's clusters carry its mass: exactly where the solver cuts its steps at the stops
+    (dopri5), to the step's error where a stop inside a step leaves the rest of the step's flux to
+    the total only (``rel``)."""
+    tab, cl = run.avalanches, run.clusters
+    assert len(tab) > 0
+    inside = cl[cl["episode"] >= 0]
+    for (chain, ep), g in inside.groupby(["chain", "episode"]):
+        row = tab[tab["chain"] == chain].iloc[ep]
+        assert g["size"].sum() == pytest.approx(row["size"], rel=rel, abs=1e-9)
+        assert g["j_first"].min() == row["j_first"] and g["j_last"].max() == row["j_last"]
+        assert g["t_B"].min() == pytest.approx(row["t_B"], abs=1e-12)
+        assert (g["t_B"] + g["duration"]).max() == pytest.approx(row["t_B"] + row["duration"], abs=1e-9)
+    # every episode row holds at least one cluster that reaches the avalanche threshold
+    big = inside[inside["v_peak"] >= run.metadata["microslip_threshold"]]
+    assert len(big.groupby(["chain", "episode"])) == len(tab)
+
+
+@pytest.mark.parametrize("method, rel", [("rk4", 1e-6), ("heun", 1e-4), ("adaptive", 1e-4)])
+def test_the_clusters_of_an_episode_carry_its_mass_noisy(method, rel):
+    run = simulate_spatial(SpatialModel(cells=8), omega=W, noise=D0, avalanches=12, seed=3, method=method)
+    _check_sizes_add_up(run, rel)
+
+
+def test_the_clusters_of_an_episode_carry_its_mass_noise_free_and_separate_slips_are_found():
+    sp = SpatialModel(cells=8)
+    th = np.random.default_rng(3).uniform(sp.model.theta_r, sp.model.theta_m, sp.interfaces)
+    run = simulate_spatial(sp, omega=W, avalanches=15, theta0=th)
+    _check_sizes_add_up(run)
+    # from this rough start several episodes hold two or more separate avalanche clusters
+    assert run.metadata["clusters"]["episodes_with_several"] >= 2
+
+
+def test_two_cells_have_one_cluster_per_episode_the_episode_itself():
+    run = simulate_spatial(SpatialModel(cells=2), omega=W, noise=D0, avalanches=20, seed=1)
+    cl = run.clusters[run.clusters["episode"] >= 0]
+    tab = run.avalanches
+    big = cl[cl["v_peak"] >= 0.1]
+    assert len(big) == len(tab)
+    np.testing.assert_allclose(big["t_B"], tab["t_B"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(big["duration"], tab["duration"], rtol=1e-12)
+    np.testing.assert_allclose(big["size"], tab["size"], rtol=1e-9)
+    np.testing.assert_allclose(big["v_peak"], tab["v_peak"], rtol=1e-12)
+
+
+def test_chains_drop_the_slips_of_their_burn_in():
+    run = simulate_spatial(SpatialModel(cells=6), omega=W, noise=D0, avalanches=12, seed=2, chains=3, threads=1)
+    _check_sizes_add_up(run, 1e-6)
+    for c in (1, 2):
+        first = run.avalanches[run.avalanches["chain"] == c]["t_B"].min()
+        assert run.slips[run.slips["chain"] == c]["t_on"].min() >= first
+
+
+def test_a_full_slip_log_returns_to_python_and_the_run_is_unchanged(monkeypatch):
+    kw = dict(omega=W, noise=D0, avalanches=10, seed=4)
+    ref = simulate_spatial(SpatialModel(cells=8), **kw)
+    monkeypatch.setattr(S, "SLIP_LOG_ROWS", 8)  # 4 N = 32 rows: many returns to Python
+    small = simulate_spatial(SpatialModel(cells=8), **kw)
+    pd.testing.assert_frame_equal(ref.avalanches, small.avalanches)
+    pd.testing.assert_frame_equal(ref.slips, small.slips)
+    pd.testing.assert_frame_equal(ref.clusters, small.clusters)
+    assert len(ref.slips) > 32
