@@ -75,6 +75,7 @@ def attractors_figure(surveys, *, stability=None, fig=None, theta_m: float | Non
     Returns
     -------
     matplotlib.figure.Figure
+        One panel per survey, and the multiplier's panel last when ``stability`` is given.
     """
     surveys = list(surveys)
     if not surveys and not stability:

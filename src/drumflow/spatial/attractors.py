@@ -374,6 +374,7 @@ def survey_attractors(
     Returns
     -------
     AttractorSurvey
+        The cycles reached (and continuous flow, if some start ran into it), each start's cycle, the settings.
     """
     spatial = _check_model(spatial)
     omega = check_finite("omega", omega, positive=True)
