@@ -580,8 +580,9 @@ def _regime(K, status: int, R: np.ndarray, stop_on_continuous: bool, max_slip: f
     return "intermittent"
 
 
-#: Rows of a chain's log of finished slips (the kernels return to Python to empty it when it fills).
-SLIP_LOG_ROWS = 1 << 15
+#: Rows of a chain's log of finished slips (the kernels return to Python to empty it when it fills;
+#: 160 kB a chain, so that many chains stay small).
+SLIP_LOG_ROWS = 1 << 12
 #: Simulated time between the kernels' returns to Python (the progress bar, Ctrl-C).
 PROGRESS_EVERY = 1000.0
 #: A fixed-step kernel returns to Python after at most this many steps (a few hundredths of a second).
