@@ -118,7 +118,13 @@ class SpatialModel:
         return self.theta_m_spread > 0
 
     def theta_m_values(self):
-        """``theta_m_j`` of the ``N - 1`` interfaces (all ``theta_m`` without disorder)."""
+        """``theta_m_j`` of the ``N - 1`` interfaces (all ``theta_m`` without disorder).
+
+        Returns
+        -------
+        numpy.ndarray
+            The ``N - 1`` thresholds (radians).
+        """
         import numpy as np
 
         base = np.full(self.interfaces, self.model.theta_m)
@@ -128,7 +134,13 @@ class SpatialModel:
         return base + self.theta_m_spread * (2.0 * u - 1.0)
 
     def disorder_table(self):
-        """The kernels' per-interface table: rows ``(alpha_j, theta_m_j, sin theta_m_j, k_j)``; empty (``0 x 4``) without disorder."""
+        """The kernels' per-interface table: rows ``(alpha_j, theta_m_j, sin theta_m_j, k_j)``; empty (``0 x 4``) without disorder.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(N - 1, 4)``, or ``(0, 4)`` for a uniform surface.
+        """
         import numpy as np
 
         if not self.disordered:
@@ -191,19 +203,42 @@ class SpatialModel:
         )  # fmt: skip
 
     def positions(self):
-        """Positions of the columns along the surface, ``x_i = i l`` (``0 .. L``)."""
+        """Positions of the columns along the surface, ``x_i = i l`` (``0 .. L``).
+
+        Returns
+        -------
+        numpy.ndarray
+            The ``N`` positions.
+        """
         import numpy as np
 
         return np.arange(self.cells) * self.spacing
 
     def interface_positions(self):
-        """Positions of the interfaces, ``(j + 1/2) l``."""
+        """Positions of the interfaces, ``(j + 1/2) l``.
+
+        Returns
+        -------
+        numpy.ndarray
+            The ``N - 1`` positions.
+        """
         import numpy as np
 
         return (np.arange(self.interfaces) + 0.5) * self.spacing
 
     def heights(self, theta) -> "np.ndarray":  # noqa: F821, UP037
-        """Column heights for interface angles ``theta`` (scalar or ``N - 1`` values), mean height 0."""
+        """Column heights for interface angles ``theta``, mean height 0.
+
+        Parameters
+        ----------
+        theta : float or array_like
+            One angle for every interface, or ``N - 1`` of them (radians, in ``(-pi/2, pi/2)``).
+
+        Returns
+        -------
+        numpy.ndarray
+            The ``N`` heights, ``h_j - h_{j+1} = l sin(theta_j)``.
+        """
         import numpy as np
 
         th = np.broadcast_to(np.asarray(theta, dtype=float), (self.interfaces,))
@@ -213,7 +248,13 @@ class SpatialModel:
         return h - h.mean()
 
     def params(self) -> dict:
-        """A JSON-friendly description."""
+        """A JSON-friendly description.
+
+        Returns
+        -------
+        dict
+            The columns, coupling, layer and the model's parameters (and disorder and noise mode where set).
+        """
         out = {"cells": self.cells, "kappa": self.kappa, "layer": self.layer, "model": self.model.params()}
         if self.disordered:  # a uniform surface keeps the description of before
             out.update(theta_m_spread=self.theta_m_spread, disorder_seed=self.disorder_seed)

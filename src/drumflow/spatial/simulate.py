@@ -67,14 +67,39 @@ ADAPTIVE_HPEAK = 0.05
 class SpatialRun:
     """The result of :func:`simulate_spatial`.
 
-    ``avalanches``: one row per avalanche (:data:`COLUMNS`); ``profiles``: ``h(x, t)``,
-    ``v(x, t)`` and ``theta(x, t)`` when ``sample_every`` was given; ``mass_initial`` and
-    ``mass_final``: ``sum_i h_i`` at the start and the end (conserved to round-off);
-    ``h_final``, ``v_final``: the final state; ``slips`` and ``clusters``: every finished slip of
-    every interface and the avalanches as space-time clusters of them (:mod:`drumflow.spatial.clusters`);
-    ``regime``: ``"continuous"`` if the last
-    episode lasted longer than ``max_slip``, ``"vertical"`` if the surface became vertical
-    somewhere (outside the model).
+    Parameters
+    ----------
+    model : SpatialModel
+        The drum that was run.
+    avalanches : pandas.DataFrame
+        One row per episode, onset at full rest to the next full rest (:data:`COLUMNS`).
+    regime : {"intermittent", "continuous", "vertical"}
+        ``"continuous"`` if the last episode lasted longer than ``max_slip``, ``"vertical"`` if
+        the surface became vertical somewhere (outside the model).
+    n_microslips : int
+        Episodes whose peak stayed below the micro-slip threshold (counted from 1e-3).
+    t_final : float
+        The time at the end (summed over the chains).
+    h_final, v_final, sliding_final : numpy.ndarray
+        The final heights, velocities and which interfaces slide (chain 0's).
+    mass_initial, mass_final : float
+        ``sum_i h_i`` at the start and the end (conserved to round-off).
+    n_steps : int
+        Steps taken (summed over the chains).
+    metadata : dict
+        The run's settings and counts (``metadata["clusters"]``: the clusters per episode).
+    profiles : xarray.Dataset or None
+        ``h(x, t)``, ``v(x, t)`` and ``theta(x, t)`` when ``sample_every`` was given.
+    episode_start : float
+        Onset time of the episode still running at the end (NaN if the surface ended at rest; chain 0's).
+    open_episode_time : float or None
+        How long the episodes still running at the end had lasted, all chains together.
+    slips : pandas.DataFrame or None
+        Every finished slip of every interface after each chain's burn-in
+        (:data:`drumflow.spatial.clusters.SLIP_COLUMNS` and ``chain``).
+    clusters : pandas.DataFrame or None
+        The avalanches as space-time clusters of those slips
+        (:data:`drumflow.spatial.clusters.CLUSTER_TABLE`), each with the episode row it lies in.
     """
 
     model: SpatialModel
@@ -92,13 +117,8 @@ class SpatialRun:
     profiles: Any = None
     #: Onset time of the episode still running at the end (NaN if the surface ended at rest; chain 0's).
     episode_start: float = math.nan
-    #: How long the episodes still running at the end had lasted, all chains together (None: from ``episode_start``).
     open_episode_time: float | None = None
-    #: Every finished slip of every interface (:data:`drumflow.spatial.clusters.SLIP_COLUMNS` and ``chain``),
-    #: after each chain's burn-in.
     slips: Any = None
-    #: The avalanches as space-time clusters of slips (:data:`drumflow.spatial.clusters.CLUSTER_TABLE`):
-    #: all clusters, with the episode row each lies in (``-1``: none).
     clusters: Any = None
 
     @property
@@ -119,7 +139,13 @@ class SpatialRun:
         return np.arcsin((self.h_final[:-1] - self.h_final[1:]) / self.model.spacing)
 
     def summary(self) -> dict:
-        """The regime, the counts, and :func:`drumflow.avalanches.summary` of :data:`SUMMARY_COLUMNS`."""
+        """The regime, the counts, and :func:`drumflow.avalanches.summary` of :data:`SUMMARY_COLUMNS`.
+
+        Returns
+        -------
+        dict
+            ``regime``, ``avalanches``, ``micro_slips`` and each column's statistics.
+        """
         out = {"regime": self.regime, "avalanches": self.n_avalanches, "micro_slips": self.n_microslips}
         out.update(summary(self.avalanches, SUMMARY_COLUMNS))
         return out
@@ -270,14 +296,18 @@ def simulate_spatial(
     ----------
     spatial : SpatialModel
         Columns, coupling and the local model (default ``SpatialModel()``: ``N = 2``, the paper's).
-    omega, protocol
-        Constant drive ``omega > 0`` or a :class:`~drumflow.protocol.Protocol` (exactly one).
+    omega : float, optional
+        Constant drive ``omega > 0`` (give this or ``protocol``, exactly one).
+    protocol : drumflow.protocol.Protocol, optional
+        A drive protocol (ramps, steps) instead of a constant ``omega``.
     noise : float
         ``D0 >= 0``: ``<eta_j(t) eta_k(t')> = D0 delta_jk delta(t - t')`` on every interface angle.
         ``0``: adaptive Dormand-Prince (``rtol``, ``atol``); ``> 0``: a noisy scheme (``method``).
-    avalanches, t_end
-        Stop after this many avalanches, or at this time (a protocol alone runs to its end).
-    seed
+    avalanches : int, optional
+        Stop after this many avalanches (episodes).
+    t_end : float, optional
+        Or stop at this time (a protocol alone runs to its end).
+    seed : int or numpy.random.SeedSequence, optional
         Seed of the noise.
     dt, rtol, atol : float, optional
         The noisy solvers' step (``heun``: fixed, default :func:`default_step`, refused above
@@ -289,9 +319,12 @@ def simulate_spatial(
         Episodes whose peak velocity (all interfaces) stays below it are micro-slips.
     sample_every : float, optional
         Keep ``h``, ``v`` at this interval: ``run.profiles`` (xarray Dataset).
-    t_max, max_slip, stop_on_continuous
-        As in :func:`drumflow.simulate`: an episode longer than ``max_slip`` (default
-        ``max(2e4, 20 / rho)``) is continuous flow and ends a constant-drive run.
+    t_max : float, optional
+        The longest a run may last (as in :func:`drumflow.simulate`).
+    max_slip : float, optional
+        An episode longer than this (default ``max(2e4, 20 / rho)``) is continuous flow.
+    stop_on_continuous : bool, optional
+        Whether such an episode ends the run (default: for a constant drive).
     max_samples : int
         Refuse a run that would keep more profile samples than this.
     method : {"rk4", "heun", "adaptive", "dopri5"}, optional

@@ -63,9 +63,23 @@ def _local_angle(model, q: float, lam: float) -> float:
 def steady_profile(spatial: SpatialModel, omega: float, *, tol: float = 1e-13, max_iter: int = 200) -> dict:
     """The predicted steady profile at constant ``omega``.
 
-    Returns a dict of numpy arrays: ``theta`` and ``v`` (interfaces), ``q`` (flux), ``h``
-    (columns, mean 0), ``x`` and ``x_if`` (positions). ``theta`` is NaN where the local flux
-    is too small for a flowing state (``v_j < v_r``: that interface is in stick-slip).
+    Parameters
+    ----------
+    spatial : SpatialModel
+        The drum.
+    omega : float
+        The constant drive, ``> 0``.
+    tol : float
+        Convergence of the fixed point of angles and flux (radians).
+    max_iter : int
+        Iterations of that fixed point before it is refused.
+
+    Returns
+    -------
+    dict
+        Numpy arrays: ``theta`` and ``v`` (interfaces), ``q`` (flux), ``h`` (columns, mean 0),
+        ``x`` and ``x_if`` (positions). ``theta`` is NaN where the local flux is too small for a
+        flowing state (``v_j < v_r``: that interface is in stick-slip).
     """
     if not isinstance(spatial, SpatialModel):
         raise ParameterError("spatial must be a SpatialModel")
