@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import click
 
 from .. import defaults as D
@@ -272,7 +270,7 @@ def attractors_cmd(
     if figure is not None:
         check_output_path(figure, table=False)
     from ..spatial import SpatialModel
-    from ..spatial.attractors import survey_attractors, symmetric_stability
+    from ..spatial.attractors import SAMPLED_KINDS, survey_attractors, symmetric_stability
 
     sp = SpatialModel(cells=cells, model=make_model(alpha, alpha1, beta, rho, law))
     total = 1 + max(perturbed, 0) + max(random_, 0)
@@ -301,26 +299,21 @@ def attractors_cmd(
     if as_json:
         emit_json({"survey": survey.to_dict(), "symmetric_cycle": None if sym is None else sym.to_dict()})
         return
-    sampled = len(survey.assignment) - 1
     click.echo(
         f"N = {cells}, omega = {omega:g}: {len(survey.attractors)} cycle{'' if len(survey.attractors) == 1 else 's'} from {len(survey.assignment)} starts "
         f"({survey.unresolved} without a period <= {max_period} after {transient} avalanches)"
     )
-    from scipy.stats import binomtest
-
-    for b, att in zip(survey.basins(), survey.attractors, strict=True):
-        k = sum(1 for i, kind in enumerate(survey.kinds) if kind != "flat" and survey.assignment[i] == b["attractor"])
+    # basins among the perturbed and random starts (the flat start is one point)
+    for b, att in zip(survey.basins(SAMPLED_KINDS), survey.attractors, strict=True):
+        k, n, (lo, hi) = b["starts"], b["of"], b["ci"]
+        flat = " (the flat start's)" if survey.assignment[0] == b["attractor"] else ""
         if att.continuous:
-            lo, hi = binomtest(k, sampled).proportion_ci(0.95, method="wilson") if sampled else (math.nan, math.nan)
-            flat = " (the flat start's)" if survey.assignment[0] == b["attractor"] else ""
-            click.echo(f"  {b['attractor']}: continuous flow{flat}; basin {k}/{sampled} [{lo:.2f}, {hi:.2f}]")
+            click.echo(f"  {b['attractor']}: continuous flow{flat}; basin {k}/{n} [{lo:.2f}, {hi:.2f}]")
             continue
         if att.by_symmetry:
             basin = "mirror image of a reached cycle (no start)"
         else:
-            lo, hi = binomtest(k, sampled).proportion_ci(0.95, method="wilson") if sampled else (math.nan, math.nan)
-            basin = f"basin {k}/{sampled} = {k / sampled if sampled else math.nan:.2f} [{lo:.2f}, {hi:.2f}]"
-        flat = " (the flat start's)" if survey.assignment[0] == b["attractor"] else ""
+            basin = f"basin {k}/{n} = {b['fraction']:.2f} [{lo:.2f}, {hi:.2f}]"
         kind = "symmetric" if att.symmetric else "self-mirror" if att.self_mirror else f"mirror of {att.mirror_of}"
         click.echo(f"  {b['attractor']}: period {att.period}, {kind}{flat}; {basin}")
         for j in range(att.period):

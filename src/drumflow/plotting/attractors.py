@@ -13,17 +13,13 @@ __all__ = ["attractors_figure"]
 
 
 def _survey_panel(ax, survey, theta_m: float | None, theta_r: float | None) -> None:
-    n_starts = len(survey.assignment) - survey.kinds.count("flat")
-    sampled = [i for i, k in enumerate(survey.kinds) if k != "flat"]
+    from ..spatial.attractors import SAMPLED_KINDS
+
     m = survey.attractors[0].states.shape[1] if survey.attractors else survey.cells - 1
     x = np.arange(m)
-    for a, att in enumerate(survey.attractors):
-        k = sum(1 for i in sampled if survey.assignment[i] == a)
-        lo, hi = (np.nan, np.nan)
-        if n_starts:
-            from scipy.stats import binomtest
-
-            lo, hi = binomtest(k, n_starts).proportion_ci(0.95, method="wilson")
+    # basins among the perturbed and random starts (the flat start is one point)
+    for a, (att, b) in enumerate(zip(survey.attractors, survey.basins(SAMPLED_KINDS), strict=True)):
+        k, n_starts, (lo, hi) = b["starts"], b["of"], b["ci"]
         if att.continuous:
             # no rests to draw: a line in the legend only
             ax.plot([], [], " ", label=f"{a}: continuous flow; basin {k}/{n_starts} [{lo:.2f}, {hi:.2f}]")

@@ -44,12 +44,15 @@ __all__ = [
     "survey_attractors",
     "symmetric_stability",
     "START_KINDS",
+    "SAMPLED_KINDS",
 ]
 
 #: How the survey's starts are drawn: the flat surface at ``theta_r``, that surface with a small
 #: random tilt of each interface (``perturbation`` rad), and rest profiles with every angle
 #: uniform in ``[theta_r, theta_m)``.
 START_KINDS = ("flat", "perturbed", "random")
+#: The starts drawn at random, among which a basin is counted (the flat start is one point).
+SAMPLED_KINDS = ("perturbed", "random")
 #: Default period tolerance (radians, largest angle difference between ``theta^(k)`` and
 #: ``theta^(k+p)``): the rest map is computed to about 1e-10 at ``rtol = 1e-12``.
 PERIOD_TOL = 1e-7
@@ -288,11 +291,12 @@ class AttractorSurvey:
         """Starts whose orbit had no period up to ``max_period`` after the transient."""
         return sum(1 for a in self.assignment if a < 0)
 
-    def basins(self, kind: str | None = None, confidence: float = 0.95) -> list[dict]:
-        """Each attractor's share of the starts (of one ``kind``, or all), with a Wilson interval."""
+    def basins(self, kind: str | tuple | None = None, confidence: float = 0.95) -> list[dict]:
+        """Each attractor's share of the starts (of one ``kind``, of several such as :data:`SAMPLED_KINDS`, or all), with a Wilson interval."""
         from scipy.stats import binomtest
 
-        idx = [i for i, k in enumerate(self.kinds) if kind is None or k == kind]
+        kinds = (kind,) if isinstance(kind, str) else kind
+        idx = [i for i, k in enumerate(self.kinds) if kinds is None or k in kinds]
         n = len(idx)
         out = []
         for a in range(len(self.attractors)):
