@@ -39,17 +39,15 @@ from .sde import _heun_workspace, brownian_increments, sde_controls, sde_start, 
 
 
 @_jit
-def hermite(y, y1, k0, k1, hh, Q, nq):
+def hermite(y, y1, k0, k1, hh, Q):
     """The cubic Hermite interpolant of a step in the form of :func:`dval`, from the ends and their derivatives.
 
     ``y(tau) = y_0 + h tau (Q_0 + tau (Q_1 + tau Q_2))``, ``Q_3 = 0``, with ``y(1) = y_1`` and
     ``y'(0) = k_0``, ``y'(1) = k_1``. Every coefficient of the heights is a difference of fluxes, so
-    the interpolated ``sum_i h_i`` is the conserved one. Built for the first ``nq`` entries (the
-    heights, velocities and ``M``: those the events read at every step); :func:`hermite_at` gives
-    any entry at one fraction, for the interfaces' ``M_j`` at their own events.
+    the interpolated ``sum_i h_i`` is the conserved one.
     """
     inv_h = 1.0 / hh
-    for i in range(nq):
+    for i in range(y.size):
         d = (y1[i] - y[i]) * inv_h
         Q[i, 0] = k0[i]
         Q[i, 1] = 3.0 * d - 2.0 * k0[i] - k1[i]
@@ -58,19 +56,9 @@ def hermite(y, y1, k0, k1, hh, Q, nq):
 
 
 @_jit
-def hermite_at(y, y1, k0, k1, hh, i, tau):
-    """Entry ``i`` of the step's cubic Hermite interpolant at fraction ``tau``, the value :func:`hermite` and :func:`dval` give."""
-    d = (y1[i] - y[i]) * (1.0 / hh)
-    q0 = k0[i]
-    q1 = 3.0 * d - 2.0 * k0[i] - k1[i]
-    q2 = k0[i] + k1[i] - 2.0 * d
-    return y[i] + hh * tau * (q0 + tau * (q1 + tau * (q2 + tau * 0.0)))
-
-
-@_jit
 def rk_events(
     p, pt, pw, y, y1, Q, sa, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr, floor,
-    const, w_c, ev_tau, ev_j, ev_kind, dis, iv, ilog, k0, k1,
+    const, w_c, ev_tau, ev_j, ev_kind, dis, iv, ilog,
 ):  # fmt: skip
     """The events of one step of :func:`run_sde_rk4`, located on its cubic Hermite interpolant ``Q``.
 
@@ -152,7 +140,7 @@ def rk_events(
         te = t + r * hh
         thc = chord_angle(dval(Q, y, hh, 0, r), dval(Q, y, hh, m, r), surf.length)
         me = dval(Q, y, hh, im, r)
-        mj = hermite_at(y, y1, k0, k1, hh, 2 * n + j, r)
+        mj = dval(Q, y, hh, 2 * n + j, r)
         if ev_kind[e] == 1:
             slip[j] = 1
             # the step ran the interface stuck: give it the velocity it gained over (r, 1], the
@@ -271,10 +259,10 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf, 
         for i in range(n, nv):
             k1[i] = fe[i]
             yp[i] = f0[i]
-        hermite(y, y1, yp, k1, hh, Q, nmv + 1)
+        hermite(y, y1, yp, k1, hh, Q)
         changed = rk_events(
             p, pt, pw, y, y1, Q, sa, slip, ever, R, rows, samples, cap, sampling, every, t, hh, n, surf, sm, thr,
-            floor, const, w_c, ev_tau, ev_j, ev_kind, dis, iv, ilog, yp, k1,
+            floor, const, w_c, ev_tau, ev_j, ev_kind, dis, iv, ilog,
         )  # fmt: skip
         for i in range(nv):
             y[i] = y1[i]
