@@ -3,8 +3,9 @@
 * **The default noisy command**: the whole-process wall time of
   ``drumflow simulate --omega 3e-4 --noise 1e-8 -n 1000000 --seed 1 --out t.parquet`` (its
   defaults: the fast path), as avalanches per second, against the rate of the
-  straightforward compiled loop of ``benchmarks/baseline.py`` measured in this process.
-  Target: at least 60 times the baseline. With ``--ref SRC`` (the ``src`` folder of an
+  straightforward compiled loop of ``benchmarks/baseline.py`` measured in this process, in
+  paired rounds (the baseline timed just before each run of the command; the figure is the
+  median of the rounds' ratios). Target: at least 60 times the baseline. With ``--ref SRC`` (the ``src`` folder of an
   earlier checkout) the same command of that checkout runs in alternating rounds with this
   one (both as ``python -m drumflow``), and the ratio of their rates is printed: the
   throughput must not fall.
@@ -96,18 +97,38 @@ def _timed(argv: list[str], env: dict, out: Path) -> tuple[float, str]:
     return dt, r.stdout
 
 
-def command_rate(n: int, repeat: int) -> dict:
+def command_rate(n: int, repeat: int, base_n: int) -> dict:
+    """The timed command against the baseline in paired rounds: baseline, then command, in each.
+
+    The machine's speed drifts between minutes (other work on a shared machine moves the
+    baseline alone by a factor 1.5), so each round's ratio is taken from a baseline timed
+    just before its command, and the median over the rounds is the figure.
+    """
+    run_baseline(W, D0, 2, seed=0)  # compile or load
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "t.parquet"
         argv, env = _command(n, out, None)
-        times = []
-        for i in range(repeat + 1):  # the first run warms the file and compiled-code caches
+        _timed(argv, env, out)  # the first run warms the file and compiled-code caches
+        times, base, ratios = [], [], []
+        for i in range(repeat):
+            t0 = time.perf_counter()
+            run_baseline(W, D0, base_n, seed=100 + i)
+            base.append(base_n / (time.perf_counter() - t0))
             dt, stdout = _timed(argv, env, out)
-            if i:
-                times.append(dt)
+            times.append(dt)
+            ratios.append(n / dt / base[-1])
         rows = len(__import__("pandas").read_parquet(out))
         header = stdout.splitlines()[:3]
-    return {"command": " ".join(argv[1:]), "best_s": min(times), "times_s": times, "rows": rows, "header": header}
+    return {
+        "command": " ".join(argv[1:]),
+        "best_s": min(times),
+        "times_s": times,
+        "baseline_rates": base,
+        "ratios": ratios,
+        "median_ratio": float(np.median(ratios)),
+        "rows": rows,
+        "header": header,
+    }
 
 
 def against_ref(n: int, repeat: int, ref: str) -> dict:
@@ -174,14 +195,14 @@ def main(argv: list[str] | None = None) -> int:
 
     base = baseline_rate(a.baseline_n, a.repeat)
     heun, same = heun_rate(a.baseline_n, a.repeat)
-    cmd = command_rate(a.n, a.repeat)
+    cmd = command_rate(a.n, a.repeat, a.baseline_n)
     cmd_rate = cmd["rows"] / cmd["best_s"]
     start = bench_startup.measure(5)["results"]
     res = {
         "baseline_avalanches_per_s": base,
         "command": cmd,
         "command_avalanches_per_s": cmd_rate,
-        "command_vs_baseline": cmd_rate / base,
+        "command_vs_baseline": cmd["median_ratio"],
         "heun_avalanches_per_s": heun,
         "heun_vs_baseline": heun / base,
         "heun_bit_identical_to_baseline": same,
@@ -197,7 +218,9 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"drumflow simulate -n {a.n} --out t.parquet: {cmd_rate:10.0f} avalanches/s (whole process, {cmd['best_s']:.2f} s)"
     )
-    print(f"   ratio to the baseline: {cmd_rate / base:.1f}x (target >= 60x)")
+    lo, hi = min(cmd["ratios"]), max(cmd["ratios"])
+    print(f"   ratio to the baseline, median of {a.repeat} paired rounds: {cmd['median_ratio']:.1f}x "
+          f"(rounds {lo:.1f}x to {hi:.1f}x; target >= 60x)")  # fmt: skip
     if a.ref:
         r = res["against_ref"]
         print(f"   against {a.ref}: best {r['best_s']['this']:.2f} s here, {r['best_s']['ref']:.2f} s there: "
