@@ -14,6 +14,7 @@ __all__ = [
     "MICROSLIP_FLOOR",
     "MICROSLIP_THRESHOLD",
     "DEFAULT_CHAINS",
+    "SPATIAL_NOISE_MODE",
 ]
 
 #: Default stochastic step. ``tests/test_stochastic.py::test_default_dt_converged``
@@ -39,3 +40,6 @@ MICROSLIP_THRESHOLD = 0.1
 #: Chains of the fast path: enough for 64 threads, few enough that the discarded
 #: burn-in avalanches (one per chain but the first) cost nothing at the sizes statistics need.
 DEFAULT_CHAINS = 64
+#: Default noise of the spatial drum (``drumflow.spatial.SpatialModel.noise_mode``): the paper's
+#: ``eta``, a fluctuation of the drive common to the whole surface (``docs/spatial.md``, Noise).
+SPATIAL_NOISE_MODE = "drive"

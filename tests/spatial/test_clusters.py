@@ -145,3 +145,48 @@ def test_a_full_slip_log_returns_to_python_and_the_run_is_unchanged(monkeypatch)
     pd.testing.assert_frame_equal(ref.slips, small.slips)
     pd.testing.assert_frame_equal(ref.clusters, small.clusters)
     assert len(ref.slips) > 32
+
+
+def test_the_avalanche_clusters_are_those_in_an_episode_that_peak_at_the_threshold():
+    run = simulate_spatial(SpatialModel(cells=12), omega=3e-4, noise=1e-8, avalanches=25, seed=3, chains=2)
+    cl, av = run.clusters, run.avalanche_clusters
+    want = cl[(cl["episode"] >= 0) & (cl["v_peak"] >= run.metadata["microslip_threshold"])]
+    pd.testing.assert_frame_equal(av, want.reset_index(drop=True))
+    assert len(av) == run.metadata["clusters"]["clusters"] >= len(run.avalanches)  # each episode holds >= 1
+    assert set(zip(av["chain"], av["episode"], strict=True)) == {
+        (c, i) for c in (0, 1) for i in range((run.avalanches["chain"] == c).sum())
+    }
+
+
+def test_the_command_writes_the_clusters_and_refuses_one_file_for_two_tables(tmp_path, capsys):
+    from drumflow.cli import main
+    from drumflow.io import read_table
+
+    args = [
+        "spatial",
+        "simulate",
+        "--cells",
+        "8",
+        "--omega",
+        "3e-4",
+        "--noise",
+        "1e-8",
+        "-n",
+        "12",
+        "--seed",
+        "2",
+        "-q",
+    ]
+    cl, ep = tmp_path / "cl.csv", tmp_path / "ep.parquet"
+    assert main([*args, "--clusters-out", str(cl), "--out", str(ep)]) == 0
+    table, meta = read_table(cl)
+    assert list(table.columns) == [c.name for c in CLUSTER_TABLE.columns]
+    assert len(table) == meta["clusters"]["clusters"] and meta["table_kind"] == "avalanche clusters"
+    episodes, _ = read_table(ep)
+    # the sizes of an episode's clusters add up to at most its size (micro-slip clusters carry the rest)
+    per = table.groupby("episode")["size"].sum()
+    assert np.all(per.to_numpy() <= episodes["size"].to_numpy()[per.index] * (1 + 1e-6))
+    capsys.readouterr()
+    assert main([*args, "--clusters-out", str(cl), "--out", str(cl), "--overwrite"]) == 2
+    err = capsys.readouterr().err
+    assert "--out and --clusters-out are the same file" in err and len(err.strip().splitlines()) == 1

@@ -43,7 +43,10 @@ def _direct_sde(sp: SpatialModel, avalanches: int, seed: int, method: str = "rk4
     Cc[[K.C_TSTOP, K.C_TPAUSE]] = np.inf
     Cc[K.C_MAXSLIP] = max(2e4, 20.0 / sp.model.rho)
     dt = {"heun": 0.05, "rk4": 0.2}[method]
-    Cc[K.C_THR], Cc[K.C_FLOOR], Cc[K.C_NTARGET], Cc[K.C_DT], Cc[K.C_D0] = 0.1, 1e-3, avalanches, dt, D0
+    Cc[K.C_THR], Cc[K.C_FLOOR], Cc[K.C_NTARGET], Cc[K.C_DT] = 0.1, 1e-3, avalanches, dt
+    # the drive's noise: one increment of variance D0 dt for all; local: D0 (N - 1) dt on each interface
+    Cc[K.C_COMMON] = 1.0 if sp.noise_mode == "drive" else 0.0
+    Cc[K.C_D0] = D0 if sp.noise_mode == "drive" else D0 * (n - 1)
     rows = np.empty((avalanches, K.NROW))
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
     pt, pw = np.zeros(1), np.full(1, W)
@@ -55,10 +58,11 @@ def _direct_sde(sp: SpatialModel, avalanches: int, seed: int, method: str = "rk4
 
 
 # ------------------------------------------------------------------ chains
+@pytest.mark.parametrize("mode", ["drive", "local"])
 @pytest.mark.parametrize("method", [None, "heun", "rk4"])
-def test_one_chain_is_the_single_trajectory_bit_for_bit(method):
+def test_one_chain_is_the_single_trajectory_bit_for_bit(method, mode):
     # None: the default noisy method is rk4 at dt = 0.2
-    sp = SpatialModel(cells=8, kappa=0.2)
+    sp = SpatialModel(cells=8, kappa=0.2, noise_mode=mode)
     run = simulate_spatial(sp, omega=W, noise=D0, avalanches=25, seed=11, **({"method": method} if method else {}))
     ref = _direct_sde(sp, 25, 11, method or "rk4")
     assert list(run.avalanches.columns) == list(COLUMNS)

@@ -195,11 +195,15 @@ def interrupted_path(path):
     raise OptionError(f"no free name for the interrupted run's table beside {str(path)!r}")
 
 
-def keep_interrupted(run, out, meta_extra: dict) -> None:
-    """Ctrl-C: write the completed avalanches beside ``out`` (marked interrupted) and say so in one line."""
+def keep_interrupted(run, out, meta_extra: dict, table=None) -> None:
+    """Ctrl-C: write the completed avalanches beside ``out`` (marked interrupted) and say so in one line.
+
+    ``table`` is what to write (default: the run's avalanche table).
+    """
     from ..io import write_table
 
-    table = run.columns if hasattr(run, "columns") else run.avalanches
+    if table is None:
+        table = run.columns if hasattr(run, "columns") else run.avalanches
     n = run.n_avalanches
     asked = run.metadata.get("avalanches_requested")
     done = f"{n} of {asked} avalanches" if asked else f"{n} avalanches (t = {run.t_final:.6g})"

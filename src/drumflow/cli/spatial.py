@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 
 from .. import defaults as D
@@ -35,7 +37,13 @@ def spatial() -> None:
 @model_options
 @click.option("--cells", "-N", type=int, default=2, show_default=True, help="Columns N >= 2 (N - 1 interfaces).")
 @click.option("--omega", type=float, required=True, help="Constant drive omega.")
-@click.option("--noise", type=float, default=0.0, show_default=True, help="D0 on every interface angle.")
+@click.option(
+    "--noise",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="D0, the noise on the mean surface angle (see --noise-mode).",
+)
 @click.option("--avalanches", "-n", type=int, default=None, help="Stop after N avalanches.")
 @click.option("--t-end", type=float, default=None, help="Stop at this time instead.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the noise.")
@@ -57,11 +65,12 @@ def spatial() -> None:
 )
 @click.option(
     "--noise-mode",
-    type=click.Choice(["local", "drive"]),
-    default="local",
+    type=click.Choice(["drive", "local"]),
+    default=D.SPATIAL_NOISE_MODE,
     show_default=True,
-    help="local: independent noise on each interface; drive: the paper's eta, a fluctuation of the rotation "
-    "common to the whole surface (a rigid rotation by sqrt(D0 dt) xi each step).",
+    help="drive: the paper's eta, a fluctuation of the rotation common to the whole surface (a rigid rotation "
+    "by sqrt(D0 dt) xi each step); local: independent noise on each interface, of intensity D0 (N - 1) each "
+    "(the mean angle gets D0 either way).",
 )
 @click.option(
     "--method",
@@ -90,7 +99,15 @@ def spatial() -> None:
 )
 @click.option("--threads", type=int, default=None, help="Threads for the chains [default: all numba may use].")
 @click.option("--theta0", type=float, default=None, help="Initial angle of every interface [default: theta_r].")
-@click.option("--out", "-o", type=click.Path(dir_okay=False), default=None, help="Avalanche table (.csv/.parquet).")
+@click.option(
+    "--out", "-o", type=click.Path(dir_okay=False), default=None, help="Episode table, rest to rest (.csv/.parquet)."
+)
+@click.option(
+    "--clusters-out",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Avalanches as space-time clusters, one row each (.csv/.parquet).",
+)
 @click.option("--profiles-out", type=click.Path(dir_okay=False), default=None, help="Profiles h(x,t), v(x,t) (.nc).")
 @click.option("--sample-every", type=float, default=None, help="Keep profiles at this interval.")
 @click.option("--figure", type=click.Path(dir_okay=False), default=None, help="Kymograph of v(x, t) (.png/.pdf/.svg).")
@@ -99,10 +116,15 @@ def spatial() -> None:
 @quiet_option
 def simulate_spatial_cmd(
     alpha, alpha1, beta, rho, law, cells, omega, noise, avalanches, t_end, seed, kappa, theta_m_spread,
-    disorder_seed, layer, noise_mode, method, dt, rtol, atol, chains, threads, theta0, out, profiles_out,
-    sample_every, figure, as_json, quiet,
+    disorder_seed, layer, noise_mode, method, dt, rtol, atol, chains, threads, theta0, out, clusters_out,
+    profiles_out, sample_every, figure, as_json, quiet,
 ):  # fmt: skip
-    """Simulate N columns and print the avalanche table's summary.
+    """Simulate N columns and print the episodes' summary and the avalanche clusters' counts.
+
+    An episode runs from an onset while the whole surface is at rest to the next full rest
+    (--out, with the phases A-D); an avalanche is a space-time cluster of neighbouring
+    interfaces that slide together (--clusters-out: onset, extent, size, duration), and an
+    episode may hold several. -n counts episodes.
 
     Ctrl-C stops the run within a second or two: the completed avalanches go to
     NAME.interrupted.SUFFIX beside --out (marked "interrupted"), --out is not written, and the
@@ -112,6 +134,7 @@ def simulate_spatial_cmd(
     Examples:
       drumflow spatial simulate --cells 2 --omega 3e-4 -n 5
       drumflow spatial simulate --cells 32 --omega 3e-4 --noise 1e-8 -n 200 --seed 1 --out table.parquet
+      drumflow spatial simulate --cells 64 --omega 3e-4 --noise 1e-8 -n 40 --seed 1 --clusters-out clusters.csv
       drumflow spatial simulate --cells 64 --omega 3e-4 --noise 1e-8 -n 200 --chains 40 --threads 2
       drumflow spatial simulate --cells 32 --omega 3e-4 --noise 1e-8 --t-end 2e4 --sample-every 10 \\
           --profiles-out profiles.nc --figure kymo.png
@@ -122,9 +145,16 @@ def simulate_spatial_cmd(
         raise OptionError("--profiles-out and --figure need --sample-every")
     if profiles_out is not None and not str(profiles_out).endswith(".nc"):
         raise OptionError(f"--profiles-out {profiles_out!r}: use a .nc suffix (netCDF)")
-    for path in (out, profiles_out):
-        if path is not None:
-            check_output_path(path, table=path == out)
+    named = [
+        (o, p) for o, p in (("--out", out), ("--clusters-out", clusters_out), ("--profiles-out", profiles_out)) if p
+    ]
+    for i, (o1, p1) in enumerate(named):
+        for o2, p2 in named[i + 1 :]:
+            if Path(p1).resolve() == Path(p2).resolve():
+                raise OptionError(f"{o1} and {o2} are the same file {p1!r}: give two")
+    paths = [p for _, p in named]
+    for path in paths:
+        check_output_path(path, table=path != profiles_out)
     if figure is not None:
         check_output_path(figure, table=False)
     from ..spatial import SpatialModel, simulate_spatial
@@ -147,7 +177,11 @@ def simulate_spatial_cmd(
             sample_every=sample_every, chains=chains, threads=threads, progress=not quiet, **extra,
         )  # fmt: skip
     except RunInterrupted as stopped:
-        keep_interrupted(stopped.result, out, meta_extra={"seed_int": seed if noise > 0 else None})
+        part, extra = stopped.result, {"seed_int": seed if noise > 0 else None}
+        if out is not None or clusters_out is None:
+            keep_interrupted(part, out, meta_extra=extra)
+        if clusters_out is not None and part.clusters is not None:
+            keep_interrupted(part, clusters_out, meta_extra=extra, table=part.avalanche_clusters)
         raise click.exceptions.Exit(130) from None
     if avalanches is not None and run.regime != "intermittent":
         warn(continuous_note(run.n_avalanches, avalanches, None, run.regime))
@@ -157,6 +191,10 @@ def simulate_spatial_cmd(
         from ..io import write_table
 
         written += write_table(out, run.avalanches, meta)
+    if clusters_out is not None:
+        from ..io import write_table
+
+        written += write_table(clusters_out, run.avalanche_clusters, {**meta, "table_kind": "avalanche clusters"})
     if profiles_out is not None:
         from ..io import atomic_write
 

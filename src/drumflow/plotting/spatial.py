@@ -263,7 +263,9 @@ def profiles(curves, *, fig=None, theta_m: float | None = None, theta_r: float |
 def size_distributions(tables, *, fig=None, column: str = "size", bins: int = 30, tails=None):
     """Complementary cumulative distributions of avalanche ``size`` (and extent) on log axes.
 
-    ``tables``: a mapping label -> avalanche table (:data:`drumflow.spatial.COLUMNS`).
+    ``tables``: a mapping label -> avalanche table: the space-time clusters
+    (:attr:`drumflow.spatial.SpatialRun.avalanche_clusters`) or the episodes
+    (:data:`drumflow.spatial.COLUMNS`); both have ``size`` and ``n_slipped``.
     ``tails``: optional mapping label -> :class:`drumflow.analysis.statistics.TailFit` of that
     table's sizes; its power law is drawn dashed from its ``x_min`` (marked).
 
@@ -295,7 +297,7 @@ def size_distributions(tables, *, fig=None, column: str = "size", bins: int = 30
     >>> import matplotlib.pyplot as plt
     >>> from drumflow.spatial import SpatialModel, simulate_spatial
     >>> run = simulate_spatial(SpatialModel(cells=4), 3e-4, avalanches=5, sample_every=5.0)
-    >>> fig = size_distributions({"N = 4": run.avalanches})
+    >>> fig = size_distributions({"N = 4": run.avalanche_clusters})
     >>> len(fig.axes)
     2
     >>> plt.close(fig)

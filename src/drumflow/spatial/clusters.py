@@ -20,7 +20,14 @@ import numpy as np
 
 from ..schema import FLOAT, INT, LENGTH_UNITS, TIME_UNITS, VELOCITY_UNITS, Column, Table
 
-__all__ = ["CLUSTER_TABLE", "SLIP_COLUMNS", "find_clusters", "cluster_table", "clusters_per_episode"]
+__all__ = [
+    "CLUSTER_TABLE",
+    "SLIP_COLUMNS",
+    "find_clusters",
+    "cluster_table",
+    "avalanche_clusters",
+    "clusters_per_episode",
+]
 
 #: The columns of a slip log (one row per slip of one interface): what the kernels write, and the chain.
 SLIP_COLUMNS = ("j", "t_on", "t_off", "mass", "peak")
@@ -161,6 +168,29 @@ def cluster_table(slips, episodes=None) -> dict[str, np.ndarray]:
     }
 
 
+def avalanche_clusters(clusters, threshold: float):
+    """The clusters that are avalanches: inside an episode row, with ``v_peak >= threshold``.
+
+    A cluster in no episode row belongs to a micro-slip episode or to the episode still running
+    at the end (whose clusters may yet grow); one whose peak stays below the micro-slip threshold
+    is a micro-slip, part of the loading, as for the episodes.
+
+    Parameters
+    ----------
+    clusters : pandas.DataFrame
+        A cluster table (:data:`CLUSTER_TABLE`).
+    threshold : float
+        The micro-slip threshold of the run (``metadata["microslip_threshold"]``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Those rows, with a fresh index.
+    """
+    keep = (clusters["episode"].to_numpy() >= 0) & (clusters["v_peak"].to_numpy() >= threshold)
+    return clusters[keep].reset_index(drop=True)
+
+
 def clusters_per_episode(clusters, episodes, threshold: float) -> dict:
     """How many clusters the episodes held: the avalanche clusters (``v_peak >= threshold``) of each episode row.
 
@@ -170,7 +200,7 @@ def clusters_per_episode(clusters, episodes, threshold: float) -> dict:
     (micro-slips there), and the clusters in no episode row (micro-slip episodes, the running one).
     """
     inside = clusters[clusters["episode"].to_numpy() >= 0]
-    big = inside[inside["v_peak"].to_numpy() >= threshold]
+    big = avalanche_clusters(clusters, threshold)
     counts = big.groupby(["chain", "episode"]).size() if len(big) else None
     return {
         "episodes": int(len(episodes)),

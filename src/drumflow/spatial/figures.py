@@ -190,7 +190,7 @@ def make_figures(
             r = simulate_spatial(
                 SpatialModel(cells=n), omega=w, noise=1e-8, avalanches=n_av, seed=seed, chains=n_chains
             )
-            tab = r.avalanches
+            tab = r.avalanche_clusters  # the avalanches: space-time clusters, not rest-to-rest episodes
             tab.attrs["interfaces"] = n - 1
             label = f"N = {n}"
             tables[label] = tab
@@ -199,6 +199,7 @@ def make_figures(
             walls = (tab.j_first == 0) & (tab.j_last == n - 2)
             t["frac_local"] = float(1.0 - walls.mean())
             t["regime"] = r.regime
+            t["episodes"] = len(r.avalanches)
             res["sizes"][f"N={n}, omega={w:g}"] = t
             say(f"sizes N = {n}, omega = {w:g}: {t['scan']['verdict'][:60]}... ({time.perf_counter() - t0:.0f} s)")
         fig = size_distributions(tables, tails=tails)

@@ -11,13 +11,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..defaults import SPATIAL_NOISE_MODE
 from ..model import DrumModel, ParameterError, check_count, check_finite
 from .surface import LAYERS, Surface, layer_factor
 
 __all__ = ["SpatialModel", "LAYERS", "NOISE_MODES"]
 
-#: The noises of a spatial run (:attr:`SpatialModel.noise_mode`): independent per interface, or the drive's.
-NOISE_MODES = ("local", "drive")
+#: The noises of a spatial run (:attr:`SpatialModel.noise_mode`): the drive's (the default), or independent per interface.
+NOISE_MODES = ("drive", "local")
 
 #: Largest number of columns (the kernels keep ``O(N)`` work arrays; a sanity bound).
 MAX_CELLS = 100_000
@@ -51,13 +52,16 @@ class SpatialModel:
         friction gives way, with its own ``theta_r`` and fold). Fixed for the run.
     disorder_seed : int
         Seed of the ``u_j`` (``numpy.random.default_rng``), so a model is one fixed surface.
-    noise_mode : {"local", "drive"}
-        What the noise ``D0`` of a run is (:data:`NOISE_MODES`). ``"local"`` (default):
-        independent white noise on each interface's angle. ``"drive"``: the paper's ``eta``, a
-        fluctuation of the rotation rate, common to the whole surface: each step turns every
-        interface by the same ``sqrt(D0 dt) xi``, a rigid rotation (exactly the rotation term with
-        ``omega dt`` replaced by that increment), so it keeps a mirror-symmetric surface symmetric.
-        At ``N = 2`` the two are the same.
+    noise_mode : {"drive", "local"}
+        What the noise ``D0`` of a run is (:data:`NOISE_MODES`). ``"drive"`` (default): the
+        paper's ``eta``, a fluctuation of the rotation rate, common to the whole surface: each
+        step turns every interface by the same ``sqrt(D0 dt) xi``, a rigid rotation (exactly the
+        rotation term with ``omega dt`` replaced by that increment), so it keeps a
+        mirror-symmetric surface symmetric. ``"local"``: independent white noise on each
+        interface's angle, of intensity ``D0 (N - 1)`` each (:meth:`interface_noise`), so that the
+        mean angle receives the same ``D0`` as under the drive's noise at every ``N``: the
+        discretisation of a space-time white noise of intensity ``D0 L`` on the slope. At
+        ``N = 2`` the two are the same.
 
     Raises
     ------
@@ -74,7 +78,7 @@ class SpatialModel:
     layer: str = "drum"
     theta_m_spread: float = 0.0
     disorder_seed: int = 0
-    noise_mode: str = "local"
+    noise_mode: str = SPATIAL_NOISE_MODE
 
     def __post_init__(self) -> None:
         n = self.cells
@@ -247,17 +251,42 @@ class SpatialModel:
         h = np.concatenate([[0.0], -np.cumsum(self.spacing * np.sin(th))])
         return h - h.mean()
 
+    def interface_noise(self, noise: float) -> float:
+        """The intensity of the noise on each interface angle for a run's ``D0 = noise``.
+
+        .. math::
+
+            \\langle \\eta_j(t)\\, \\eta_k(t') \\rangle = D_{jk}\\, \\delta(t - t'), \\qquad
+            D_{jk} = D_0 \\ \\text{(drive)}, \\qquad D_{jk} = D_0 (N - 1)\\, \\delta_{jk} \\ \\text{(local)}.
+
+        Under local noise the mean angle ``(1 / (N - 1)) sum_j theta_j`` then diffuses with
+        ``D0`` at every ``N``, as under the drive's noise: the ``N - 1`` independent noises of
+        intensity ``D0 (N - 1)`` are the cell averages, over cells ``l = L / (N - 1)``, of a
+        space-time white noise ``<xi(x, t) xi(x', t')> = D0 L delta(x - x') delta(t - t')`` on
+        the slope, which has a continuum limit.
+
+        Parameters
+        ----------
+        noise : float
+            The run's ``D0 >= 0``.
+
+        Returns
+        -------
+        float
+            ``D_j``: the variance per unit time of each interface's angle increment.
+        """
+        return noise * (self.interfaces if self.noise_mode == "local" else 1)
+
     def params(self) -> dict:
         """A JSON-friendly description.
 
         Returns
         -------
         dict
-            The columns, coupling, layer and the model's parameters (and disorder and noise mode where set).
+            The columns, coupling, layer, noise mode and the model's parameters (and the disorder where set).
         """
         out = {"cells": self.cells, "kappa": self.kappa, "layer": self.layer, "model": self.model.params()}
         if self.disordered:  # a uniform surface keeps the description of before
             out.update(theta_m_spread=self.theta_m_spread, disorder_seed=self.disorder_seed)
-        if self.noise_mode != "local":  # likewise: the description of before for local noise
-            out["noise_mode"] = self.noise_mode
+        out["noise_mode"] = self.noise_mode
         return out

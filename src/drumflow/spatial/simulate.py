@@ -126,6 +126,24 @@ class SpatialRun:
         return len(self.avalanches)
 
     @property
+    def avalanche_clusters(self):
+        """The avalanches as space-time clusters: :attr:`clusters` inside an episode, peaking at the threshold.
+
+        What the analyses of sizes, extents and tails read (:func:`drumflow.spatial.clusters.avalanche_clusters`
+        with the run's ``microslip_threshold``); ``None`` when the run kept no clusters.
+
+        Returns
+        -------
+        pandas.DataFrame or None
+            Rows of :data:`drumflow.spatial.clusters.CLUSTER_TABLE`.
+        """
+        from .clusters import avalanche_clusters
+
+        if self.clusters is None:
+            return None
+        return avalanche_clusters(self.clusters, self.metadata["microslip_threshold"])
+
+    @property
     def sliding_time(self) -> float:
         """Time during which some interface slid in an avalanche: the durations, plus the episodes running at the end (all chains)."""
         d = float(np.sum(self.avalanches["duration"].to_numpy(dtype=float)))
@@ -301,7 +319,9 @@ def simulate_spatial(
     protocol : drumflow.protocol.Protocol, optional
         A drive protocol (ramps, steps) instead of a constant ``omega``.
     noise : float
-        ``D0 >= 0``: ``<eta_j(t) eta_k(t')> = D0 delta_jk delta(t - t')`` on every interface angle.
+        ``D0 >= 0``, the intensity of the noise on the mean angle: the drive's noise turns every
+        interface by one increment of variance ``D0 dt``; local noise gives each interface its own,
+        of variance ``D0 (N - 1) dt`` (:meth:`SpatialModel.interface_noise`).
         ``0``: adaptive Dormand-Prince (``rtol``, ``atol``); ``> 0``: a noisy scheme (``method``).
     avalanches : int, optional
         Stop after this many avalanches (episodes).
@@ -462,7 +482,7 @@ def simulate_spatial(
     Cc[K.C_JV] = model.fast_jacobian_bound()
     if method == "adaptive":
         # v_s = k1 sqrt(D0) / eta, k1 = d(dv/dt)/dtheta at rest at theta_m (the onset rule)
-        Cc[K.C_VSCALE] = _onset_rate(model) * math.sqrt(noise) / ADAPTIVE_ETA
+        Cc[K.C_VSCALE] = _onset_rate(model) * math.sqrt(spatial.interface_noise(noise)) / ADAPTIVE_ETA
         Cc[K.C_HPEAK] = ADAPTIVE_HPEAK
     Cc[K.C_TSTOP] = tstop
     Cc[K.C_MAXSLIP] = max_slip if stop_on_continuous else math.inf
@@ -471,7 +491,7 @@ def simulate_spatial(
     Cc[K.C_SAMPLE] = sample_every or 0.0
     Cc[K.C_NTARGET] = avalanches if avalanches is not None else np.inf
     Cc[K.C_DT] = dt or 0.0
-    Cc[K.C_D0] = noise
+    Cc[K.C_D0] = spatial.interface_noise(noise)  # per interface: D0, or D0 (N - 1) for local noise
     Cc[K.C_COMMON] = 1.0 if spatial.noise_mode == "drive" else 0.0
     Cc[K.C_TPAUSE] = np.inf
     p = model.kernel_params()
@@ -544,6 +564,7 @@ def simulate_spatial(
         "spatial": spatial.params(),
         "protocol": proto.describe(),
         "noise": noise,
+        "interface_noise": spatial.interface_noise(noise),
         "method": method,
         "seed": seed_repr(ss),
         "theta0": th0.tolist() if np.ptp(th0) > 0 else float(th0[0]),
