@@ -41,6 +41,10 @@ __all__ = ["make_figures", "rest_scans", "OMEGA_C_0D", "REST_SCANS", "REST_RAMPS
 
 #: Independent chains of the size runs (their avalanches shared among them).
 SIZE_CHAINS = 20
+#: Episodes each size chain runs before it records: from the flat start the drive's noise keeps the
+#: surface mirror-symmetric until round-off breaks the symmetry, within about 10 episodes at N = 64
+#: (``docs/spatial.md``, Avalanches as space-time clusters).
+SIZE_BURN_IN = 20
 
 #: ``drumflow.analysis.slowdown.omega_c()`` at the paper's parameters.
 OMEGA_C_0D = 4.7412266e-4
@@ -187,10 +191,14 @@ def make_figures(
     for w in (3e-4, 4.6e-4):
         tables, tails = {}, {}
         for n in cells:
+            # chain 0 is the flat start's own trajectory, which the drive's noise keeps mirror-symmetric until
+            # round-off breaks the symmetry: it is left out, and the other chains first run SIZE_BURN_IN episodes
             r = simulate_spatial(
-                SpatialModel(cells=n), omega=w, noise=1e-8, avalanches=n_av, seed=seed, chains=n_chains
-            )
+                SpatialModel(cells=n), omega=w, noise=1e-8, avalanches=n_av + n_av // n_chains, seed=seed,
+                chains=n_chains + 1, burn_in=SIZE_BURN_IN,
+            )  # fmt: skip
             tab = r.avalanche_clusters  # the avalanches: space-time clusters, not rest-to-rest episodes
+            tab = tab[tab["chain"].to_numpy() > 0].reset_index(drop=True)
             tab.attrs["interfaces"] = n - 1
             label = f"N = {n}"
             tables[label] = tab
@@ -199,12 +207,14 @@ def make_figures(
             walls = (tab.j_first == 0) & (tab.j_last == n - 2)
             t["frac_local"] = float(1.0 - walls.mean())
             t["regime"] = r.regime
-            t["episodes"] = len(r.avalanches)
+            t["episodes"] = int((r.avalanches["chain"].to_numpy() > 0).sum())
             res["sizes"][f"N={n}, omega={w:g}"] = t
             say(f"sizes N = {n}, omega = {w:g}: {t['scan']['verdict'][:60]}... ({time.perf_counter() - t0:.0f} s)")
         fig = size_distributions(tables, tails=tails)
         fig.suptitle(
-            f"avalanche sizes, omega = {w:g}, D0 = 1e-8, {n_av} avalanches per N ({n_chains} chains)", fontsize=10
+            f"avalanches (space-time clusters), omega = {w:g}, D0 = 1e-8 (drive's noise): {n_av} episodes per N "
+            f"on {n_chains} chains after {SIZE_BURN_IN} each",
+            fontsize=10,
         )
         _save(fig, out / f"sizes_omega_{w:g}.png", written)
 

@@ -334,7 +334,10 @@ def simulate_spatial(
         :func:`heun_step_limit`; ``adaptive``: the longest, default :data:`ADAPTIVE_DT_MAX`) and the
         tolerances of the noise-free and the adaptive solvers.
     theta0 : float or array, optional
-        Initial interface angles (default ``theta_r`` everywhere), at rest.
+        Initial interface angles (default ``theta_r`` everywhere), at rest. The flat start is
+        mirror-symmetric, and the drive's noise turns every interface alike: the surface leaves
+        the symmetric orbit only as round-off grows, within about 10 episodes at ``N = 64``.
+        Statistics leave that transient out (``burn_in`` on chains 1 and up; chain 0 keeps it).
     microslip_threshold : float
         Episodes whose peak velocity (all interfaces) stays below it are micro-slips.
     sample_every : float, optional
