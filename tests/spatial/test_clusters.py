@@ -8,7 +8,13 @@ import pytest
 
 from drumflow.spatial import SpatialModel, simulate_spatial
 from drumflow.spatial import simulate as S
-from drumflow.spatial.clusters import CLUSTER_TABLE, cluster_table, clusters_per_episode, find_clusters
+from drumflow.spatial.clusters import (
+    CLUSTER_TABLE,
+    avalanche_clusters,
+    cluster_table,
+    clusters_per_episode,
+    find_clusters,
+)
 
 W, D0 = 3e-4, 1e-8
 
@@ -79,7 +85,13 @@ def test_cluster_rows_and_episode_assignment_from_a_synthetic_log():
     assert c["episode"].tolist() == [0, 0, -1]
     s = clusters_per_episode(c, episodes, 0.1)
     assert s == {"episodes": 1, "clusters": 1, "episodes_with_several": 0, "max_per_episode": 1,
-                 "micro_clusters": 1, "outside": 1}  # fmt: skip
+                 "micro_clusters": 1, "outside": 1, "running": 0}  # fmt: skip
+    # the third cluster (5 to 6, peak 0.2) is in the episode still running: complete if every slip still
+    # open began after its stop at 6, still growing if one began before
+    assert clusters_per_episode(c, episodes, 0.1, [6.5])["running"] == 1
+    assert clusters_per_episode(c, episodes, 0.1, [5.5])["running"] == 0
+    assert avalanche_clusters(c, 0.1, [None])["size"].tolist() == [3.0, 8.0]  # at rest at the end: all complete
+    assert avalanche_clusters(c, 0.1)["size"].tolist() == [3.0]
 
 
 # ---------------------------------------------------------------- the kernels' log
@@ -190,3 +202,25 @@ def test_the_command_writes_the_clusters_and_refuses_one_file_for_two_tables(tmp
     assert main([*args, "--clusters-out", str(cl), "--out", str(cl), "--overwrite"]) == 2
     err = capsys.readouterr().err
     assert "--out and --clusters-out are the same file" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_complete_clusters_of_the_running_episode_are_those_a_longer_run_has_too():
+    # cut a run inside an episode: the clusters of that episode which ended before every open slip began
+    # cannot grow, so the same run carried on has them unchanged (same seed, same steps up to the cut)
+    sp = SpatialModel(cells=32)
+    kw = dict(omega=3e-4, noise=1e-8, seed=4, stop_on_continuous=False)
+    short = simulate_spatial(sp, t_end=9000.0, **kw)
+    assert short.metadata["open_slip_onset"][0] is not None  # the cut falls inside an episode
+    running = short.avalanche_clusters[short.avalanche_clusters["episode"] == -1]
+    assert len(running) == short.metadata["clusters"]["running"] > 0
+    long = simulate_spatial(sp, t_end=30000.0, **kw)
+    cols = ["t_B", "duration", "j_B", "j_first", "j_last", "n_slipped", "n_slips", "size", "v_peak"]
+    later = long.clusters.set_index("t_B")
+    for _, row in running.iterrows():
+        twin = later.loc[row["t_B"]]
+        np.testing.assert_allclose(
+            twin[cols[1:]].to_numpy(dtype=float), row[cols[1:]].to_numpy(dtype=float), rtol=1e-12
+        )
+    # and the clusters still growing at the cut are not among them
+    end = running["t_B"] + running["duration"]
+    assert (end < short.metadata["open_slip_onset"][0]).all()

@@ -219,6 +219,7 @@ def simulate_spatial_cmd(
     click.echo(
         f"space-time clusters: {cl['clusters']} avalanche clusters in {cl['episodes']} episodes; "
         f"{cl['episodes_with_several']} episodes held several (at most {cl['max_per_episode']})"
+        + (f"; {cl['running']} more, complete, in the episode still running" if cl["running"] else "")
     )
     click.echo(f"mass drift: {run.mass_final - run.mass_initial:.3g} (sum of heights, round-off)")
     for path in written:

@@ -168,12 +168,14 @@ def cluster_table(slips, episodes=None) -> dict[str, np.ndarray]:
     }
 
 
-def avalanche_clusters(clusters, threshold: float):
-    """The clusters that are avalanches: inside an episode row, with ``v_peak >= threshold``.
+def avalanche_clusters(clusters, threshold: float, open_since=None):
+    """The clusters that are avalanches: complete, with ``v_peak >= threshold``.
 
-    A cluster in no episode row belongs to a micro-slip episode or to the episode still running
-    at the end (whose clusters may yet grow); one whose peak stays below the micro-slip threshold
-    is a micro-slip, part of the loading, as for the episodes.
+    A cluster inside an episode row is complete. One in no episode row belongs to a micro-slip
+    episode (its peak is below the threshold) or to the episode still running at the end; there it
+    is complete when its last stop came before the onset of every slip still open at the end
+    (``open_since``): a later slip cannot overlap it, so it cannot grow. A cluster whose peak stays
+    below the micro-slip threshold is a micro-slip, part of the loading, as for the episodes.
 
     Parameters
     ----------
@@ -181,26 +183,38 @@ def avalanche_clusters(clusters, threshold: float):
         A cluster table (:data:`CLUSTER_TABLE`).
     threshold : float
         The micro-slip threshold of the run (``metadata["microslip_threshold"]``).
+    open_since : sequence of float or None, optional
+        Per chain, the earliest onset of the slips still open at the end of the run (``None``
+        where none is: the surface ended at rest); ``metadata["open_slip_onset"]``. Without it the
+        clusters of the running episode are left out.
 
     Returns
     -------
     pandas.DataFrame
         Those rows, with a fresh index.
     """
-    keep = (clusters["episode"].to_numpy() >= 0) & (clusters["v_peak"].to_numpy() >= threshold)
+    inside = clusters["episode"].to_numpy() >= 0
+    if open_since is not None and len(clusters):
+        limit = np.array([np.inf if x is None else float(x) for x in open_since])
+        end = clusters["t_B"].to_numpy() + clusters["duration"].to_numpy()
+        inside |= end < limit[clusters["chain"].to_numpy()]
+    keep = inside & (clusters["v_peak"].to_numpy() >= threshold)
     return clusters[keep].reset_index(drop=True)
 
 
-def clusters_per_episode(clusters, episodes, threshold: float) -> dict:
+def clusters_per_episode(clusters, episodes, threshold: float, open_since=None) -> dict:
     """How many clusters the episodes held: the avalanche clusters (``v_peak >= threshold``) of each episode row.
 
     Returns ``{"episodes", "clusters", "episodes_with_several", "max_per_episode", "micro_clusters",
-    "outside"}``: the episode rows, the avalanche clusters inside them, the episodes holding two or
-    more, the most in one, the clusters inside episodes whose peak stays below ``threshold``
-    (micro-slips there), and the clusters in no episode row (micro-slip episodes, the running one).
+    "outside", "running"}``: the episode rows, the avalanche clusters inside them, the episodes holding
+    two or more, the most in one, the clusters inside episodes whose peak stays below ``threshold``
+    (micro-slips there), the clusters in no episode row (micro-slip episodes, the running one), and
+    the complete avalanche clusters of the episode still running (:func:`avalanche_clusters` with
+    ``open_since``).
     """
     inside = clusters[clusters["episode"].to_numpy() >= 0]
     big = avalanche_clusters(clusters, threshold)
+    running = len(avalanche_clusters(clusters, threshold, open_since)) - len(big) if open_since is not None else 0
     counts = big.groupby(["chain", "episode"]).size() if len(big) else None
     return {
         "episodes": int(len(episodes)),
@@ -209,4 +223,5 @@ def clusters_per_episode(clusters, episodes, threshold: float) -> dict:
         "max_per_episode": int(counts.max()) if counts is not None else 0,
         "micro_clusters": int(len(inside) - len(big)),
         "outside": int(len(clusters) - len(inside)),
+        "running": int(running),
     }

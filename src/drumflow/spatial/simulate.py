@@ -127,10 +127,11 @@ class SpatialRun:
 
     @property
     def avalanche_clusters(self):
-        """The avalanches as space-time clusters: :attr:`clusters` inside an episode, peaking at the threshold.
+        """The avalanches as space-time clusters: the complete :attr:`clusters` that peak at the threshold.
 
         What the analyses of sizes, extents and tails read (:func:`drumflow.spatial.clusters.avalanche_clusters`
-        with the run's ``microslip_threshold``); ``None`` when the run kept no clusters.
+        with the run's ``microslip_threshold`` and ``open_slip_onset``: the clusters inside the episodes, and
+        those of the episode still running that can no longer grow); ``None`` when the run kept no clusters.
 
         Returns
         -------
@@ -141,7 +142,9 @@ class SpatialRun:
 
         if self.clusters is None:
             return None
-        return avalanche_clusters(self.clusters, self.metadata["microslip_threshold"])
+        return avalanche_clusters(
+            self.clusters, self.metadata["microslip_threshold"], self.metadata.get("open_slip_onset")
+        )
 
     @property
     def sliding_time(self) -> float:
@@ -585,7 +588,10 @@ def simulate_spatial(
         meta["steps_at_stability_limit"] = int(sum(job.R[K.R_N_CAPPED] for job in jobs))
     else:
         meta["rtol"], meta["atol"] = rtol, atol
-    meta["clusters"] = clusters_per_episode(clusters, table, thr)
+    # per chain, the earliest onset of a slip still open at the end: the running episode's clusters that
+    # ended before it are complete avalanches (clusters.avalanche_clusters)
+    meta["open_slip_onset"] = [job.open_slip_onset() for job in jobs]
+    meta["clusters"] = clusters_per_episode(clusters, table, thr, meta["open_slip_onset"])
     if chains > 1:
         meta.update(chains=chains, burn_in=burn_in, chain_rows=[len(b) for b in blocks], chain_regimes=regimes)
     if interrupted:
@@ -745,6 +751,13 @@ class _Chain:
                 continue
             break
         self.status = status
+
+    def open_slip_onset(self) -> float | None:
+        """The earliest onset among the interfaces sliding at the end (``None`` if the surface is at rest)."""
+        from . import _kernels as K
+
+        on = self.iv[self.slip != 0, K.IV_T_ON]
+        return float(on.min()) if on.size else None
 
     def table_slips(self, index: int) -> np.ndarray:
         """The slips after the burn-in (from the first kept avalanche's onset on), with the chain ``index`` as a last column."""
