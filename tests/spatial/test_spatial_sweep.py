@@ -17,24 +17,35 @@ from drumflow.sweep.measurements import SPATIAL_REGIME_CODES
 OMEGA_C_0D = 4.7412266e-4
 
 
-def _direct_point(cfg, coords):
-    """The point's runs made here with the sweep's chunk seeds, their tables concatenated."""
+def _direct_point(cfg, coords, burn_in):
+    """The point's runs made here with the sweep's chunk seeds, and their avalanche clusters after ``burn_in`` episodes."""
     n = cfg.n_chunks(coords)
     runs = [
         simulate_spatial(
             SpatialModel(cells=int(coords["cells"])),
             omega=coords["omega"],
             noise=coords["noise"],
-            avalanches=cfg.chunk_size,
+            avalanches=cfg.chunk_size + burn_in,
             seed=chunk_seed(cfg.seed, coords, k),
         )
         for k in range(n)
     ]
-    return runs
+    tabs = []
+    for r in runs:
+        c = r.avalanche_clusters
+        tabs.append(c[c["t_B"] >= r.avalanches["t_B"].iloc[burn_in]])
+    return runs, tabs
 
 
 def test_spatial_sweep_on_one_worker_matches_direct_runs(tmp_path):
-    cfg = make_config("spatial", {"cells": "2,4", "omega": "3e-4", "noise": "1e-8"}, seed=5, chunk_size=12, chunks=2)
+    cfg = make_config(
+        "spatial",
+        {"cells": "2,4", "omega": "3e-4", "noise": "1e-8"},
+        seed=5,
+        chunk_size=12,
+        chunks=2,
+        options={"burn_in": 5},
+    )
     assert cfg.grid.dims == ("noise", "omega", "cells")
     res = run_sweep(cfg, tmp_path / "sp.nc", workers=1, progress=False)
     assert res.n_computed == 2 and res.n_tasks == 4
@@ -42,11 +53,12 @@ def test_spatial_sweep_on_one_worker_matches_direct_runs(tmp_path):
     for i, cells in enumerate((2, 4)):
         p = ds.isel(noise=0, omega=0, cells=i)
         coords = cfg.grid.coords((0, 0, i))
-        runs = _direct_point(cfg, coords)
-        tab = [r.avalanches for r in runs]
+        runs, tab = _direct_point(cfg, coords, 5)
         n_if = cells - 1
         allrows = np.concatenate([t["duration"].to_numpy() for t in tab])
-        assert p.n_avalanches.item() == allrows.size == 24
+        assert p.n_episodes.item() == 24 and p.n_avalanches.item() == allrows.size >= 24
+        if cells == 2:  # one interface: each avalanche is its episode
+            assert allrows.size == 24
         np.testing.assert_allclose(p.duration_mean.item(), allrows.mean(), rtol=1e-12)
         np.testing.assert_allclose(p.duration_std.item(), allrows.std(ddof=1), rtol=1e-10)
         size = np.concatenate([t["size"].to_numpy() for t in tab])
@@ -54,7 +66,7 @@ def test_spatial_sweep_on_one_worker_matches_direct_runs(tmp_path):
         ext = np.concatenate([t["n_slipped"].to_numpy() / n_if for t in tab])
         np.testing.assert_allclose(p.extent_mean.item(), ext.mean(), rtol=1e-12)
         local = sum(int(((t.j_first > 0) | (t.j_last < n_if - 1)).sum()) for t in tab)
-        assert p.n_local.item() == local and p.frac_local.item() == pytest.approx(local / 24, rel=1e-12)
+        assert p.n_local.item() == local and p.frac_local.item() == pytest.approx(local / allrows.size, rel=1e-12)
         sl = math.fsum(r.sliding_time for r in runs) / math.fsum(r.t_final for r in runs)
         assert p.frac_sliding.item() == pytest.approx(sl, rel=1e-12) and 0 < sl < 1
         assert p.regime.item() == SPATIAL_REGIME_CODES["intermittent"]
@@ -114,4 +126,5 @@ def test_cli_spatial_sweep_and_plot(tmp_path):
     assert json.loads(ds.attrs["config"])["measurement"] == "spatial"
     assert entry(["sweep", "plot", str(out)]) in (0, None)
     assert out.with_suffix(".png").stat().st_size > 10_000
-    xr.testing.assert_equal(ds.n_avalanches, xr.full_like(ds.n_avalanches, 4.0))
+    xr.testing.assert_equal(ds.n_episodes, xr.full_like(ds.n_episodes, 4.0))
+    assert (ds.n_avalanches >= 4.0).all()

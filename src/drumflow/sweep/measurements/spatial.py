@@ -1,10 +1,14 @@
 """The ``spatial`` measurement: avalanches of the spatial drum at each ``(cells, omega, D0)``.
 
 The spatial drum (:func:`drumflow.spatial.simulate_spatial`) of ``cells`` columns from rest at
-``theta_r``, ``chunk_size`` avalanches per chunk: the number of avalanches, means and standard
-deviations of ``duration``, ``size`` and extent (``n_slipped / (N - 1)``), the fraction of
-avalanches that do not reach both walls, the fraction of time sliding and the regime
-(intermittent, continuous, mixed over chunks, vertical). Options ``layer`` and ``kappa``.
+``theta_r``, ``burn_in + chunk_size`` episodes per chunk, the first ``burn_in`` left out (from the
+flat start the drive's noise keeps the surface mirror-symmetric until round-off breaks the
+symmetry: ``docs/spatial.md``). The avalanches are the space-time clusters of the kept episodes
+(:attr:`drumflow.spatial.SpatialRun.avalanche_clusters`): their number, means and standard
+deviations of ``duration``, ``size`` and extent (``n_slipped / (N - 1)``), the fraction that do
+not reach both walls; beside them the number of episodes, the fraction of time sliding and the
+regime (intermittent, continuous, mixed over chunks, vertical). Options ``layer``, ``kappa`` and
+``burn_in``.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ...model import ParameterError, check_finite
+from ...model import ParameterError, check_count, check_finite
 from ..grid import MODEL_DIMS
 from .base import Measurement, Result, Variable
 from .common import check_run_point, combine, mean_std, model_of, moments
@@ -25,6 +29,8 @@ __all__ = ["MEASUREMENT", "SPATIAL_REGIME_CODES", "SPATIAL_QUANTITIES", "spatial
 #: Codes of the ``spatial`` measurement's ``regime``: ``mixed`` where some chunks ended in
 #: continuous flow and others did not; ``vertical`` where a chunk reached the vertical (outside the model).
 SPATIAL_REGIME_CODES: dict[str, int] = {"intermittent": 0, "continuous": 1, "mixed": 4, "vertical": 5}
+#: Episodes each chunk runs before it records (the flat start's transient; ``--set burn_in=K``).
+SPATIAL_BURN_IN = 20
 #: Quantities whose mean and standard deviation ``spatial`` reports.
 SPATIAL_QUANTITIES: tuple[str, ...] = ("duration", "size", "extent", "v_peak")
 
@@ -38,6 +44,7 @@ def _check(opts: dict[str, Any], given: frozenset[str]) -> dict[str, Any]:
     if opts["dt"] is not None:  # None: simulate_spatial's default step of its default scheme
         opts["dt"] = check_finite("dt", opts["dt"], positive=True)
     opts["microslip_threshold"] = check_finite("microslip_threshold", opts["microslip_threshold"], positive=True)
+    opts["burn_in"] = check_count("burn_in", opts["burn_in"], 0)
     if opts["max_slip"] is not None:  # None: simulate_spatial's default, max(2e4, 20 / rho)
         opts["max_slip"] = check_finite("max_slip", opts["max_slip"], positive=True)
     return opts
@@ -57,10 +64,19 @@ def spatial_model_of(coords: Mapping[str, float | None], opts: Mapping[str, Any]
     )
 
 
-def spatial_chunk_values(run) -> Result:
-    """The chunk result of one :class:`drumflow.spatial.SpatialRun` (what ``spatial`` merges)."""
-    tab = run.avalanches
+def spatial_chunk_values(run, burn_in: int = 0) -> Result:
+    """The chunk result of one :class:`drumflow.spatial.SpatialRun` (what ``spatial`` merges).
+
+    The first ``burn_in`` episodes of the run are left out: its avalanches are the complete
+    space-time clusters (:attr:`~drumflow.spatial.SpatialRun.avalanche_clusters`) from the onset of
+    episode ``burn_in`` on.
+    """
+    episodes = run.avalanches
     n_if = run.model.interfaces
+    tab = run.avalanche_clusters
+    if burn_in:
+        start = episodes["t_B"].to_numpy()[burn_in] if len(episodes) > burn_in else np.inf
+        tab = tab[tab["t_B"].to_numpy() >= start]
     cols = {
         "duration": tab["duration"].to_numpy(dtype=float),
         "size": tab["size"].to_numpy(dtype=float),
@@ -70,6 +86,7 @@ def spatial_chunk_values(run) -> Result:
     walls = (tab["j_first"].to_numpy() == 0) & (tab["j_last"].to_numpy() == n_if - 1)
     return {
         "n_avalanches": len(tab),
+        "n_episodes": max(len(episodes) - burn_in, 0),
         "n_local": int(np.sum(~walls)),
         "n_microslips": run.n_microslips,
         "continuous": int(run.regime == "continuous"),
@@ -88,13 +105,13 @@ def _run(coords, chunk: int, n_chunks: int, seed: np.random.SeedSequence, chunk_
         spatial_model_of(coords, opts),
         omega=float(coords["omega"]),
         noise=noise,
-        avalanches=int(chunk_size),
+        avalanches=int(chunk_size) + int(opts["burn_in"]),
         seed=seed,
         microslip_threshold=opts["microslip_threshold"],
         max_slip=opts["max_slip"],
         **({"dt": opts["dt"]} if noise > 0 and opts["dt"] is not None else {}),
     )
-    return spatial_chunk_values(run)
+    return spatial_chunk_values(run, int(opts["burn_in"]))
 
 
 def _merge(chunks: Sequence[Result], opts) -> Result:
@@ -121,6 +138,7 @@ def _merge(chunks: Sequence[Result], opts) -> Result:
     out.update(
         regime=SPATIAL_REGIME_CODES[key],
         n_avalanches=float(n),
+        n_episodes=float(sum(c["n_episodes"] for c in chunks)),
         n_local=float(n_local),
         frac_local=n_local / n if n else math.nan,
         frac_sliding=t_sl / t_sim if t_sim > 0 else math.nan,
@@ -134,8 +152,8 @@ def _merge(chunks: Sequence[Result], opts) -> Result:
 
 def _variables(opts) -> dict[str, Variable]:
     what = {
-        "duration": "avalanche duration (first onset to the whole surface at rest)",
-        "size": "avalanche size (mass carried across interfaces)",
+        "duration": "avalanche duration (the space-time cluster's first onset to its last stop)",
+        "size": "avalanche size (mass its slips carried across interfaces)",
         "extent": "avalanche extent (fraction of the interfaces that slipped)",
         "v_peak": "largest interface velocity of the avalanche",
     }
@@ -152,7 +170,8 @@ def _variables(opts) -> dict[str, Variable]:
         dtype="int8",
         fill=-1,
     )
-    v["n_avalanches"] = Variable(attrs={"long_name": "avalanches (all chunks)"})
+    v["n_avalanches"] = Variable(attrs={"long_name": "avalanches: space-time clusters (all chunks)"})
+    v["n_episodes"] = Variable(attrs={"long_name": "episodes, onset at full rest to the next full rest (all chunks)"})
     v["n_local"] = Variable(attrs={"long_name": "avalanches that do not reach both walls"})
     v["frac_local"] = Variable(attrs={"long_name": "fraction of the avalanches that do not reach both walls"})
     v["frac_sliding"] = Variable(attrs={"long_name": "fraction of the simulated time during which an avalanche runs"})
@@ -168,10 +187,17 @@ MEASUREMENT = Measurement(
     uses=(*MODEL_DIMS, "noise", "omega", "replicate", "cells"),
     needs=("omega", "cells"),
     chunk_size=200,
-    chunk_unit="avalanches",
+    chunk_unit="episodes",
     chunks=1,
     deterministic_one_chunk=True,
-    defaults={"layer": "drum", "kappa": 0.0, "dt": None, "microslip_threshold": 0.1, "max_slip": None},
+    defaults={
+        "layer": "drum",
+        "kappa": 0.0,
+        "dt": None,
+        "microslip_threshold": 0.1,
+        "max_slip": None,
+        "burn_in": SPATIAL_BURN_IN,
+    },
     run=_run,
     merge=_merge,
     variables=_variables,
