@@ -224,3 +224,15 @@ def test_the_complete_clusters_of_the_running_episode_are_those_a_longer_run_has
     # and the clusters still growing at the cut are not among them
     end = running["t_B"] + running["duration"]
     assert (end < short.metadata["open_slip_onset"][0]).all()
+
+
+def test_the_cluster_summary_is_that_of_the_avalanche_clusters():
+    run = simulate_spatial(SpatialModel(cells=10), omega=3e-4, noise=1e-8, avalanches=20, seed=8)
+    s, tab = run.cluster_summary(), run.avalanche_clusters
+    assert s["clusters"] == len(tab) > 0
+    short = (tab["j_first"] > 0) | (tab["j_last"] < 8)
+    assert s["local"] == pytest.approx(short.mean(), abs=0)
+    for name in ("duration", "size", "n_slipped", "v_peak"):
+        x = tab[name].to_numpy(dtype=float)
+        assert s[name]["mean"] == pytest.approx(x.mean(), rel=1e-12) and s[name]["n"] == x.size
+        assert s[name]["std"] == pytest.approx(x.std(ddof=1), rel=1e-12)

@@ -206,10 +206,11 @@ def simulate_spatial_cmd(
         save_figure(kymograph(run.profiles, avalanches=run.avalanches, clusters=run.clusters), figure)
         written.append(figure)
     if as_json:
-        emit_json({"summary": run.summary(), "metadata": meta, "mass_drift": run.mass_final - run.mass_initial})
+        emit_json({"summary": run.summary(), "clusters": run.cluster_summary(), "metadata": meta,
+                   "mass_drift": run.mass_final - run.mass_initial})  # fmt: skip
         return
     click.echo(
-        f"regime: {run.regime}   avalanches: {run.n_avalanches}   micro-slips: {run.n_microslips}   "
+        f"regime: {run.regime}   episodes: {run.n_avalanches}   micro-slips: {run.n_microslips}   "
         f"t_final: {run.t_final:.6g}   cells: {cells}"
     )
     for name, stat in run.summary().items():
@@ -221,6 +222,11 @@ def simulate_spatial_cmd(
         f"{cl['episodes_with_several']} episodes held several (at most {cl['max_per_episode']})"
         + (f"; {cl['running']} more, complete, in the episode still running" if cl["running"] else "")
     )
+    cs = run.cluster_summary()
+    if cs is not None and cs["clusters"]:
+        click.echo(f"  avalanches (clusters): {cs['clusters']}, {100 * cs['local']:.1f} % stop short of a wall")
+        for name in ("duration", "size", "n_slipped"):
+            click.echo(f"  {name:10s} mean {fmt(cs[name]['mean'])}   std {fmt(cs[name]['std'])}")
     click.echo(f"mass drift: {run.mass_final - run.mass_initial:.3g} (sum of heights, round-off)")
     for path in written:
         click.echo(f"wrote {path}")

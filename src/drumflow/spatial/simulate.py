@@ -171,6 +171,25 @@ class SpatialRun:
         out.update(summary(self.avalanches, SUMMARY_COLUMNS))
         return out
 
+    def cluster_summary(self) -> dict | None:
+        """The avalanche clusters' count, local share and statistics (:func:`drumflow.avalanches.summary`).
+
+        Returns
+        -------
+        dict or None
+            ``clusters``, ``local`` (the share that stops short of a wall: ``j_first > 0`` or
+            ``j_last < N - 2``) and the statistics of ``duration``, ``size``, ``n_slipped`` and
+            ``v_peak`` of :attr:`avalanche_clusters`; ``None`` when the run kept no clusters.
+        """
+        tab = self.avalanche_clusters
+        if tab is None:
+            return None
+        last = self.model.interfaces - 1
+        short = (tab["j_first"].to_numpy() > 0) | (tab["j_last"].to_numpy() < last)
+        out = {"clusters": len(tab), "local": float(short.mean()) if len(tab) else float("nan")}
+        out.update(summary(tab, ("duration", "size", "n_slipped", "v_peak")))
+        return out
+
 
 def step_limit(spatial: SpatialModel, method: str = "heun") -> float:
     """Largest stable fixed step: ``b / (max |d(dv/dt)/dv| + 4 kappa + 4 coupling v_max)``.
