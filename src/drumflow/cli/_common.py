@@ -134,6 +134,23 @@ def overwriting() -> bool:
     return True if ctx is None else bool(ctx.meta.get(_OVERWRITE_KEY, False))
 
 
+def check_distinct_paths(*named) -> None:
+    """Refuse two options naming one file: ``named`` are ``(option, path)`` pairs, a ``None`` path is not given.
+
+    Raises
+    ------
+    OptionError
+        ``"A and B are the same file 'p': give two"`` for the first two options that resolve to one path.
+    """
+    from pathlib import Path
+
+    given = [(o, p) for o, p in named if p is not None]
+    for i, (o1, p1) in enumerate(given):
+        for o2, p2 in given[i + 1 :]:
+            if Path(p1).resolve() == Path(p2).resolve():
+                raise OptionError(f"{o1} and {o2} are the same file {p1!r}: give two")
+
+
 def check_output_path(path, *, table: bool = True, existing_ok: bool = False):
     """:func:`drumflow.io.check_output_path` (fail before computing anything), and refuse to
     replace an existing file unless the command was given ``--overwrite`` (or ``existing_ok``:

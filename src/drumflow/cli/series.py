@@ -19,6 +19,7 @@ import click
 from ._common import (
     DrumCommand,
     OptionError,
+    check_distinct_paths,
     check_figure_path,
     check_output_path,
     emit_json,
@@ -368,8 +369,7 @@ def synth_cmd(
         raise OptionError(f"OUT {out!r}: an angle series is a .csv file")
     if truth is not None:
         check_output_path(truth)
-        if Path(truth).resolve() == Path(out).resolve():
-            raise OptionError(f"OUT and --truth are the same file {out!r}: give two")
+        check_distinct_paths(("OUT", out), ("--truth", truth))
     warn_noise(model, omega, noise)
     warn_drive(model, omega)
     from ..series import synthetic_series, write_angle_series

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import click
 
@@ -11,6 +10,7 @@ from .. import defaults as D
 from ._common import (
     DrumCommand,
     OptionError,
+    check_distinct_paths,
     check_output_path,
     continuous_note,
     emit_json,
@@ -140,8 +140,7 @@ def simulate_cmd(
         raise OptionError("--samples-out needs --sample-every")
     if t_max is not None and math.isfinite(t_max) and not t_max > 0:
         raise OptionError(f"--t-max {t_max:g} must be > 0 (the hard time limit of the run)")
-    if out is not None and samples_out is not None and Path(out).resolve() == Path(samples_out).resolve():
-        raise OptionError(f"--out and --samples-out are the same file {out!r}: give two")
+    check_distinct_paths(("--out", out), ("--samples-out", samples_out))
     # fail before computing anything, so that nothing computed is lost to a bad path
     for path in (out, samples_out):
         if path is not None:

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import click
 
 from .. import defaults as D
 from ._common import (
     DrumCommand,
     OptionError,
+    check_distinct_paths,
     check_output_path,
     continuous_note,
     emit_json,
@@ -145,16 +144,12 @@ def simulate_spatial_cmd(
         raise OptionError("--profiles-out and --figure need --sample-every")
     if profiles_out is not None and not str(profiles_out).endswith(".nc"):
         raise OptionError(f"--profiles-out {profiles_out!r}: use a .nc suffix (netCDF)")
-    named = [
-        (o, p) for o, p in (("--out", out), ("--clusters-out", clusters_out), ("--profiles-out", profiles_out)) if p
-    ]
-    for i, (o1, p1) in enumerate(named):
-        for o2, p2 in named[i + 1 :]:
-            if Path(p1).resolve() == Path(p2).resolve():
-                raise OptionError(f"{o1} and {o2} are the same file {p1!r}: give two")
-    paths = [p for _, p in named]
-    for path in paths:
-        check_output_path(path, table=path != profiles_out)
+    check_distinct_paths(("--out", out), ("--clusters-out", clusters_out), ("--profiles-out", profiles_out))
+    for path in (out, clusters_out):
+        if path is not None:
+            check_output_path(path)
+    if profiles_out is not None:
+        check_output_path(profiles_out, table=False)
     if figure is not None:
         check_output_path(figure, table=False)
     from ..spatial import SpatialModel, simulate_spatial
