@@ -27,6 +27,7 @@ __all__ = [
     "cluster_table",
     "avalanche_clusters",
     "clusters_per_episode",
+    "wall_to_wall",
 ]
 
 #: The columns of a slip log (one row per slip of one interface): what the kernels write, and the chain.
@@ -193,13 +194,40 @@ def avalanche_clusters(clusters, threshold: float, open_since=None):
     pandas.DataFrame
         Those rows, with a fresh index.
     """
-    inside = clusters["episode"].to_numpy() >= 0
+    inside, running = _complete(clusters, threshold, open_since)
+    return clusters[inside | running].reset_index(drop=True)
+
+
+def _complete(clusters, threshold: float, open_since):
+    """Masks of the avalanche clusters inside an episode row, and of the complete ones of the running episode."""
+    big = clusters["v_peak"].to_numpy() >= threshold
+    inside = (clusters["episode"].to_numpy() >= 0) & big
+    running = np.zeros(len(clusters), dtype=bool)
     if open_since is not None and len(clusters):
         limit = np.array([np.inf if x is None else float(x) for x in open_since])
         end = clusters["t_B"].to_numpy() + clusters["duration"].to_numpy()
-        inside |= end < limit[clusters["chain"].to_numpy()]
-    keep = inside & (clusters["v_peak"].to_numpy() >= threshold)
-    return clusters[keep].reset_index(drop=True)
+        running = ~inside & big & (end < limit[clusters["chain"].to_numpy()])
+    return inside, running
+
+
+def wall_to_wall(tab, interfaces: int) -> np.ndarray:
+    """Which avalanches (rows of a cluster or episode table) reached both walls: ``j_first = 0`` and ``j_last = N - 2``.
+
+    The others stop short of a wall: the local avalanches.
+
+    Parameters
+    ----------
+    tab : pandas.DataFrame
+        A table with ``j_first`` and ``j_last``.
+    interfaces : int
+        ``N - 1``.
+
+    Returns
+    -------
+    numpy.ndarray
+        One bool per row.
+    """
+    return (tab["j_first"].to_numpy() == 0) & (tab["j_last"].to_numpy() == interfaces - 1)
 
 
 def clusters_per_episode(clusters, episodes, threshold: float, open_since=None) -> dict:
@@ -212,16 +240,16 @@ def clusters_per_episode(clusters, episodes, threshold: float, open_since=None) 
     the complete avalanche clusters of the episode still running (:func:`avalanche_clusters` with
     ``open_since``).
     """
-    inside = clusters[clusters["episode"].to_numpy() >= 0]
-    big = avalanche_clusters(clusters, threshold)
-    running = len(avalanche_clusters(clusters, threshold, open_since)) - len(big) if open_since is not None else 0
+    in_row = clusters["episode"].to_numpy() >= 0
+    inside, running = _complete(clusters, threshold, open_since)
+    big = clusters[inside]
     counts = big.groupby(["chain", "episode"]).size() if len(big) else None
     return {
         "episodes": int(len(episodes)),
-        "clusters": int(len(big)),
+        "clusters": int(inside.sum()),
         "episodes_with_several": int((counts >= 2).sum()) if counts is not None else 0,
         "max_per_episode": int(counts.max()) if counts is not None else 0,
-        "micro_clusters": int(len(inside) - len(big)),
-        "outside": int(len(clusters) - len(inside)),
-        "running": int(running),
+        "micro_clusters": int(in_row.sum() - inside.sum()),
+        "outside": int(len(clusters) - in_row.sum()),
+        "running": int(running.sum()),
     }

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import DrumModel
+from .clusters import wall_to_wall
 from .model import SpatialModel
 from .simulate import simulate_spatial
 from .sizes import size_tail
@@ -204,8 +205,7 @@ def make_figures(
             tables[label] = tab
             t = size_tail(tab)
             tails[label] = t.pop("fit")
-            walls = (tab.j_first == 0) & (tab.j_last == n - 2)
-            t["frac_local"] = float(1.0 - walls.mean())
+            t["frac_local"] = float(1.0 - wall_to_wall(tab, n - 1).mean())
             t["regime"] = r.regime
             t["episodes"] = int((r.avalanches["chain"].to_numpy() > 0).sum())
             res["sizes"][f"N={n}, omega={w:g}"] = t

@@ -181,11 +181,12 @@ class SpatialRun:
             ``j_last < N - 2``) and the statistics of ``duration``, ``size``, ``n_slipped`` and
             ``v_peak`` of :attr:`avalanche_clusters`; ``None`` when the run kept no clusters.
         """
+        from .clusters import wall_to_wall
+
         tab = self.avalanche_clusters
         if tab is None:
             return None
-        last = self.model.interfaces - 1
-        short = (tab["j_first"].to_numpy() > 0) | (tab["j_last"].to_numpy() < last)
+        short = ~wall_to_wall(tab, self.model.interfaces)
         out = {"clusters": len(tab), "local": float(short.mean()) if len(tab) else float("nan")}
         out.update(summary(tab, ("duration", "size", "n_slipped", "v_peak")))
         return out

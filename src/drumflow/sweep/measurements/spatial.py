@@ -71,6 +71,8 @@ def spatial_chunk_values(run, burn_in: int = 0) -> Result:
     space-time clusters (:attr:`~drumflow.spatial.SpatialRun.avalanche_clusters`) from the onset of
     episode ``burn_in`` on.
     """
+    from ...spatial.clusters import wall_to_wall
+
     episodes = run.avalanches
     n_if = run.model.interfaces
     tab = run.avalanche_clusters
@@ -83,7 +85,7 @@ def spatial_chunk_values(run, burn_in: int = 0) -> Result:
         "extent": tab["n_slipped"].to_numpy(dtype=float) / n_if,
         "v_peak": tab["v_peak"].to_numpy(dtype=float),
     }
-    walls = (tab["j_first"].to_numpy() == 0) & (tab["j_last"].to_numpy() == n_if - 1)
+    walls = wall_to_wall(tab, n_if)
     return {
         "n_avalanches": len(tab),
         "n_episodes": max(len(episodes) - burn_in, 0),
