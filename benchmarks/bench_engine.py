@@ -214,13 +214,14 @@ def main(argv: list[str] | None = None) -> int:
     if not a.no_compile:
         res["first_calls_s"] = compile_cache()
 
-    print(f"baseline (benchmarks/baseline.py, 1 thread): {base:10.0f} avalanches/s")
+    print(f"baseline (benchmarks/baseline.py, 1 thread; the Heun kernel's yardstick): {base:10.0f} avalanches/s")
     print(
-        f"drumflow simulate -n {a.n} --out t.parquet: {cmd_rate:10.0f} avalanches/s (whole process, {cmd['best_s']:.2f} s)"
+        f"drumflow simulate -n {a.n} --out t.parquet: {cmd_rate:10.0f} avalanches/s (whole process, best {cmd['best_s']:.2f} s)"
     )
     lo, hi = min(cmd["ratios"]), max(cmd["ratios"])
     print(f"   ratio to the baseline, median of {a.repeat} paired rounds: {cmd['median_ratio']:.1f}x "
-          f"(rounds {lo:.1f}x to {hi:.1f}x; target >= 60x)")  # fmt: skip
+          f"(rounds {lo:.1f}x to {hi:.1f}x; the rounds' baseline {np.median(cmd['baseline_rates']):.0f}/s "
+          f"in the median; target >= 60x)")  # fmt: skip
     if a.ref:
         r = res["against_ref"]
         print(f"   against {a.ref}: best {r['best_s']['this']:.2f} s here, {r['best_s']['ref']:.2f} s there: "
