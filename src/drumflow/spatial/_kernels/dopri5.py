@@ -45,6 +45,8 @@ from .layout import (
     R_V_PEAK,
     STATUS_VERTICAL,
     _jit,
+    iface_mass_offset,
+    mass_index,
 )
 
 _C, _A, _B, _E, _P = DP.C, DP.A, DP.B, DP.E, DP.P
@@ -65,7 +67,8 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf, iv, ilog)
     m = slip.size
     n = m + 1
     nv = y.size
-    im = 2 * n - 1  # the carried mass M (layout.mass_index); M_j at 2 n + j
+    im = mass_index(n)
+    jm = iface_mass_offset(n)  # M_j at jm + j
     rtol = Cc[C_RTOL]
     atol = Cc[C_ATOL]
     hmax = Cc[C_HMAX]
@@ -103,7 +106,7 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf, iv, ilog)
         for j in range(m):
             if not slip[j] and s0[j] > iface_sm(sm, dis, j):
                 slip[j] = 1
-                ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), omega_at(t, pt, pw), y[im], iv, y[2 * n + j])
+                ep_onset(R, ever, j, t, chord_angle(y[0], y[m], ltot), omega_at(t, pt, pw), y[im], iv, y[jm + j])
                 changed = True
         if changed:
             h = min(h, 1.0)
@@ -241,17 +244,17 @@ def run_det(p, pt, pw, y, slip, ever, R, Cc, rows, samples, dis, surf, iv, ilog)
                 changed = True
                 if iface_sine(y[j], y[j + 1], inv_ell) <= iface_sm(sm, dis, j):
                     slip[j] = 0
-                    ep_stop(R, ever, j, t, thc, y[im], rows, thr, floor, iv, ilog, y[2 * n + j])
+                    ep_stop(R, ever, j, t, thc, y[im], rows, thr, floor, iv, ilog, y[jm + j])
         if kind == 1:
             slip[jev] = 1
-            ep_onset(R, ever, jev, t, thc, w1, y[im], iv, y[2 * n + jev])
+            ep_onset(R, ever, jev, t, thc, w1, y[im], iv, y[jm + jev])
             h = min(h, 1.0)
         elif kind == 0:
             for j in range(m):
                 if stopping[j]:
                     y[n + j] = 0.0
                     slip[j] = 0
-                    ep_stop(R, ever, j, t, thc, y[im], rows, thr, floor, iv, ilog, y[2 * n + j])
+                    ep_stop(R, ever, j, t, thc, y[im], rows, thr, floor, iv, ilog, y[jm + j])
         if changed or kind >= 0:
             drift(y, slip, w1, p, dis, surf, f0, geo)
         else:

@@ -25,7 +25,7 @@ import numpy as np
 from ..._equations import _shared, accel
 from ..surface import flux as _flux
 from .disorder import iface_params
-from .layout import _jit
+from .layout import _jit, iface_mass_offset, mass_index
 
 #: The flux law ``q_j = lambda v_j sin(theta_j)``: :func:`drumflow.spatial.surface.flux` itself,
 #: compiled by the kernels that call it (the options of :mod:`drumflow._equations`).
@@ -102,8 +102,9 @@ def drift(y, slip, w, p, dis, surf, out, geo):
         True if some ``|sin(theta_j)| >= 1`` (a vertical surface: outside the model).
     """
     s, c, X = geo.s, geo.c, geo.X
-    n = X.size  # (y.size // 2 costs a floor division per call)
+    n = X.size  # one abscissa per column
     m = n - 1
+    jm = iface_mass_offset(n)  # M_j at jm + j
     ell = surf.ell
     lam = surf.lam
     kappa = surf.kappa
@@ -131,7 +132,7 @@ def drift(y, slip, w, p, dis, surf, out, geo):
         vj = y[n + j]
         qi = flux(vj, sj, lam)
         out[j] = qprev - qi
-        out[2 * n + j] = qi
+        out[jm + j] = qi
         msum += qi
         qprev = qi
         if slip[j]:
@@ -148,7 +149,7 @@ def drift(y, slip, w, p, dis, surf, out, geo):
     xbar = acc / n
     for i in range(n):
         out[i] = out[i] - w * (X[i] - xbar)
-    out[2 * n - 1] = msum
+    out[mass_index(n)] = msum
     return bad
 
 

@@ -15,6 +15,7 @@ interface. ``_jit`` is the compile options of every kernel of the package.
 from __future__ import annotations
 
 import numba as nb
+from numba.extending import register_jitable
 
 from ..._status import (  # noqa: F401 (re-exported: the kernels and spatial/simulate read them from here)
     STATUS_CONTINUOUS,
@@ -59,6 +60,9 @@ SL_J, SL_T_ON, SL_T_OFF, SL_MASS, SL_PEAK = range(5)
 NSLIP = 5
 
 
+# the three layout functions are plain Python registered for the kernels (numba.extending.register_jitable):
+# the kernels and the caller read the state's layout from this one text
+@register_jitable
 def state_size(n: int) -> int:
     """Length of the state ``y`` for ``n`` columns: the heights ``h_i`` (``y[0:n]``), the velocities
     ``v_j`` (``y[n:2n-1]``), the carried mass ``M`` (``y[2n-1]``, :func:`mass_index`) and the mass each
@@ -66,11 +70,13 @@ def state_size(n: int) -> int:
     return 3 * n - 1
 
 
+@register_jitable
 def mass_index(n: int) -> int:
     """Index of ``M`` in the state of ``n`` columns."""
     return 2 * n - 1
 
 
+@register_jitable
 def iface_mass_offset(n: int) -> int:
     """Index of ``M_0`` in the state of ``n`` columns (``M_j`` at this plus ``j``)."""
     return 2 * n

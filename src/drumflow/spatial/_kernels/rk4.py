@@ -34,6 +34,8 @@ from .layout import (
     R_V_PEAK,
     STATUS_VERTICAL,
     _jit,
+    iface_mass_offset,
+    mass_index,
 )
 from .sde import _heun_workspace, brownian_increments, sde_controls, sde_start, sort_events
 
@@ -71,7 +73,8 @@ def rk_events(
     changed the state.
     """
     m = n - 1
-    im = 2 * n - 1  # the carried mass M; M_j at 2 n + j
+    im = mass_index(n)
+    jm = iface_mass_offset(n)  # M_j at jm + j
     t1 = t + hh
     kf = p.k
     inv_ell = surf.inv_ell
@@ -140,7 +143,7 @@ def rk_events(
         te = t + r * hh
         thc = chord_angle(dval(Q, y, hh, 0, r), dval(Q, y, hh, m, r), surf.length)
         me = dval(Q, y, hh, im, r)
-        mj = dval(Q, y, hh, 2 * n + j, r)
+        mj = dval(Q, y, hh, jm + j, r)
         if ev_kind[e] == 1:
             slip[j] = 1
             # the step ran the interface stuck: give it the velocity it gained over (r, 1], the
@@ -157,7 +160,7 @@ def rk_events(
             y1[j] += back
             y1[j + 1] -= back
             y1[im] -= back
-            y1[2 * n + j] -= back
+            y1[jm + j] -= back
             y1[n + j] = 0.0
             slip[j] = 0
             ep_stop(R, ever, j, te, thc, me, rows, thr, floor, iv, ilog, mj)
@@ -194,7 +197,7 @@ def run_sde_rk4(p, pt, pw, y, slip, ever, R, Cc, rows, samples, rng, dis, surf, 
     w_c = pw[0]
     f0, f1, yp, y1, g0, g1, dw, sa, U, geo, ev_tau, ev_j, ev_kind = _heun_workspace(n, nv)
     inc = np.empty(nv)
-    nmv = 2 * n - 1  # the heights and velocities: the entries the drift reads
+    nmv = mass_index(n)  # below it the heights and velocities: the entries the drift reads
     fe = np.empty(nv)
     k1 = np.empty(nv)
     Q = np.empty((nv, 4))

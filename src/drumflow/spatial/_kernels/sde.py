@@ -39,6 +39,8 @@ from .layout import (
     R_T_D,
     R_V_PEAK,
     _jit,
+    iface_mass_offset,
+    mass_index,
 )
 
 
@@ -77,7 +79,17 @@ def sde_start(p, dis, surf, y, slip, ever, R, w, f0, geo, sm, iv):
     for j in range(m):
         if not slip[j] and s[j] > iface_sm(sm, dis, j):
             slip[j] = 1
-            ep_onset(R, ever, j, R[R_T], chord_angle(y[0], y[m], surf.length), w, y[2 * n - 1], iv, y[2 * n + j])
+            ep_onset(
+                R,
+                ever,
+                j,
+                R[R_T],
+                chord_angle(y[0], y[m], surf.length),
+                w,
+                y[mass_index(n)],
+                iv,
+                y[iface_mass_offset(n) + j],
+            )
     drift(y, slip, w, p, dis, surf, f0, geo)
 
 
@@ -121,7 +133,8 @@ def sde_events(
     by the fixed-step and the adaptive kernels, so that both keep one bookkeeping.
     """
     m = n - 1
-    im = 2 * n - 1  # the carried mass M; M_j at 2 n + j
+    im = mass_index(n)
+    jm = iface_mass_offset(n)  # M_j at jm + j
     t1 = t + hh
     # --- events on the straight line between the step's ends
     ne = 0
@@ -199,7 +212,7 @@ def sde_events(
         te = t + r * hh
         thc = chord_angle(y[0] + r * (y1[0] - y[0]), y[m] + r * (y1[m] - y[m]), surf.length)
         me = y[im] + r * (y1[im] - y[im])
-        mj = y[2 * n + j] + r * (y1[2 * n + j] - y[2 * n + j])
+        mj = y[jm + j] + r * (y1[jm + j] - y[jm + j])
         if ev_kind[e] == 1:
             slip[j] = 1
             ep_onset(R, ever, j, te, thc, w_c if const else omega_at(te, pt, pw), me, iv, mj)
